@@ -1,0 +1,149 @@
+//! The command line: one struct per subcommand (clap derive).
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+/// hsg: hierarchical reinforcement learning from demonstrations.
+///
+/// A few demonstrations go in; Transition State Clustering finds the subgoals hidden in them.
+/// Every stage reads files and writes files, so stages chain in shell scripts:
+///
+///   hsg extract demos/*.csv --features x,y,has_key -o features/
+///   hsg segment features/*.csv --factors features/factors.json -o subgoals.json
+#[derive(Debug, Parser)]
+#[command(name = "hsg", version, propagate_version = true)]
+pub struct Cli {
+    /// Print nothing but errors.
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+    /// The stage to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The stages.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Select feature columns and identify factors (features whose changes co-occur).
+    ///
+    /// Writes one features CSV per demonstration (the column `t` and the selected features) and
+    /// factors.json into DIR. Two features belong to one factor when the Jaccard index of their
+    /// activity (steps within --cooccur-window of a change) is at least --cooccur-threshold.
+    Extract(ExtractArgs),
+    /// Find subgoals with Transition State Clustering, per factor, and write subgoals.json.
+    ///
+    /// For each factor: windows of --window steps are clustered into regimes by a variational
+    /// Dirichlet-process Gaussian mixture; regime changes are transitions; transition states are
+    /// clustered again; clusters reached by fewer than --rho of the demos are dropped, and so are
+    /// rare visit times. A switch time of one factor also becomes a transition of the others
+    /// (the paper's cross-factor step). Output: each subgoal's centre, radius, support and mean
+    /// time, and each demo's transitions (time, factor, subgoal id).
+    Segment(SegmentArgs),
+    /// Write demonstrations from a built-in generator.
+    ///
+    /// `--env waypoints`: a point moving at constant speed through five waypoints, with a binary
+    /// `has_key` that flips at the second; writes demo_NN.csv (columns t, x, y, has_key) and
+    /// truth.json (each demo's true switch times and waypoints).
+    Demos(DemosArgs),
+}
+
+/// How features are chosen and grouped into factors.
+#[derive(Debug, Args)]
+pub struct FactorArgs {
+    /// Feature columns, comma-separated (default: every column but t, episode, action*, reward).
+    #[arg(long, value_delimiter = ',', value_name = "A,B,...")]
+    pub features: Option<Vec<String>>,
+    /// Use the factors in this factors.json instead of identifying them.
+    #[arg(long, value_name = "FILE")]
+    pub factors: Option<PathBuf>,
+    /// Half-width in steps of a feature's activity around each change.
+    #[arg(long, default_value_t = 5, value_name = "STEPS")]
+    pub cooccur_window: usize,
+    /// Least Jaccard index of activities that puts two features in one factor.
+    #[arg(long, default_value_t = 0.5, value_name = "SCORE")]
+    pub cooccur_threshold: f64,
+}
+
+/// `hsg extract`.
+#[derive(Debug, Args)]
+pub struct ExtractArgs {
+    /// Demonstration CSV files (a file with an `episode` column holds several).
+    #[arg(required = true, value_name = "DEMOS")]
+    pub demos: Vec<PathBuf>,
+    #[command(flatten)]
+    pub factors: FactorArgs,
+    /// Output folder for the features CSVs and factors.json.
+    #[arg(short, long, value_name = "DIR")]
+    pub output: PathBuf,
+}
+
+/// `hsg segment`.
+#[derive(Debug, Args)]
+pub struct SegmentArgs {
+    /// Demonstration or features CSV files.
+    #[arg(required = true, value_name = "DEMOS")]
+    pub demos: Vec<PathBuf>,
+    #[command(flatten)]
+    pub factors: FactorArgs,
+    /// Output subgoals.json.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+    /// Least fraction of demonstrations that must reach a subgoal.
+    #[arg(long, default_value_t = 0.8)]
+    pub rho: f64,
+    /// Window length of the augmentation, in steps.
+    #[arg(long, default_value_t = 2)]
+    pub window: usize,
+    /// Copies of each demonstration in the mixtures (the paper uses 10 on Montezuma).
+    #[arg(long, default_value_t = 1)]
+    pub copies: usize,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Truncation (most components) of the regime mixture.
+    #[arg(long, default_value_t = 20, value_name = "K")]
+    pub regime_components: usize,
+    /// Truncation of the transition-state mixture.
+    #[arg(long, default_value_t = 20, value_name = "K")]
+    pub state_components: usize,
+    /// Truncation of the transition-time mixtures.
+    #[arg(long, default_value_t = 5, value_name = "K")]
+    pub time_components: usize,
+    /// Smallest variance of a regime, added to every covariance (in squared feature units).
+    #[arg(long, default_value_t = 1e-6)]
+    pub reg_covar: f64,
+    /// Do not propagate one factor's switch times to the other factors.
+    #[arg(long)]
+    pub no_cross_factor: bool,
+    /// Print the subgoals as JSON on stdout as well.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `hsg demos`.
+#[derive(Debug, Args)]
+pub struct DemosArgs {
+    /// The generator.
+    #[arg(long, value_enum)]
+    pub env: DemoEnv,
+    /// Number of demonstrations.
+    #[arg(long, default_value_t = 10)]
+    pub n: usize,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Standard deviation of the position noise (waypoints).
+    #[arg(long, default_value_t = 0.1)]
+    pub noise: f64,
+    /// Output folder.
+    #[arg(short, long, value_name = "DIR")]
+    pub output: PathBuf,
+}
+
+/// Built-in demonstration generators.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum DemoEnv {
+    /// Switched-linear motion through waypoints, with a binary factor (ground truth included).
+    Waypoints,
+}

@@ -1,0 +1,490 @@
+//! TSC per factor, and the paper's cross-factor step, from feature trajectories to subgoals.
+//!
+//! For each factor, on its features x(t) (p values per step):
+//! 1. **Window augmentation**: n(t) = [x(t), ..., x(t+w-1)] for every demo, so a mixture over
+//!    windows tells apart regimes of different local (linear) dynamics.
+//! 2. **Regimes**: a DP-GMM over all windows of all demos; the fewest largest components holding
+//!    more than `mass` of the weight are the regimes; each window gets its most likely regime.
+//! 3. **Smoothing**: a one-step blip a,b,a becomes a.
+//! 4. **Transitions**: a regime change between windows t-1 and t is a transition at time t; its
+//!    *transition state* is x(t).
+//! 5. **Cross-factor step** (the paper's addition): a transition time of another factor in the
+//!    same demo becomes a transition of this factor too, with this factor's state at that time,
+//!    unless this factor has not changed at all since its previous transition (a key flag that is
+//!    still 0 has nothing to reach). So where the key is taken becomes a position subgoal.
+//! 6. **Transition-state clustering**: a DP-GMM over all transition states (same mass cut).
+//! 7. **Pruning**: a state cluster survives if at least a fraction `rho` of the demos has a
+//!    transition in it.
+//! 8. **Time clustering**: within each state cluster, a DP-GMM over the transition times (mass
+//!    cut `time_mass`); time clusters that fewer than `rho` of the demos reach are dropped, then
+//!    the state cluster's support is counted again.
+//! 9. **Output**: each surviving state cluster is a subgoal; each demo's transitions in one
+//!    (state, time) cluster collapse to one transition at their median time.
+//!
+//! Differences from the reference (BerkeleyAutomation/tsc): no all-zero padding windows; copies
+//! of demos are point weights (exactly equivalent to duplicating rows, ten times cheaper);
+//! support counts demonstrations, not copies.
+
+use serde::{Deserialize, Serialize};
+
+use super::dpgmm::{Convergence, DpGmmParams};
+use super::points::Points;
+use super::subgoals::{
+    DemoTransitions, FactorSubgoals, Subgoal, SubgoalsFile, Transition, SUBGOALS_VERSION,
+};
+use crate::error::{Error, Result};
+use crate::features::{Factor, FeatureSet};
+use crate::progress::Progress;
+
+/// The parameters of TSC, recorded in subgoals.json.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TscParams {
+    /// Window length w of the augmentation (the reference's experiments use 2 and 3).
+    pub window: usize,
+    /// Least fraction of demonstrations a subgoal must be reached in.
+    pub rho: f64,
+    /// Copies of each demonstration (the paper uses 10 on Montezuma): weights the mixtures.
+    pub copies: usize,
+    /// Seed of every mixture's initialisation.
+    pub seed: u64,
+    /// Truncation of the regime mixture.
+    pub regime_components: usize,
+    /// Truncation of the transition-state mixture.
+    pub state_components: usize,
+    /// Truncation of each time mixture.
+    pub time_components: usize,
+    /// Mass cut of the regime and state mixtures.
+    pub mass: f64,
+    /// Mass cut of the time mixtures.
+    pub time_mass: f64,
+    /// Whether switch times of one factor become transitions of the others.
+    pub cross_factor: bool,
+    /// Mixture convergence: change of the lower bound per point (times copies).
+    pub tol: f64,
+    /// Most iterations of each mixture fit.
+    pub max_iter: usize,
+    /// Added to every covariance's diagonal: the smallest variance a regime may have.
+    pub reg_covar: f64,
+}
+
+impl Default for TscParams {
+    fn default() -> Self {
+        TscParams {
+            window: 2,
+            rho: 0.8,
+            copies: 1,
+            seed: 0,
+            regime_components: 20,
+            state_components: 20,
+            time_components: 5,
+            mass: 0.95,
+            time_mass: 0.9,
+            cross_factor: true,
+            tol: 1e-5,
+            max_iter: 200,
+            reg_covar: 1e-6,
+        }
+    }
+}
+
+impl TscParams {
+    /// Checks every parameter (names are the CLI's flags).
+    pub fn check(&self) -> Result<()> {
+        let bad = |name: &str, msg: String| Err(Error::parameter(name, msg));
+        if self.window < 1 {
+            return bad("--window", "must be at least 1".into());
+        }
+        if !(self.rho > 0.0 && self.rho <= 1.0) {
+            return bad("--rho", format!("must be in (0, 1], got {}", self.rho));
+        }
+        if self.copies < 1 {
+            return bad("--copies", "must be at least 1".into());
+        }
+        for (name, k) in [
+            ("--regime-components", self.regime_components),
+            ("--state-components", self.state_components),
+            ("--time-components", self.time_components),
+        ] {
+            if k < 1 {
+                return bad(name, "must be at least 1".into());
+            }
+        }
+        for (name, m) in [("--mass", self.mass), ("--time-mass", self.time_mass)] {
+            if !(m > 0.0 && m <= 1.0) {
+                return bad(name, format!("must be in (0, 1], got {m}"));
+            }
+        }
+        if !(self.tol.is_finite() && self.tol > 0.0) {
+            return bad("--tol", format!("must be > 0, got {}", self.tol));
+        }
+        if self.max_iter < 1 {
+            return bad("--max-iter", "must be at least 1".into());
+        }
+        if !(self.reg_covar.is_finite() && self.reg_covar > 0.0) {
+            return bad(
+                "--reg-covar",
+                format!("must be > 0, got {}", self.reg_covar),
+            );
+        }
+        Ok(())
+    }
+
+    fn mixture(&self, components: usize, seed: u64) -> DpGmmParams {
+        DpGmmParams {
+            n_components: components,
+            convergence: Convergence::PerPointChange(self.tol),
+            max_iter: self.max_iter,
+            reg_covar: self.reg_covar,
+            seed,
+            ..DpGmmParams::default()
+        }
+    }
+}
+
+/// A transition of one factor in one demonstration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TransitionTime {
+    demo: usize,
+    t: usize,
+}
+
+/// Runs TSC on `set`, one factor at a time, and returns subgoals.json's content.
+pub fn segment(
+    set: &FeatureSet,
+    factors: &[Factor],
+    params: &TscParams,
+    progress: &dyn Progress,
+) -> Result<SubgoalsFile> {
+    params.check()?;
+    if set.demos.is_empty() {
+        return Err(Error::Usage("no demonstrations given".into()));
+    }
+    for d in &set.demos {
+        if d.len <= params.window {
+            return Err(Error::unusable(
+                &d.source.file,
+                format!(
+                    "{} has {} steps; TSC needs more than the window ({})",
+                    d.source, d.len, params.window
+                ),
+            ));
+        }
+    }
+    let columns: Vec<Vec<usize>> = factors
+        .iter()
+        .map(|f| {
+            f.features
+                .iter()
+                .map(|n| {
+                    set.index(n).ok_or_else(|| {
+                        Error::Usage(format!("factor {}: unknown feature \"{n}\"", f.name))
+                    })
+                })
+                .collect()
+        })
+        .collect::<Result<_>>()?;
+
+    // Steps 1-4 for every factor: each factor's own switch times.
+    let mut own: Vec<Vec<TransitionTime>> = Vec::with_capacity(factors.len());
+    for (fi, factor) in factors.iter().enumerate() {
+        progress.stage(&format!("{}: regimes", factor.name));
+        own.push(regime_switches(
+            set,
+            &columns[fi],
+            params,
+            sub_seed(params.seed, fi, 0),
+        )?);
+    }
+    // Step 5: every factor's transitions, with the other factors' switch times added.
+    let all: Vec<Vec<TransitionTime>> = (0..factors.len())
+        .map(|fi| {
+            if !params.cross_factor {
+                return own[fi].clone();
+            }
+            let others: Vec<TransitionTime> = own
+                .iter()
+                .enumerate()
+                .filter(|(g, _)| *g != fi)
+                .flat_map(|(_, v)| v.iter().copied())
+                .collect();
+            with_cross_factor(set, &columns[fi], &own[fi], &others)
+        })
+        .collect();
+    // Steps 6-9.
+    let mut factor_out = Vec::with_capacity(factors.len());
+    let mut demo_out: Vec<Vec<(usize, usize, String)>> = vec![Vec::new(); set.demos.len()];
+    for (fi, factor) in factors.iter().enumerate() {
+        progress.stage(&format!("{}: transition states", factor.name));
+        let clusters = cluster_transitions(set, &columns[fi], &all[fi], params, fi)?;
+        let mut subgoals = Vec::with_capacity(clusters.len());
+        for (k, c) in clusters.into_iter().enumerate() {
+            let id = format!("{}/{k}", factor.name);
+            for &(demo, t) in &c.visits {
+                demo_out[demo].push((t, fi, id.clone()));
+            }
+            subgoals.push(Subgoal {
+                id,
+                center: c.center,
+                radius: c.radius,
+                support: c.support,
+                mean_time: c.mean_time,
+            });
+        }
+        factor_out.push(FactorSubgoals {
+            name: factor.name.clone(),
+            features: factor.features.clone(),
+            subgoals,
+        });
+    }
+    let demos = set
+        .demos
+        .iter()
+        .zip(demo_out)
+        .map(|(d, mut tr)| {
+            tr.sort();
+            DemoTransitions {
+                file: d.source.file.display().to_string(),
+                episode: d.source.episode,
+                length: d.len,
+                transitions: tr
+                    .into_iter()
+                    .map(|(t, fi, subgoal)| Transition {
+                        t,
+                        factor: factors[fi].name.clone(),
+                        subgoal,
+                    })
+                    .collect(),
+            }
+        })
+        .collect();
+    Ok(SubgoalsFile {
+        version: SUBGOALS_VERSION,
+        params: params.clone(),
+        factors: factor_out,
+        demos,
+    })
+}
+
+/// The state of factor `cols` in demo `demo` at time `t`.
+fn state(set: &FeatureSet, cols: &[usize], demo: usize, t: usize) -> Vec<f64> {
+    let d = &set.demos[demo];
+    let width = set.names.len();
+    cols.iter().map(|&c| d.at(t, c, width)).collect()
+}
+
+/// Steps 1-4: windows, regime mixture, mass cut, smoothing, regime changes.
+fn regime_switches(
+    set: &FeatureSet,
+    cols: &[usize],
+    params: &TscParams,
+    seed: u64,
+) -> Result<Vec<TransitionTime>> {
+    let w = params.window;
+    let dim = cols.len() * w;
+    let mut data = Vec::new();
+    let mut spans = Vec::with_capacity(set.demos.len());
+    for (di, d) in set.demos.iter().enumerate() {
+        let start = data.len() / dim;
+        for t in 0..=d.len - w {
+            for s in 0..w {
+                data.extend(state(set, cols, di, t + s));
+            }
+        }
+        spans.push(start..data.len() / dim);
+    }
+    let n = data.len() / dim;
+    let points = Points::new(data, dim, weights(n, params.copies));
+    let model = params
+        .mixture(params.regime_components, seed)
+        .fit(&points)?;
+    let regimes = model.components_holding(params.mass);
+    let labels = model.predict_among(&points, &regimes);
+
+    let mut switches = Vec::new();
+    for (demo, span) in spans.into_iter().enumerate() {
+        let mut l = labels[span].to_vec();
+        for t in 1..l.len().saturating_sub(1) {
+            if l[t - 1] == l[t + 1] && l[t] != l[t - 1] {
+                l[t] = l[t - 1];
+            }
+        }
+        switches.extend(
+            (1..l.len())
+                .filter(|&t| l[t] != l[t - 1])
+                .map(|t| TransitionTime { demo, t }),
+        );
+    }
+    Ok(switches)
+}
+
+/// Step 5: `own` transitions plus those `others` that find this factor changed since its
+/// previous transition.
+fn with_cross_factor(
+    set: &FeatureSet,
+    cols: &[usize],
+    own: &[TransitionTime],
+    others: &[TransitionTime],
+) -> Vec<TransitionTime> {
+    let mut out = Vec::with_capacity(own.len() + others.len());
+    for demo in 0..set.demos.len() {
+        let mut times: Vec<(usize, bool)> = own
+            .iter()
+            .filter(|x| x.demo == demo)
+            .map(|x| (x.t, true))
+            .collect();
+        times.extend(
+            others
+                .iter()
+                .filter(|x| x.demo == demo)
+                .map(|x| (x.t, false)),
+        );
+        times.sort();
+        times.dedup_by_key(|(t, _)| *t);
+        let mut last = state(set, cols, demo, 0);
+        for (t, is_own) in times {
+            let now = state(set, cols, demo, t);
+            let changed = now
+                .iter()
+                .zip(&last)
+                .any(|(a, b)| (a - b).abs() > 1e-9 * b.abs().max(1.0));
+            if is_own || changed {
+                out.push(TransitionTime { demo, t });
+                last = now;
+            }
+        }
+    }
+    out
+}
+
+/// A surviving cluster of transition states, before it is named.
+struct Cluster {
+    center: Vec<f64>,
+    radius: f64,
+    support: f64,
+    mean_time: f64,
+    /// (demo, median time) per demo and time cluster.
+    visits: Vec<(usize, usize)>,
+}
+
+/// Steps 6-9 for one factor: clusters in order of mean time.
+fn cluster_transitions(
+    set: &FeatureSet,
+    cols: &[usize],
+    transitions: &[TransitionTime],
+    params: &TscParams,
+    factor: usize,
+) -> Result<Vec<Cluster>> {
+    if transitions.is_empty() {
+        return Ok(Vec::new());
+    }
+    let n_demos = set.demos.len();
+    let p = cols.len();
+    let data: Vec<f64> = transitions
+        .iter()
+        .flat_map(|x| state(set, cols, x.demo, x.t))
+        .collect();
+    let points = Points::new(data, p, weights(transitions.len(), params.copies));
+    let model = params
+        .mixture(params.state_components, sub_seed(params.seed, factor, 1))
+        .fit(&points)?;
+    let kept = model.components_holding(params.mass);
+    let labels = model.predict_among(&points, &kept);
+
+    let support = |members: &[usize]| {
+        let mut demos: Vec<usize> = members.iter().map(|&i| transitions[i].demo).collect();
+        demos.sort_unstable();
+        demos.dedup();
+        demos.len() as f64 / n_demos as f64
+    };
+    let mut clusters = Vec::new();
+    for &c in &kept {
+        let members: Vec<usize> = (0..transitions.len()).filter(|&i| labels[i] == c).collect();
+        if members.is_empty() || support(&members) < params.rho {
+            continue;
+        }
+        // Step 8: time clusters within the state cluster.
+        let times: Vec<f64> = members.iter().map(|&i| transitions[i].t as f64).collect();
+        let time_points = Points::new(times.clone(), 1, weights(times.len(), params.copies));
+        let time_model = params
+            .mixture(
+                params.time_components,
+                sub_seed(params.seed, factor, 2 + c as u64),
+            )
+            .fit(&time_points)?;
+        let time_kept = time_model.components_holding(params.time_mass);
+        let time_labels = time_model.predict_among(&time_points, &time_kept);
+        let mut survivors = Vec::new();
+        let mut visits = Vec::new();
+        for &tc in &time_kept {
+            let in_tc: Vec<usize> = (0..members.len())
+                .filter(|&j| time_labels[j] == tc)
+                .map(|j| members[j])
+                .collect();
+            if in_tc.is_empty() || support(&in_tc) < params.rho {
+                continue;
+            }
+            for demo in 0..n_demos {
+                let mut ts: Vec<usize> = in_tc
+                    .iter()
+                    .filter(|&&i| transitions[i].demo == demo)
+                    .map(|&i| transitions[i].t)
+                    .collect();
+                if ts.is_empty() {
+                    continue;
+                }
+                ts.sort_unstable();
+                visits.push((demo, ts[(ts.len() - 1) / 2]));
+            }
+            survivors.extend(in_tc);
+        }
+        if survivors.is_empty() || support(&survivors) < params.rho {
+            continue;
+        }
+        let states: Vec<Vec<f64>> = survivors.iter().map(|&i| points.row(i).to_vec()).collect();
+        let center: Vec<f64> = (0..p)
+            .map(|j| states.iter().map(|s| s[j]).sum::<f64>() / states.len() as f64)
+            .collect();
+        let radius = (states
+            .iter()
+            .map(|s| {
+                s.iter()
+                    .zip(&center)
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            / states.len() as f64)
+            .sqrt();
+        let mean_time = visits.iter().map(|&(_, t)| t as f64).sum::<f64>() / visits.len() as f64;
+        clusters.push(Cluster {
+            center,
+            radius,
+            support: support(&survivors),
+            mean_time,
+            visits,
+        });
+    }
+    clusters.sort_by(|a, b| {
+        a.mean_time.total_cmp(&b.mean_time).then_with(|| {
+            a.center
+                .partial_cmp(&b.center)
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
+    });
+    Ok(clusters)
+}
+
+fn weights(n: usize, copies: usize) -> Option<Vec<f64>> {
+    (copies > 1).then(|| vec![copies as f64; n])
+}
+
+/// A seed for one mixture fit, derived from the user's seed (splitmix64 of the parts).
+fn sub_seed(seed: u64, factor: usize, stage: u64) -> u64 {
+    let mut z = seed
+        ^ (factor as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ stage.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
