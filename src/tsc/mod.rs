@@ -5,6 +5,7 @@
 //! - [`subgoals`]: subgoals.json, the stage's output.
 
 pub mod dpgmm;
+pub mod dynamics;
 mod kmeans;
 mod parallel;
 pub mod points;

@@ -5,9 +5,12 @@
 //!    windows tells apart regimes of different local (linear) dynamics.
 //! 2. **Regimes**: a DP-GMM over all windows of all demos; the fewest largest components holding
 //!    more than `mass` of the weight are the regimes; each window gets its most likely regime.
-//! 3. **Smoothing**: a one-step blip a,b,a becomes a.
+//! 3. **Smoothing**: a one-step blip a,b,a becomes a (and, for longer windows, runs shorter than
+//!    the window: [`absorb_short_runs`]).
 //! 4. **Transitions**: a regime change between windows t-1 and t is a transition at time t; its
-//!    *transition state* is x(t).
+//!    *transition state* is x(t). A change between two regimes with the same step distribution,
+//!    where both windows fit both regimes, is a cut through one leg and is dropped
+//!    ([`RegimeDynamics`]).
 //! 5. **Cross-factor step** (the paper's addition): a transition time of another factor in the
 //!    same demo becomes a transition of this factor too, with this factor's state at that time,
 //!    unless this factor has not changed at all since its previous transition (a key flag that is
@@ -16,8 +19,9 @@
 //! 7. **Pruning**: a state cluster survives if at least a fraction `rho` of the demos has a
 //!    transition in it.
 //! 8. **Time clustering**: within each state cluster, a DP-GMM over the transition times (mass
-//!    cut `time_mass`); time clusters that fewer than `rho` of the demos reach are dropped, then
-//!    the state cluster's support is counted again.
+//!    cut `time_mass`); time clusters that are one visit at different speeds are merged (see
+//!    [`distinct_visits`]); visits that fewer than `rho` of the demos make are dropped, then the
+//!    state cluster's support is counted again.
 //! 9. **Output**: each surviving state cluster is a subgoal; each demo's transitions in one
 //!    (state, time) cluster collapse to one transition at their median time.
 //!
@@ -28,6 +32,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::dpgmm::{Convergence, DpGmmParams};
+use super::dynamics::{absorb_short_runs, RegimeDynamics};
 use super::points::Points;
 use super::subgoals::{
     DemoTransitions, FactorSubgoals, Subgoal, SubgoalsFile, Transition, SUBGOALS_VERSION,
@@ -301,19 +306,24 @@ fn regime_switches(
     let regimes = model.components_holding(params.mass);
     let labels = model.predict_among(&points, &regimes);
 
+    let dynamics = RegimeDynamics::new(&model, cols.len(), w, params.reg_covar);
     let mut switches = Vec::new();
     for (demo, span) in spans.into_iter().enumerate() {
+        let first = span.start;
         let mut l = labels[span].to_vec();
-        for t in 1..l.len().saturating_sub(1) {
-            if l[t - 1] == l[t + 1] && l[t] != l[t - 1] {
-                l[t] = l[t - 1];
+        absorb_short_runs(&mut l, w);
+        for t in 1..l.len() {
+            if l[t] != l[t - 1]
+                && !dynamics.is_same_dynamics_cut(
+                    l[t - 1],
+                    l[t],
+                    points.row(first + t - 1),
+                    points.row(first + t),
+                )
+            {
+                switches.push(TransitionTime { demo, t });
             }
         }
-        switches.extend(
-            (1..l.len())
-                .filter(|&t| l[t] != l[t - 1])
-                .map(|t| TransitionTime { demo, t }),
-        );
     }
     Ok(switches)
 }
@@ -414,18 +424,23 @@ fn cluster_transitions(
             .fit(&time_points)?;
         let time_kept = time_model.components_holding(params.time_mass);
         let time_labels = time_model.predict_among(&time_points, &time_kept);
-        let mut survivors = Vec::new();
-        let mut visits = Vec::new();
-        for &tc in &time_kept {
-            let in_tc: Vec<usize> = (0..members.len())
+        let visits_of = |tc: usize| -> Vec<usize> {
+            (0..members.len())
                 .filter(|&j| time_labels[j] == tc)
                 .map(|j| members[j])
-                .collect();
-            if in_tc.is_empty() || support(&in_tc) < params.rho {
+                .collect()
+        };
+        let mut survivors = Vec::new();
+        let mut visits = Vec::new();
+        for group in distinct_visits(
+            time_kept.iter().map(|&tc| visits_of(tc)).collect(),
+            transitions,
+        ) {
+            if support(&group) < params.rho {
                 continue;
             }
             for demo in 0..n_demos {
-                let mut ts: Vec<usize> = in_tc
+                let mut ts: Vec<usize> = group
                     .iter()
                     .filter(|&&i| transitions[i].demo == demo)
                     .map(|&i| transitions[i].t)
@@ -436,7 +451,7 @@ fn cluster_transitions(
                 ts.sort_unstable();
                 visits.push((demo, ts[(ts.len() - 1) / 2]));
             }
-            survivors.extend(in_tc);
+            survivors.extend(group);
         }
         if survivors.is_empty() || support(&survivors) < params.rho {
             continue;
@@ -473,6 +488,43 @@ fn cluster_transitions(
         })
     });
     Ok(clusters)
+}
+
+/// Merges time clusters that are one visit at different speeds rather than repeated visits.
+///
+/// Time clusters (each a list of transition indices) tell repeated visits to one state apart:
+/// a demo that passes a spot twice has transitions in two time clusters. But a mixture over
+/// times also splits a single visit whose timing varies from demo to demo, and dropping each part
+/// for its low support would lose the subgoal. So, in time order, a cluster joins the previous
+/// group when fewer than half of the demos of the smaller of the two also appear in the other.
+fn distinct_visits(
+    mut clusters: Vec<Vec<usize>>,
+    transitions: &[TransitionTime],
+) -> Vec<Vec<usize>> {
+    let mean_time = |c: &[usize]| {
+        c.iter().map(|&i| transitions[i].t as f64).sum::<f64>() / c.len().max(1) as f64
+    };
+    clusters.retain(|c| !c.is_empty());
+    clusters.sort_by(|a, b| mean_time(a).total_cmp(&mean_time(b)));
+    let demos_of = |c: &[usize]| {
+        let mut d: Vec<usize> = c.iter().map(|&i| transitions[i].demo).collect();
+        d.sort_unstable();
+        d.dedup();
+        d
+    };
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for c in clusters {
+        if let Some(last) = groups.last_mut() {
+            let (a, b) = (demos_of(last), demos_of(&c));
+            let shared = a.iter().filter(|d| b.binary_search(d).is_ok()).count();
+            if 2 * shared < a.len().min(b.len()) {
+                last.extend(c);
+                continue;
+            }
+        }
+        groups.push(c);
+    }
+    groups
 }
 
 fn weights(n: usize, copies: usize) -> Option<Vec<f64>> {

@@ -39,7 +39,7 @@ pub fn ln_beta(a: f64, b: f64) -> f64 {
 pub fn digamma(mut x: f64) -> f64 {
     let mut result = 0.0;
     // Recurrence ψ(x) = ψ(x + 1) - 1/x up to where the asymptotic series is exact to f64.
-    while x < 6.0 {
+    while x < 10.0 {
         result -= 1.0 / x;
         x += 1.0;
     }

@@ -1,0 +1,244 @@
+//! TSC on generated switched-linear demonstrations with known switch times and waypoints.
+
+use hsg::demo::waypoints::{generate, Flip, Truth, WaypointParams};
+use hsg::features::{identify_factors, FactorParams, FeatureSet};
+use hsg::progress::Silent;
+use hsg::tsc::{segment, SubgoalsFile, TscParams};
+
+fn run(gen: &WaypointParams, params: &TscParams) -> (SubgoalsFile, Vec<Truth>) {
+    let generated = generate(gen);
+    let demos: Vec<_> = generated.iter().map(|(d, _)| d.clone()).collect();
+    let truth = generated.into_iter().map(|(_, t)| t).collect();
+    let set =
+        FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
+    let factors = identify_factors(&set, &FactorParams::default()).unwrap();
+    assert_eq!(factors.len(), 2, "factors: {factors:?}");
+    (segment(&set, &factors, params, &Silent).unwrap(), truth)
+}
+
+/// F1 of the position factor's transition times against the true switch times (tolerance 4).
+fn switch_f1(out: &SubgoalsFile, truth: &[Truth]) -> f64 {
+    let (mut tp, mut found, mut real) = (0usize, 0usize, 0usize);
+    for (demo, t) in out.demos.iter().zip(truth) {
+        let mut times: Vec<usize> = demo
+            .transitions
+            .iter()
+            .filter(|x| x.factor == "x+y")
+            .map(|x| x.t)
+            .collect();
+        times.dedup();
+        found += times.len();
+        real += t.switch_times.len();
+        let mut unused = t.switch_times.clone();
+        for &s in &times {
+            if let Some(i) = unused.iter().position(|&u| u.abs_diff(s) <= 4) {
+                unused.remove(i);
+                tp += 1;
+            }
+        }
+    }
+    let (p, r) = (tp as f64 / found.max(1) as f64, tp as f64 / real as f64);
+    if p + r == 0.0 {
+        0.0
+    } else {
+        2.0 * p * r / (p + r)
+    }
+}
+
+fn check(gen: &WaypointParams, params: &TscParams) {
+    let (out, truth) = run(gen, params);
+    let f1 = switch_f1(&out, &truth);
+    let label = format!("seed {} noise {} n {}", gen.seed, gen.noise, gen.n);
+    assert!(f1 >= 0.9, "{label}: switch-time F1 {f1:.3}");
+    let position = &out.factors[0];
+    assert_eq!(
+        position.subgoals.len(),
+        gen.waypoints.len() - 1,
+        "{label}: {:#?}",
+        position.subgoals
+    );
+    for (k, w) in gen.waypoints.iter().enumerate().skip(1) {
+        let near = position
+            .subgoals
+            .iter()
+            .filter(|s| (s.center[0] - w[0]).hypot(s.center[1] - w[1]) < 3.0)
+            .count();
+        assert_eq!(
+            near, 1,
+            "{label}: waypoint {k} {w:?} has {near} subgoals near it"
+        );
+    }
+    for s in out.subgoals() {
+        assert!(
+            s.support >= params.rho,
+            "{label}: {} has support {}",
+            s.id,
+            s.support
+        );
+    }
+    assert_eq!(
+        out.factors[1].subgoals.len(),
+        1,
+        "{label}: key subgoals {:?}",
+        out.factors[1].subgoals
+    );
+    assert_eq!(out.factors[1].subgoals[0].center, vec![1.0]);
+}
+
+#[test]
+fn finds_switch_times_and_waypoints_across_seeds_noise_and_demo_counts() {
+    // 20 generated sets: noise from 2.5% to 15% of a step, 5 to 20 demos; plus two at 25% noise
+    // with enough demos. (Below 10 demos at 25% noise the final rest merges with the last leg.)
+    let noise = [0.05, 0.1, 0.2, 0.3];
+    let demos = [5, 8, 10, 15, 20];
+    let mut cases: Vec<(u64, f64, usize)> = (0..20)
+        .map(|s| (s as u64, noise[s % 4], demos[s % 5]))
+        .collect();
+    cases.extend([(20, 0.5, 15), (21, 0.5, 20)]);
+    for (seed, noise, n) in cases {
+        check(
+            &WaypointParams {
+                n,
+                seed,
+                noise,
+                ..WaypointParams::default()
+            },
+            &TscParams::default(),
+        );
+    }
+}
+
+#[test]
+fn copies_and_window_three_still_find_them() {
+    let gen = WaypointParams {
+        n: 10,
+        seed: 11,
+        noise: 0.2,
+        ..WaypointParams::default()
+    };
+    check(
+        &gen,
+        &TscParams {
+            copies: 10,
+            ..TscParams::default()
+        },
+    );
+    check(
+        &gen,
+        &TscParams {
+            window: 3,
+            ..TscParams::default()
+        },
+    );
+}
+
+#[test]
+fn cross_factor_step_puts_a_position_subgoal_where_the_flag_flips() {
+    // The flag flips halfway along leg 1, where the motion itself does not change.
+    let gen = WaypointParams {
+        n: 10,
+        seed: 21,
+        noise: 0.1,
+        flip: Flip::AlongLeg(1, 0.5),
+        ..WaypointParams::default()
+    };
+    let (with, truth) = run(&gen, &TscParams::default());
+    let (without, _) = run(
+        &gen,
+        &TscParams {
+            cross_factor: false,
+            ..TscParams::default()
+        },
+    );
+    let flip = truth.iter().fold([0.0, 0.0], |a, t| {
+        [
+            a[0] + t.flip_position[0] / 10.0,
+            a[1] + t.flip_position[1] / 10.0,
+        ]
+    });
+    let near_flip = |out: &SubgoalsFile| {
+        out.factors[0]
+            .subgoals
+            .iter()
+            .filter(|s| (s.center[0] - flip[0]).hypot(s.center[1] - flip[1]) < 3.0)
+            .count()
+    };
+    assert_eq!(
+        near_flip(&with),
+        1,
+        "with the cross-factor step: {:#?}",
+        with.factors[0].subgoals
+    );
+    assert_eq!(
+        near_flip(&without),
+        0,
+        "without it: {:#?}",
+        without.factors[0].subgoals
+    );
+    // And the key factor does not gain a spurious "still 0" subgoal from the position switches.
+    assert_eq!(with.factors[1].subgoals.len(), 1);
+}
+
+#[test]
+fn same_input_and_seed_give_the_same_bytes() {
+    let gen = WaypointParams {
+        n: 8,
+        seed: 31,
+        noise: 0.2,
+        ..WaypointParams::default()
+    };
+    let a = run(
+        &gen,
+        &TscParams {
+            seed: 5,
+            ..TscParams::default()
+        },
+    )
+    .0
+    .to_json();
+    let b = run(
+        &gen,
+        &TscParams {
+            seed: 5,
+            ..TscParams::default()
+        },
+    )
+    .0
+    .to_json();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn rare_detours_are_pruned_by_rho() {
+    // Half of the demos take a detour waypoint; with rho 0.8 its corner is no subgoal.
+    let mut demos = Vec::new();
+    for (i, detour) in [false, true].into_iter().enumerate() {
+        let mut gen = WaypointParams {
+            n: 5,
+            seed: 40 + i as u64,
+            ..WaypointParams::default()
+        };
+        if detour {
+            gen.waypoints.insert(1, [40.0, -30.0]);
+        }
+        demos.extend(generate(&gen).into_iter().map(|(d, _)| d));
+    }
+    let set =
+        FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
+    let factors = identify_factors(&set, &FactorParams::default()).unwrap();
+    let out = segment(&set, &factors, &TscParams::default(), &Silent).unwrap();
+    let near_detour = out.factors[0]
+        .subgoals
+        .iter()
+        .any(|s| (s.center[0] - 40.0).hypot(s.center[1] + 30.0) < 5.0);
+    assert!(!near_detour, "{:#?}", out.factors[0].subgoals);
+    let low = TscParams {
+        rho: 0.4,
+        ..TscParams::default()
+    };
+    let out = segment(&set, &factors, &low, &Silent).unwrap();
+    assert!(out.factors[0]
+        .subgoals
+        .iter()
+        .any(|s| (s.center[0] - 40.0).hypot(s.center[1] + 30.0) < 5.0));
+}
