@@ -55,7 +55,7 @@ pub struct FactorArgs {
     #[arg(long, value_delimiter = ',', value_name = "A,B,...")]
     pub features: Option<Vec<String>>,
     /// Use the factors in this factors.json instead of identifying them.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "features")]
     pub factors: Option<PathBuf>,
     /// Half-width in steps of a feature's activity around each change.
     #[arg(long, default_value_t = 5, value_name = "STEPS")]

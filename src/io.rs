@@ -16,6 +16,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
+    if parent.exists() && !parent.is_dir() {
+        return Err(Error::unusable(path, format!("cannot write: {} is a file, not a folder", parent.display())));
+    }
     std::fs::create_dir_all(parent).map_err(write_err)?;
     let mut tmp = tempfile_in(parent, path).map_err(write_err)?;
     tmp.1.write_all(bytes).map_err(write_err)?;

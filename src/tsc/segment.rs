@@ -167,12 +167,10 @@ pub fn segment(
     }
     for d in &set.demos {
         if d.len <= params.window {
+            let which = d.source.episode.map_or_else(String::new, |e| format!("episode {e} "));
             return Err(Error::unusable(
                 &d.source.file,
-                format!(
-                    "{} has {} steps; TSC needs more than the window ({})",
-                    d.source, d.len, params.window
-                ),
+                format!("{which}has {} steps; TSC needs more than the window ({} steps)", d.len, params.window),
             ));
         }
     }
