@@ -136,6 +136,9 @@ pub struct DemosArgs {
     /// Standard deviation of the position noise (waypoints).
     #[arg(long, default_value_t = 0.1)]
     pub noise: f64,
+    /// Range of the speed per demo, in units per step (waypoints): a slower demo is longer.
+    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX", default_values_t = [1.6, 2.4])]
+    pub speed: Vec<f64>,
     /// Output folder.
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,

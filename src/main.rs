@@ -167,12 +167,17 @@ fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
                     message: format!("must be >= 0, got {}", args.noise),
                 });
             }
-            let params = waypoints::WaypointParams {
-                n: args.n,
-                seed: args.seed,
-                noise: args.noise,
-                ..Default::default()
+            let &[lo, hi] = args.speed.as_slice() else {
+                return Err(Error::Parameter { name: "--speed".into(), message: "expected two numbers, MIN,MAX".into() });
             };
+            if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi) {
+                return Err(Error::Parameter {
+                    name: "--speed".into(),
+                    message: format!("expected 0 < MIN <= MAX, got {lo},{hi}"),
+                });
+            }
+            let params =
+                waypoints::WaypointParams { n: args.n, seed: args.seed, noise: args.noise, speed: (lo, hi), ..Default::default() };
             let generated = waypoints::generate(&params);
             let mut truth = Vec::new();
             for (demo, t) in &generated {
