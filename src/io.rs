@@ -17,7 +17,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         _ => Path::new("."),
     };
     if parent.exists() && !parent.is_dir() {
-        return Err(Error::unusable(path, format!("cannot write: {} is a file, not a folder", parent.display())));
+        return Err(Error::unusable(
+            path,
+            format!("cannot write: {} is a file, not a folder", parent.display()),
+        ));
     }
     std::fs::create_dir_all(parent).map_err(write_err)?;
     let mut tmp = tempfile_in(parent, path).map_err(write_err)?;

@@ -168,7 +168,10 @@ fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
                 });
             }
             let &[lo, hi] = args.speed.as_slice() else {
-                return Err(Error::Parameter { name: "--speed".into(), message: "expected two numbers, MIN,MAX".into() });
+                return Err(Error::Parameter {
+                    name: "--speed".into(),
+                    message: "expected two numbers, MIN,MAX".into(),
+                });
             };
             if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi) {
                 return Err(Error::Parameter {
@@ -176,8 +179,13 @@ fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
                     message: format!("expected 0 < MIN <= MAX, got {lo},{hi}"),
                 });
             }
-            let params =
-                waypoints::WaypointParams { n: args.n, seed: args.seed, noise: args.noise, speed: (lo, hi), ..Default::default() };
+            let params = waypoints::WaypointParams {
+                n: args.n,
+                seed: args.seed,
+                noise: args.noise,
+                speed: (lo, hi),
+                ..Default::default()
+            };
             let generated = waypoints::generate(&params);
             let mut truth = Vec::new();
             for (demo, t) in &generated {

@@ -7,7 +7,9 @@ use assert_cmd::Command;
 
 #[test]
 fn cli_transcripts() {
-    trycmd::TestCases::new().register_bin("hsg", std::path::PathBuf::from(env!("CARGO_BIN_EXE_hsg"))).case("cli-tests/*.md");
+    trycmd::TestCases::new()
+        .register_bin("hsg", std::path::PathBuf::from(env!("CARGO_BIN_EXE_hsg")))
+        .case("cli-tests/*.md");
 }
 
 fn hsg() -> Command {
@@ -28,9 +30,16 @@ fn shipped_demos() -> Vec<String> {
 fn extract_then_segment_the_shipped_demos() {
     let dir = tempfile::tempdir().unwrap();
     let features = dir.path().join("features");
-    hsg().arg("extract").args(shipped_demos()).args(["--features", "x,y,has_key", "-o"]).arg(&features).assert().success();
+    hsg()
+        .arg("extract")
+        .args(shipped_demos())
+        .args(["--features", "x,y,has_key", "-o"])
+        .arg(&features)
+        .assert()
+        .success();
     // Factor identification groups (x, y) and (has_key).
-    let factors: serde_json::Value = serde_json::from_slice(&std::fs::read(features.join("factors.json")).unwrap()).unwrap();
+    let factors: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(features.join("factors.json")).unwrap()).unwrap();
     assert_eq!(
         factors,
         serde_json::json!({"version": 1, "factors": [
@@ -42,7 +51,9 @@ fn extract_then_segment_the_shipped_demos() {
     assert!(first.starts_with("t,x,y,has_key\n0,"), "{}", &first[..40]);
 
     let out = dir.path().join("subgoals.json");
-    let mut feature_files: Vec<_> = (0..10).map(|i| features.join(format!("demo_{i:02}.csv"))).collect();
+    let mut feature_files: Vec<_> = (0..10)
+        .map(|i| features.join(format!("demo_{i:02}.csv")))
+        .collect();
     feature_files.sort();
     hsg()
         .arg("segment")
@@ -53,15 +64,23 @@ fn extract_then_segment_the_shipped_demos() {
         .arg(&out)
         .assert()
         .success();
-    let subgoals: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
-    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read("demos/waypoints/truth.json").unwrap()).unwrap();
+    let subgoals: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let truth: serde_json::Value =
+        serde_json::from_slice(&std::fs::read("demos/waypoints/truth.json").unwrap()).unwrap();
     let waypoints = truth["params"]["waypoints"].as_array().unwrap();
     let position = subgoals["factors"][0]["subgoals"].as_array().unwrap();
     assert_eq!(position.len(), waypoints.len() - 1);
     for (s, w) in position.iter().zip(&waypoints[1..]) {
-        let (cx, cy) = (s["center"][0].as_f64().unwrap(), s["center"][1].as_f64().unwrap());
+        let (cx, cy) = (
+            s["center"][0].as_f64().unwrap(),
+            s["center"][1].as_f64().unwrap(),
+        );
         let (wx, wy) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
-        assert!((cx - wx).hypot(cy - wy) < 3.0, "subgoal {s} vs waypoint {w}");
+        assert!(
+            (cx - wx).hypot(cy - wy) < 3.0,
+            "subgoal {s} vs waypoint {w}"
+        );
     }
     assert_eq!(subgoals["factors"][1]["subgoals"][0]["id"], "has_key/0");
     assert_eq!(subgoals["demos"].as_array().unwrap().len(), 10);
@@ -72,7 +91,14 @@ fn segment_is_byte_for_byte_reproducible_and_reads_raw_demos() {
     let dir = tempfile::tempdir().unwrap();
     let run = |name: &str| {
         let out = dir.path().join(name);
-        hsg().arg("segment").args(shipped_demos()).args(["--seed", "3", "-q", "-o"]).arg(&out).assert().success().stdout("");
+        hsg()
+            .arg("segment")
+            .args(shipped_demos())
+            .args(["--seed", "3", "-q", "-o"])
+            .arg(&out)
+            .assert()
+            .success()
+            .stdout("");
         std::fs::read(out).unwrap()
     };
     let (a, b) = (run("a.json"), run("b.json"));
@@ -94,23 +120,53 @@ fn an_episode_column_splits_one_file_into_demos() {
     }
     std::fs::write(&combined, text).unwrap();
     let out = dir.path().join("s.json");
-    hsg().arg("segment").arg(&combined).args(["--features", "x,y,has_key", "-o"]).arg(&out).assert().success();
+    hsg()
+        .arg("segment")
+        .arg(&combined)
+        .args(["--features", "x,y,has_key", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
     let s: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
     assert_eq!(s["demos"].as_array().unwrap().len(), 10);
     assert_eq!(s["demos"][3]["episode"], 3);
     assert_eq!(s["factors"][0]["subgoals"].as_array().unwrap().len(), 4);
     let features = dir.path().join("features");
-    hsg().arg("extract").arg(&combined).args(["--features", "x,y,has_key", "-o"]).arg(&features).assert().success();
+    hsg()
+        .arg("extract")
+        .arg(&combined)
+        .args(["--features", "x,y,has_key", "-o"])
+        .arg(&features)
+        .assert()
+        .success();
     assert!(Path::new(&features.join("all_ep9.csv")).exists());
 }
 
 #[test]
 fn help_explains_each_stage() {
-    let out = hsg().arg("--help").assert().success().get_output().stdout.clone();
+    let out = hsg()
+        .arg("--help")
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
     let text = String::from_utf8(out).unwrap();
     for stage in ["extract", "segment", "demos"] {
         assert!(text.contains(stage), "{text}");
     }
-    let seg = String::from_utf8(hsg().args(["segment", "--help"]).assert().success().get_output().stdout.clone()).unwrap();
-    assert!(seg.contains("--rho") && seg.contains("cross-factor"), "{seg}");
+    let seg = String::from_utf8(
+        hsg()
+            .args(["segment", "--help"])
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone(),
+    )
+    .unwrap();
+    assert!(
+        seg.contains("--rho") && seg.contains("cross-factor"),
+        "{seg}"
+    );
 }

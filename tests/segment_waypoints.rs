@@ -48,7 +48,10 @@ fn switch_f1(out: &SubgoalsFile, truth: &[Truth]) -> f64 {
 fn check(gen: &WaypointParams, params: &TscParams) {
     let (out, truth) = run(gen, params);
     let f1 = switch_f1(&out, &truth);
-    let label = format!("seed {} noise {} n {}", gen.seed, gen.noise, gen.n);
+    let label = format!(
+        "seed {} noise {} n {} speed {:?}",
+        gen.seed, gen.noise, gen.n, gen.speed
+    );
     assert!(f1 >= 0.9, "{label}: switch-time F1 {f1:.3}");
     let position = &out.factors[0];
     assert_eq!(
@@ -87,24 +90,40 @@ fn check(gen: &WaypointParams, params: &TscParams) {
 
 #[test]
 fn finds_switch_times_and_waypoints_across_seeds_noise_and_demo_counts() {
-    // 20 generated sets: noise from 2.5% to 15% of a step, 5 to 20 demos; plus two at 25% noise
-    // with enough demos. (Below 10 demos at 25% noise the final rest merges with the last leg.)
-    let noise = [0.05, 0.1, 0.2, 0.3];
+    // 24 generated sets: 5 to 20 demos; fast (~160 steps) and slow (~300 steps) demos; position
+    // noise from 2.5% to 20% of the slowest step; plus two at 25% noise with enough demos.
+    // (A sweep of 100 such sets passes; past 25% noise with fewer than 10 demos, the final
+    // 10-step rest merges with the last leg and its subgoal is lost.)
+    let relative_noise = [0.025, 0.05, 0.1, 0.15, 0.2];
     let demos = [5, 8, 10, 15, 20];
-    let mut cases: Vec<(u64, f64, usize)> = (0..20)
-        .map(|s| (s as u64, noise[s % 4], demos[s % 5]))
-        .collect();
-    cases.extend([(20, 0.5, 15), (21, 0.5, 20)]);
-    for (seed, noise, n) in cases {
-        check(
-            &WaypointParams {
-                n,
-                seed,
+    let speeds = [(1.6, 2.4), (0.9, 1.1), (1.0, 1.5)];
+    let mut cases: Vec<WaypointParams> = (0..22usize)
+        .map(|s| {
+            let speed = speeds[s % 3];
+            let noise = relative_noise[s % 5] * speed.0;
+            WaypointParams {
+                n: demos[(s / 2) % 5],
+                seed: s as u64,
                 noise,
+                speed,
                 ..WaypointParams::default()
-            },
-            &TscParams::default(),
-        );
+            }
+        })
+        .collect();
+    cases.push(WaypointParams {
+        n: 15,
+        seed: 22,
+        noise: 0.5,
+        ..WaypointParams::default()
+    });
+    cases.push(WaypointParams {
+        n: 20,
+        seed: 23,
+        noise: 0.5,
+        ..WaypointParams::default()
+    });
+    for gen in cases {
+        check(&gen, &TscParams::default());
     }
 }
 

@@ -62,6 +62,19 @@ impl RegimeDynamics {
         })
     }
 
+    /// True when `window`'s step is plausible under regime `c` (always, for windows of 1 step).
+    pub fn fits(&self, window: &[f64], c: usize) -> bool {
+        match &self.steps[c] {
+            Some((m, inv)) => Self::plausible(&self.step_of(window), m, inv, self.p),
+            None => true,
+        }
+    }
+
+    fn plausible(x: &DVector<f64>, m: &DVector<f64>, inv: &DMatrix<f64>, p: usize) -> bool {
+        let r = x - m;
+        r.dot(&(inv * &r)) / p as f64 <= CONSISTENT_STEP * CONSISTENT_STEP
+    }
+
     /// True when a change from regime `a` to `b`, between windows `before` and `after`, is only a
     /// cut through one dynamics (see the module doc).
     pub fn is_same_dynamics_cut(&self, a: usize, b: usize, before: &[f64], after: &[f64]) -> bool {
@@ -72,8 +85,7 @@ impl RegimeDynamics {
         let pooled = (ia + ib) * 0.5; // average precision: symmetric and cheap
         let same = diff.dot(&(&pooled * &diff)).sqrt() < SAME_DYNAMICS;
         let fits = |x: &DVector<f64>, m: &DVector<f64>, inv: &DMatrix<f64>| {
-            let r = x - m;
-            r.dot(&(inv * &r)) / self.p as f64 <= CONSISTENT_STEP * CONSISTENT_STEP
+            Self::plausible(x, m, inv, self.p)
         };
         let (sb, sa) = (self.step_of(before), self.step_of(after));
         same && fits(&sb, mb, ib) && fits(&sa, ma, ia) && fits(&sb, ma, ia) && fits(&sa, mb, ib)

@@ -4,13 +4,15 @@
 //! 1. **Window augmentation**: n(t) = [x(t), ..., x(t+w-1)] for every demo, so a mixture over
 //!    windows tells apart regimes of different local (linear) dynamics.
 //! 2. **Regimes**: a DP-GMM over all windows of all demos; the fewest largest components holding
-//!    more than `mass` of the weight are the regimes; each window gets its most likely regime.
+//!    more than `mass` of the weight are the regimes, and so is any component that at least
+//!    `rho` of the demos dwell in (however small); each window gets its most likely regime.
 //! 3. **Smoothing**: a one-step blip a,b,a becomes a (and, for longer windows, runs shorter than
 //!    the window: [`absorb_short_runs`]).
 //! 4. **Transitions**: a regime change between windows t-1 and t is a transition at time t; its
 //!    *transition state* is x(t). A change between two regimes with the same step distribution,
 //!    where both windows fit both regimes, is a cut through one leg and is dropped
-//!    ([`RegimeDynamics`]).
+//!    ([`RegimeDynamics`]). When the window at the change does not move like its new regime
+//!    (it straddles a jump), the transition moves to where the new dynamics begin.
 //! 5. **Cross-factor step** (the paper's addition): a transition time of another factor in the
 //!    same demo becomes a transition of this factor too, with this factor's state at that time,
 //!    unless this factor has not changed at all since its previous transition (a key flag that is
@@ -167,10 +169,16 @@ pub fn segment(
     }
     for d in &set.demos {
         if d.len <= params.window {
-            let which = d.source.episode.map_or_else(String::new, |e| format!("episode {e} "));
+            let which = d
+                .source
+                .episode
+                .map_or_else(String::new, |e| format!("episode {e} "));
             return Err(Error::unusable(
                 &d.source.file,
-                format!("{which}has {} steps; TSC needs more than the window ({} steps)", d.len, params.window),
+                format!(
+                    "{which}has {} steps; TSC needs more than the window ({} steps)",
+                    d.len, params.window
+                ),
             ));
         }
     }
@@ -301,7 +309,13 @@ fn regime_switches(
     let model = params
         .mixture(params.regime_components, seed)
         .fit(&points)?;
-    let regimes = model.components_holding(params.mass);
+    let all: Vec<usize> = (0..model.n_components()).collect();
+    let mut regimes = model.components_holding(params.mass);
+    for c in regimes_most_demos_dwell_in(&model.predict_among(&points, &all), &spans, params.rho) {
+        if !regimes.contains(&c) {
+            regimes.push(c);
+        }
+    }
     let labels = model.predict_among(&points, &regimes);
 
     let dynamics = RegimeDynamics::new(&model, cols.len(), w, params.reg_covar);
@@ -311,19 +325,59 @@ fn regime_switches(
         let mut l = labels[span].to_vec();
         absorb_short_runs(&mut l, w);
         for t in 1..l.len() {
-            if l[t] != l[t - 1]
-                && !dynamics.is_same_dynamics_cut(
-                    l[t - 1],
-                    l[t],
-                    points.row(first + t - 1),
-                    points.row(first + t),
-                )
-            {
-                switches.push(TransitionTime { demo, t });
+            let (before, after) = (points.row(first + t - 1), points.row(first + t));
+            if l[t] == l[t - 1] || dynamics.is_same_dynamics_cut(l[t - 1], l[t], before, after) {
+                continue;
             }
+            // A window that straddles a jump (a flag flipping) may be labelled with the new
+            // regime although it does not move like it: the new dynamics begin after it.
+            let mut at = t;
+            while at < t + w - 1
+                && at + 1 < l.len()
+                && l[at + 1] == l[t]
+                && !dynamics.fits(points.row(first + at), l[t])
+            {
+                at += 1;
+            }
+            switches.push(TransitionTime { demo, t: at });
         }
     }
     Ok(switches)
+}
+
+/// Regimes in which at least a fraction `rho` of the demos dwell (a run of 3 or more windows).
+///
+/// The mass cut alone drops a regime that every demo passes through briefly (a 10-step rest
+/// at the end of 300-step demos holds 3% of the weight); a regime most demonstrations spend
+/// time in is real however small.
+fn regimes_most_demos_dwell_in(
+    labels: &[usize],
+    spans: &[std::ops::Range<usize>],
+    rho: f64,
+) -> Vec<usize> {
+    const DWELL: usize = 3;
+    let mut demos_per_regime: std::collections::BTreeMap<usize, usize> = Default::default();
+    for span in spans {
+        let mut dwelt: Vec<usize> = Vec::new();
+        let l = &labels[span.clone()];
+        let mut start = 0;
+        for t in 1..=l.len() {
+            if t == l.len() || l[t] != l[start] {
+                if t - start >= DWELL && !dwelt.contains(&l[start]) {
+                    dwelt.push(l[start]);
+                }
+                start = t;
+            }
+        }
+        for c in dwelt {
+            *demos_per_regime.entry(c).or_default() += 1;
+        }
+    }
+    demos_per_regime
+        .into_iter()
+        .filter(|&(_, n)| n as f64 >= rho * spans.len() as f64)
+        .map(|(c, _)| c)
+        .collect()
 }
 
 /// Step 5: `own` transitions plus those `others` that find this factor changed since its
