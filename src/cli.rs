@@ -113,6 +113,12 @@ pub struct SegmentArgs {
     /// Smallest variance of a regime, added to every covariance (in squared feature units).
     #[arg(long, default_value_t = 1e-6)]
     pub reg_covar: f64,
+    /// Convergence of each mixture: change of the lower bound per point (times copies).
+    #[arg(long, default_value_t = 1e-5)]
+    pub tol: f64,
+    /// Most iterations of each mixture fit.
+    #[arg(long, default_value_t = 200)]
+    pub max_iter: usize,
     /// Do not propagate one factor's switch times to the other factors.
     #[arg(long)]
     pub no_cross_factor: bool,

@@ -132,6 +132,8 @@ fn segment(args: SegmentArgs, quiet: bool, progress: &dyn Progress) -> Result<()
         time_components: args.time_components,
         reg_covar: args.reg_covar,
         cross_factor: !args.no_cross_factor,
+        tol: args.tol,
+        max_iter: args.max_iter,
         ..TscParams::default()
     };
     params.check()?;

@@ -21,6 +21,9 @@ use super::parallel::{map_chunks, map_chunks_mut};
 use super::points::Points;
 use super::special::{digamma, ln_beta, ln_gamma};
 
+/// Log-responsibility gap below the best component at which a responsibility is set to 0.
+const NEGLIGIBLE: f64 = 50.0;
+
 /// Largest data dimension supported (the E-step keeps one point's residual on the stack).
 pub const MAX_DIM: usize = 64;
 
@@ -277,6 +280,10 @@ pub struct DpGmm {
     covariances: Vec<f64>,
     /// Upper-triangular U_k with U_k U_k^T = covariance_k^-1, `k x d x d` (sklearn's layout).
     precision_cholesky: Vec<f64>,
+    /// The upper triangle of each U_k, column by column (`k x d(d+1)/2`).
+    packed_precision: Vec<f64>,
+    /// mu_k^T U_k (`k x d`).
+    precision_offset: Vec<f64>,
     lower_bound: f64,
     n_iter: usize,
     converged: bool,
@@ -284,16 +291,19 @@ pub struct DpGmm {
 
 impl DpGmm {
     fn empty(k: usize, d: usize, prior: Prior) -> Self {
+        let means = prior.mean.repeat(k);
         DpGmm {
             k,
             d,
             prior,
             sticks: vec![(1.0, 1.0); k],
             mean_precision: vec![0.0; k],
-            means: vec![0.0; k * d],
+            means,
             degrees_of_freedom: vec![0.0; k],
             covariances: vec![0.0; k * d * d],
             precision_cholesky: vec![0.0; k * d * d],
+            packed_precision: Vec::new(),
+            precision_offset: Vec::new(),
             lower_bound: f64::NEG_INFINITY,
             n_iter: 0,
             converged: false,
@@ -398,24 +408,37 @@ impl DpGmm {
     /// Fills `out` (`k` values) with the unnormalised log responsibilities of point `x`.
     fn weighted_log_prob(&self, x: &[f64], constants: &[f64], out: &mut [f64]) {
         let d = self.d;
-        let mut scratch = [0.0f64; MAX_DIM];
-        let diff = &mut scratch[..d];
+        let packed = d * (d + 1) / 2;
+        for (c, o) in out.iter_mut().enumerate() {
+            // ||(x - mu)^T U||^2 with y_j = U[..=j, j] . x[..=j] - (mu^T U)_j.
+            let columns = &self.packed_precision[c * packed..(c + 1) * packed];
+            let offsets = &self.precision_offset[c * d..(c + 1) * d];
+            let mut maha = 0.0;
+            let mut start = 0;
+            for (j, b) in offsets.iter().enumerate() {
+                let col = &columns[start..start + j + 1];
+                let y = col.iter().zip(&x[..=j]).map(|(u, v)| u * v).sum::<f64>() - b;
+                maha += y * y;
+                start += j + 1;
+            }
+            *o = constants[c] - 0.5 * maha;
+        }
+    }
+
+    /// Lays out each U_k column by column (upper triangle only) with mu_k^T U_k beside it, the
+    /// form [`Self::weighted_log_prob`] streams through.
+    fn pack_precisions(&mut self) {
+        let d = self.d;
+        self.packed_precision.clear();
+        self.precision_offset.clear();
         for c in 0..self.k {
+            let u = &self.precision_cholesky[c * d * d..(c + 1) * d * d];
             let mu = &self.means[c * d..(c + 1) * d];
             for j in 0..d {
-                diff[j] = x[j] - mu[j];
+                self.packed_precision.extend((0..=j).map(|i| u[i * d + j]));
+                self.precision_offset
+                    .push((0..=j).map(|i| mu[i] * u[i * d + j]).sum());
             }
-            let u = &self.precision_cholesky[c * d * d..(c + 1) * d * d];
-            let mut maha = 0.0;
-            for j in 0..d {
-                // (x - mu)^T U, column j: U is upper triangular, so rows 0..=j contribute.
-                let mut y = 0.0;
-                for i in 0..=j {
-                    y += diff[i] * u[i * d + j];
-                }
-                maha += y * y;
-            }
-            out[c] = constants[c] - 0.5 * maha;
         }
     }
 
@@ -429,13 +452,18 @@ impl DpGmm {
             for (i, r) in rows.zip(out.chunks_exact_mut(k)) {
                 self.weighted_log_prob(points.row(i), &constants, r);
                 let max = r.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-                let norm = max + r.iter().map(|v| (v - max).exp()).sum::<f64>().ln();
-                let mut h = 0.0;
+                // Components more than NEGLIGIBLE nats below the best get responsibility 0
+                // (e^-50 ~ 2e-22 of the best): no exp, and the M-step skips them.
+                let (mut sum, mut weighted_gap) = (0.0, 0.0);
                 for v in r.iter_mut() {
-                    let log_r = *v - norm;
-                    *v = log_r.exp();
-                    h += *v * log_r;
+                    let gap = *v - max;
+                    *v = if gap > -NEGLIGIBLE { gap.exp() } else { 0.0 };
+                    sum += *v;
+                    weighted_gap += *v * gap;
                 }
+                r.iter_mut().for_each(|v| *v /= sum);
+                // sum_k r_k ln r_k with ln r_k = gap_k - ln(sum) and sum_k r_k = 1.
+                let h = weighted_gap / sum - sum.ln();
                 entropy -= points.weight(i) * h;
             }
             entropy
@@ -446,9 +474,12 @@ impl DpGmm {
     /// M-step: the posterior given responsibilities `resp` (`n x k`).
     fn m_step(&mut self, points: &Points, resp: &[f64], reg_covar: f64) -> Result<(), DpGmmError> {
         let (k, d) = (self.k, self.d);
-        // Pass 1: weighted counts and sums.
-        let sums = map_chunks(points.len(), |rows| {
-            let mut acc = vec![0.0; k * (d + 1)];
+        // One pass: weighted counts, and first and second moments about each component's
+        // previous mean (close to the new one, so the second moments lose no precision).
+        let width = 1 + d + d * d;
+        let parts = map_chunks(points.len(), |rows| {
+            let mut acc = vec![0.0; k * width];
+            let mut diff = [0.0f64; MAX_DIM];
             for i in rows {
                 let w = points.weight(i);
                 let x = points.row(i);
@@ -457,62 +488,49 @@ impl DpGmm {
                     if r == 0.0 {
                         continue;
                     }
-                    acc[c * (d + 1)] += r;
+                    let reference = &self.means[c * d..(c + 1) * d];
+                    let a = &mut acc[c * width..(c + 1) * width];
+                    a[0] += r;
                     for j in 0..d {
-                        acc[c * (d + 1) + 1 + j] += r * x[j];
+                        diff[j] = x[j] - reference[j];
+                        a[1 + j] += r * diff[j];
+                    }
+                    let second = &mut a[1 + d..];
+                    for p in 0..d {
+                        let rp = r * diff[p];
+                        for q in 0..=p {
+                            second[p * d + q] += rp * diff[q];
+                        }
                     }
                 }
             }
             acc
         });
-        let mut acc = vec![0.0; k * (d + 1)];
-        for part in &sums {
+        let mut acc = vec![0.0; k * width];
+        for part in &parts {
             acc.iter_mut().zip(part).for_each(|(a, p)| *a += p);
         }
-        let nk: Vec<f64> = (0..k)
-            .map(|c| acc[c * (d + 1)] + 10.0 * f64::EPSILON)
-            .collect();
-        let xk: Vec<f64> = (0..k * d)
-            .map(|cj| acc[(cj / d) * (d + 1) + 1 + cj % d] / nk[cj / d])
-            .collect();
-        // Pass 2: weighted scatter about each component's mean (lower triangle).
-        let scatters = map_chunks(points.len(), |rows| {
-            let mut s = vec![0.0; k * d * d];
-            let mut diff = vec![0.0; d];
-            for i in rows {
-                let w = points.weight(i);
-                let x = points.row(i);
-                for c in 0..k {
-                    let r = w * resp[i * k + c];
-                    if r == 0.0 {
-                        continue;
-                    }
-                    for j in 0..d {
-                        diff[j] = x[j] - xk[c * d + j];
-                    }
-                    let sc = &mut s[c * d * d..(c + 1) * d * d];
-                    for a in 0..d {
-                        let ra = r * diff[a];
-                        for b in 0..=a {
-                            sc[a * d + b] += ra * diff[b];
-                        }
-                    }
-                }
-            }
-            s
-        });
+        let mut nk = vec![0.0; k];
+        let mut xk = vec![0.0; k * d];
         let mut sk = vec![0.0; k * d * d];
-        for part in &scatters {
-            sk.iter_mut().zip(part).for_each(|(a, p)| *a += p);
-        }
         for c in 0..k {
+            let a = &acc[c * width..(c + 1) * width];
+            let n_raw = a[0];
+            nk[c] = n_raw + 10.0 * f64::EPSILON;
+            let delta: Vec<f64> = (0..d).map(|j| a[1 + j] / nk[c]).collect();
+            for j in 0..d {
+                xk[c * d + j] = self.means[c * d + j] + delta[j];
+            }
+            // Scatter about xk: S2 - s1 delta^T - delta s1^T + n delta delta^T, over nk.
             let sc = &mut sk[c * d * d..(c + 1) * d * d];
-            for a in 0..d {
-                for b in 0..=a {
-                    sc[a * d + b] /= nk[c];
-                    sc[b * d + a] = sc[a * d + b];
+            for p in 0..d {
+                for q in 0..=p {
+                    let v = a[1 + d + p * d + q] - a[1 + p] * delta[q] - delta[p] * a[1 + q]
+                        + n_raw * delta[p] * delta[q];
+                    sc[p * d + q] = v / nk[c];
+                    sc[q * d + p] = sc[p * d + q];
                 }
-                sc[a * d + a] += reg_covar;
+                sc[p * d + p] += reg_covar;
             }
         }
 
@@ -561,6 +579,7 @@ impl DpGmm {
                 }
             }
         }
+        self.pack_precisions();
         Ok(())
     }
 
@@ -592,15 +611,17 @@ impl DpGmm {
     /// Labels each point with the most responsible component among `allowed`.
     pub fn predict_among(&self, points: &Points, allowed: &[usize]) -> Vec<usize> {
         let constants = self.log_prob_constants();
-        let mut scratch = vec![0.0; self.k];
-        (0..points.len())
-            .map(|i| {
+        map_chunks(points.len(), |rows| {
+            let mut scratch = vec![0.0; self.k];
+            rows.map(|i| {
                 self.weighted_log_prob(points.row(i), &constants, &mut scratch);
                 *allowed
                     .iter()
                     .max_by(|&&a, &&b| scratch[a].total_cmp(&scratch[b]).then(b.cmp(&a)))
                     .unwrap_or(&0)
             })
-            .collect()
+            .collect::<Vec<_>>()
+        })
+        .concat()
     }
 }
