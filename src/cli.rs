@@ -114,7 +114,7 @@ pub struct SegmentArgs {
     #[arg(long, default_value_t = 1e-6)]
     pub reg_covar: f64,
     /// Convergence of each mixture: change of the lower bound per point (times copies).
-    #[arg(long, default_value_t = 1e-5)]
+    #[arg(long, default_value_t = 1e-4)]
     pub tol: f64,
     /// Most iterations of each mixture fit.
     #[arg(long, default_value_t = 200)]

@@ -407,6 +407,46 @@ impl DpGmm {
 
     /// Fills `out` (`k` values) with the unnormalised log responsibilities of point `x`.
     fn weighted_log_prob(&self, x: &[f64], constants: &[f64], out: &mut [f64]) {
+        // Fixed sizes let the compiler unroll the triangular products for TSC's usual
+        // dimensions (p features times a window of 2 or 3).
+        match self.d {
+            1 => self.weighted_log_prob_fixed::<1>(x, constants, out),
+            2 => self.weighted_log_prob_fixed::<2>(x, constants, out),
+            3 => self.weighted_log_prob_fixed::<3>(x, constants, out),
+            4 => self.weighted_log_prob_fixed::<4>(x, constants, out),
+            6 => self.weighted_log_prob_fixed::<6>(x, constants, out),
+            _ => self.weighted_log_prob_any(x, constants, out),
+        }
+    }
+
+    fn weighted_log_prob_fixed<const D: usize>(
+        &self,
+        x: &[f64],
+        constants: &[f64],
+        out: &mut [f64],
+    ) {
+        let x: &[f64; D] = x.try_into().expect("point of dimension D");
+        let packed = D * (D + 1) / 2;
+        for (c, o) in out.iter_mut().enumerate() {
+            let columns = &self.packed_precision[c * packed..(c + 1) * packed];
+            let offsets: &[f64; D] = self.precision_offset[c * D..(c + 1) * D]
+                .try_into()
+                .expect("D offsets");
+            let mut maha = 0.0;
+            let mut start = 0;
+            for j in 0..D {
+                let mut y = -offsets[j];
+                for i in 0..=j {
+                    y += columns[start + i] * x[i];
+                }
+                maha += y * y;
+                start += j + 1;
+            }
+            *o = constants[c] - 0.5 * maha;
+        }
+    }
+
+    fn weighted_log_prob_any(&self, x: &[f64], constants: &[f64], out: &mut [f64]) {
         let d = self.d;
         let packed = d * (d + 1) / 2;
         for (c, o) in out.iter_mut().enumerate() {
@@ -479,30 +519,13 @@ impl DpGmm {
         let width = 1 + d + d * d;
         let parts = map_chunks(points.len(), |rows| {
             let mut acc = vec![0.0; k * width];
-            let mut diff = [0.0f64; MAX_DIM];
-            for i in rows {
-                let w = points.weight(i);
-                let x = points.row(i);
-                for c in 0..k {
-                    let r = w * resp[i * k + c];
-                    if r == 0.0 {
-                        continue;
-                    }
-                    let reference = &self.means[c * d..(c + 1) * d];
-                    let a = &mut acc[c * width..(c + 1) * width];
-                    a[0] += r;
-                    for j in 0..d {
-                        diff[j] = x[j] - reference[j];
-                        a[1 + j] += r * diff[j];
-                    }
-                    let second = &mut a[1 + d..];
-                    for p in 0..d {
-                        let rp = r * diff[p];
-                        for q in 0..=p {
-                            second[p * d + q] += rp * diff[q];
-                        }
-                    }
-                }
+            match d {
+                1 => self.accumulate_fixed::<1>(points, resp, rows, &mut acc),
+                2 => self.accumulate_fixed::<2>(points, resp, rows, &mut acc),
+                3 => self.accumulate_fixed::<3>(points, resp, rows, &mut acc),
+                4 => self.accumulate_fixed::<4>(points, resp, rows, &mut acc),
+                6 => self.accumulate_fixed::<6>(points, resp, rows, &mut acc),
+                _ => self.accumulate_any(points, resp, rows, &mut acc),
             }
             acc
         });
@@ -581,6 +604,80 @@ impl DpGmm {
         }
         self.pack_precisions();
         Ok(())
+    }
+
+    /// Adds, per component c, [sum r, sum r (x - m_c), sum r (x - m_c)(x - m_c)^T (lower)] over
+    /// `rows` to `acc` (`k x (1 + d + d^2)`), m_c being the current mean.
+    fn accumulate_fixed<const D: usize>(
+        &self,
+        points: &Points,
+        resp: &[f64],
+        rows: std::ops::Range<usize>,
+        acc: &mut [f64],
+    ) {
+        let k = self.k;
+        let width = 1 + D + D * D;
+        for i in rows {
+            let w = points.weight(i);
+            let x: &[f64; D] = points.row(i).try_into().expect("point of dimension D");
+            for c in 0..k {
+                let r = w * resp[i * k + c];
+                if r == 0.0 {
+                    continue;
+                }
+                let reference: &[f64; D] = self.means[c * D..(c + 1) * D]
+                    .try_into()
+                    .expect("mean of dimension D");
+                let a = &mut acc[c * width..(c + 1) * width];
+                let mut diff = [0.0; D];
+                a[0] += r;
+                for j in 0..D {
+                    diff[j] = x[j] - reference[j];
+                    a[1 + j] += r * diff[j];
+                }
+                for p in 0..D {
+                    let rp = r * diff[p];
+                    for q in 0..=p {
+                        a[1 + D + p * D + q] += rp * diff[q];
+                    }
+                }
+            }
+        }
+    }
+
+    fn accumulate_any(
+        &self,
+        points: &Points,
+        resp: &[f64],
+        rows: std::ops::Range<usize>,
+        acc: &mut [f64],
+    ) {
+        let (k, d) = (self.k, self.d);
+        let width = 1 + d + d * d;
+        let mut diff = [0.0f64; MAX_DIM];
+        for i in rows {
+            let w = points.weight(i);
+            let x = points.row(i);
+            for c in 0..k {
+                let r = w * resp[i * k + c];
+                if r == 0.0 {
+                    continue;
+                }
+                let reference = &self.means[c * d..(c + 1) * d];
+                let a = &mut acc[c * width..(c + 1) * width];
+                a[0] += r;
+                for j in 0..d {
+                    diff[j] = x[j] - reference[j];
+                    a[1 + j] += r * diff[j];
+                }
+                for p in 0..d {
+                    let rp = r * diff[p];
+                    for q in 0..=p {
+                        a[1 + d + p * d + q] += rp * diff[q];
+                    }
+                }
+            }
+        }
     }
 
     /// Responsibilities of every point, `n x k`, row-major.

@@ -88,7 +88,7 @@ impl Default for TscParams {
             mass: 0.95,
             time_mass: 0.9,
             cross_factor: true,
-            tol: 1e-5,
+            tol: 1e-4,
             max_iter: 200,
             reg_covar: 1e-6,
         }
