@@ -1,0 +1,113 @@
+//! Simulators: the environment interface every simulator implements, with Gymnasium semantics.
+//!
+//! `reset(seed)` starts an episode; `step(action)` advances it and reports the reward and
+//! whether the episode `terminated` (the task ended: success, death with no lives left) or was
+//! `truncated` (a step limit). The observation is a vector of named features (`feature_names`),
+//! the same names demonstration CSVs use as columns. Simulators: [`room`] (Montezuma's Revenge's
+//! first room).
+
+pub mod room;
+
+use std::fmt;
+
+/// An action: an index into a discrete action set, or a vector of continuous values.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Action {
+    /// The index of a discrete action.
+    Discrete(usize),
+    /// Continuous values, one per action dimension.
+    Continuous(Vec<f64>),
+}
+
+/// The set of valid actions.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ActionSpace {
+    /// `n` actions, `0..n`, with their names.
+    Discrete(Vec<&'static str>),
+    /// `dim` values, each in `[low, high]`.
+    Continuous {
+        /// Number of values.
+        dim: usize,
+        /// Lower bound of each value.
+        low: f64,
+        /// Upper bound of each value.
+        high: f64,
+    },
+}
+
+impl ActionSpace {
+    /// Checks that `action` belongs to this space.
+    pub fn contains(&self, action: &Action) -> bool {
+        match (self, action) {
+            (ActionSpace::Discrete(names), Action::Discrete(a)) => *a < names.len(),
+            (ActionSpace::Continuous { dim, low, high }, Action::Continuous(v)) => {
+                v.len() == *dim && v.iter().all(|x| x.is_finite() && *low <= *x && *x <= *high)
+            }
+            _ => false,
+        }
+    }
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// Reward of the step.
+    pub reward: f64,
+    /// The episode ended (task done, or no lives left).
+    pub terminated: bool,
+    /// The episode was cut short (step limit).
+    pub truncated: bool,
+}
+
+impl Step {
+    /// True when the episode is over either way.
+    pub fn done(&self) -> bool {
+        self.terminated || self.truncated
+    }
+}
+
+/// An RGB image, row-major from the top-left, 3 bytes per pixel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// `width * height * 3` bytes.
+    pub rgb: Vec<u8>,
+}
+
+/// Why an action was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("action {action:?} is not in the action space {space:?}")]
+pub struct InvalidAction {
+    /// The action.
+    pub action: Action,
+    /// The space it is not in.
+    pub space: ActionSpace,
+}
+
+/// A simulator.
+pub trait Env {
+    /// Names of the observation features, in order.
+    fn feature_names(&self) -> &'static [&'static str];
+    /// The valid actions.
+    fn action_space(&self) -> ActionSpace;
+    /// Starts a new episode; `seed` fixes every random choice of the episode.
+    fn reset(&mut self, seed: u64);
+    /// Advances one step.
+    fn step(&mut self, action: &Action) -> Result<Step, InvalidAction>;
+    /// The current observation, one value per feature.
+    fn observation(&self) -> &[f64];
+    /// A picture of the current state.
+    fn render(&self) -> Frame;
+}
+
+impl fmt::Display for Action {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Action::Discrete(a) => write!(f, "{a}"),
+            Action::Continuous(v) => write!(f, "{v:?}"),
+        }
+    }
+}
