@@ -1,10 +1,47 @@
-//! Atomic file writes: a temporary file beside the target, then a rename, so a killed run never
+//! File I/O shared by the stages: JSON files read with errors that say where and what, and
+//! atomic writes (a temporary file beside the target, then a rename), so a killed run never
 //! leaves a half-written output.
 
 use std::io::Write;
 use std::path::Path;
 
 use crate::error::{Error, Result};
+
+/// Reads a JSON file into `T`; a syntax or shape error names the line and column.
+pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|e| {
+        let what = match e.classify() {
+            serde_json::error::Category::Eof => "the file ends early (truncated?)".to_owned(),
+            _ => e
+                .to_string()
+                .split(" at line")
+                .next()
+                .unwrap_or_default()
+                .to_owned(),
+        };
+        Error::malformed(
+            path,
+            format!("line {}, column {}", e.line(), e.column()),
+            what,
+        )
+    })
+}
+
+/// Writes `value` as pretty-printed JSON ending in a newline, atomically.
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
+    write_atomic(path, to_json(value).as_bytes())
+}
+
+/// `value` as pretty-printed JSON ending in a newline.
+pub fn to_json<T: serde::Serialize>(value: &T) -> String {
+    let mut s = serde_json::to_string_pretty(value).expect("hsg's file types always serialise");
+    s.push('\n');
+    s
+}
 
 /// Writes `bytes` to `path` atomically, creating missing parent folders.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {

@@ -9,7 +9,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::io::write_atomic;
+use crate::io::{read_json, write_json};
 
 /// The version of factors.json this build reads and writes.
 pub const FACTORS_VERSION: u32 = 1;
@@ -45,26 +45,7 @@ impl FactorSet {
 
     /// Reads and validates factors.json (version, non-empty names, no feature in two factors).
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let set: FactorSet = serde_json::from_str(&text).map_err(|e| {
-            let what = match e.classify() {
-                serde_json::error::Category::Eof => "the file ends early (truncated?)".to_owned(),
-                _ => e
-                    .to_string()
-                    .split(" at line")
-                    .next()
-                    .unwrap_or_default()
-                    .to_owned(),
-            };
-            Error::malformed(
-                path,
-                format!("line {}, column {}", e.line(), e.column()),
-                what,
-            )
-        })?;
+        let set: FactorSet = read_json(path)?;
         set.validate(path)?;
         Ok(set)
     }
@@ -153,9 +134,7 @@ impl FactorSet {
 
     /// Writes factors.json atomically.
     pub fn write(&self, path: &Path) -> Result<()> {
-        let mut json = serde_json::to_string_pretty(self).expect("factors serialise");
-        json.push('\n');
-        write_atomic(path, json.as_bytes())
+        write_json(path, self)
     }
 }
 

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::TscParams;
 use crate::error::{Error, Result};
-use crate::io::write_atomic;
+use crate::io::{read_json, to_json, write_json};
 
 /// The version of subgoals.json this build reads and writes.
 pub const SUBGOALS_VERSION: u32 = 1;
@@ -91,29 +91,17 @@ impl SubgoalsFile {
 
     /// The JSON text, pretty-printed, ending in a newline.
     pub fn to_json(&self) -> String {
-        let mut s = serde_json::to_string_pretty(self).expect("subgoals serialise");
-        s.push('\n');
-        s
+        to_json(self)
     }
 
     /// Writes subgoals.json atomically.
     pub fn write(&self, path: &Path) -> Result<()> {
-        write_atomic(path, self.to_json().as_bytes())
+        write_json(path, self)
     }
 
     /// Reads subgoals.json, checking its version.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let file: SubgoalsFile = serde_json::from_str(&text).map_err(|e| {
-            Error::malformed(
-                path,
-                format!("line {}, column {}", e.line(), e.column()),
-                e.to_string(),
-            )
-        })?;
+        let file: SubgoalsFile = read_json(path)?;
         if file.version != SUBGOALS_VERSION {
             return Err(Error::malformed(
                 path,
