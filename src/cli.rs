@@ -40,12 +40,21 @@ pub enum Command {
     /// (the paper's cross-factor step). Output: each subgoal's centre, radius, support and mean
     /// time, and each demo's transitions (time, factor, subgoal id).
     Segment(SegmentArgs),
-    /// Write demonstrations from a built-in generator.
+    /// Write demonstrations from a built-in generator or scripted expert.
     ///
+    /// `--env room`: the scripted expert plays Montezuma's first room along the human route
+    /// (ladder, rope, right ladder, over the skull, left ladder, key, back up, a door); writes
+    /// demo_NN.csv with the room's features, the `action` taken and the `reward` of every step.
     /// `--env waypoints`: a point moving at constant speed through five waypoints, with a binary
     /// `has_key` that flips at the second; writes demo_NN.csv (columns t, x, y, has_key) and
     /// truth.json (each demo's true switch times and waypoints).
     Demos(DemosArgs),
+    /// Replay the `action` column of a demonstration CSV in a simulator and write the
+    /// trajectory it produces (t, the simulator's features before each action, action, reward).
+    Replay(ReplayArgs),
+    /// Draw a simulator: a PNG of the room with demonstration trajectories and subgoals, or the
+    /// frames of an episode replayed from an `action` column.
+    Render(RenderArgs),
 }
 
 /// How features are chosen and grouped into factors.
@@ -139,12 +148,12 @@ pub struct DemosArgs {
     /// Seed.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Standard deviation of the position noise (waypoints).
-    #[arg(long, default_value_t = 0.1)]
-    pub noise: f64,
-    /// Range of the speed per demo, in units per step (waypoints): a slower demo is longer.
-    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX", default_values_t = [1.6, 2.4])]
-    pub speed: Vec<f64>,
+    /// Standard deviation of the position noise (waypoints only; default 0.1).
+    #[arg(long)]
+    pub noise: Option<f64>,
+    /// Range of the speed per demo, in units per step (waypoints only; default 1.6,2.4).
+    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX")]
+    pub speed: Option<Vec<f64>>,
     /// Output folder.
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
@@ -153,6 +162,58 @@ pub struct DemosArgs {
 /// Built-in demonstration generators.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum DemoEnv {
+    /// The scripted expert of the `room` simulator (Montezuma's first room).
+    Room,
     /// Switched-linear motion through waypoints, with a binary factor (ground truth included).
     Waypoints,
+}
+
+/// Simulators.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum SimEnv {
+    /// Montezuma's Revenge's first room, built in (18 Atari actions).
+    Room,
+}
+
+/// `hsg replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The simulator.
+    #[arg(long, value_enum)]
+    pub env: SimEnv,
+    /// A CSV with an `action` column (a demonstration).
+    #[arg(long, value_name = "FILE")]
+    pub actions: PathBuf,
+    /// Seed of the simulator's reset.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output trajectory CSV.
+    #[arg(short, long, value_name = "OUT.csv")]
+    pub output: PathBuf,
+}
+
+/// `hsg render`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// The simulator.
+    #[arg(long, value_enum)]
+    pub env: SimEnv,
+    /// Demonstration CSVs whose `x`, `y` trajectories to draw.
+    #[arg(value_name = "DEMOS")]
+    pub demos: Vec<PathBuf>,
+    /// Draw the subgoals of this subgoals.json (those of factors over `x` and `y`).
+    #[arg(long, value_name = "FILE")]
+    pub subgoals: Option<PathBuf>,
+    /// Instead, replay the `action` column of this CSV and write its frames into --output (a folder).
+    #[arg(long, value_name = "FILE")]
+    pub actions: Option<PathBuf>,
+    /// With --actions: write every K-th frame.
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    pub every: usize,
+    /// Pixels per frame pixel.
+    #[arg(long, default_value_t = 4)]
+    pub scale: usize,
+    /// Output PNG (or folder of PNG frames with --actions).
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
 }

@@ -54,6 +54,9 @@ pub enum Error {
     /// Nothing to work on (no demonstrations given, no features selected).
     #[error("{0}")]
     Usage(String),
+    /// Something failed at run time that no input explains.
+    #[error("{0}")]
+    Failed(String),
     /// The variational mixture could not be fitted.
     #[error(transparent)]
     Mixture(#[from] crate::tsc::dpgmm::DpGmmError),
@@ -70,6 +73,7 @@ impl Error {
             | Error::Unusable { .. }
             | Error::Parameter { .. }
             | Error::Usage(_) => true,
+            Error::Failed(_) => false,
             Error::Mixture(e) => e.is_bad_input(),
         }
     }

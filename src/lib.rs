@@ -6,10 +6,12 @@
 #![warn(missing_docs)]
 
 pub mod demo;
+pub mod env;
 pub mod error;
 pub mod features;
 pub mod io;
 pub mod progress;
+pub mod report;
 pub mod tsc;
 
 pub use error::{Error, Result};

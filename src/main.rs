@@ -9,12 +9,16 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use hsg::demo::{self, waypoints, Demonstration};
+use hsg::env::{self, room, Env};
 use hsg::features::{identify_factors, Factor, FactorParams, FactorSet, FeatureSet};
 use hsg::progress::Progress;
 use hsg::tsc::{self, TscParams};
 use hsg::Error;
 
-use cli::{Cli, Command, DemoEnv, DemosArgs, ExtractArgs, FactorArgs, SegmentArgs};
+use cli::{
+    Cli, Command, DemoEnv, DemosArgs, ExtractArgs, FactorArgs, RenderArgs, ReplayArgs, SegmentArgs,
+    SimEnv,
+};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -25,6 +29,8 @@ fn main() -> ExitCode {
         Command::Extract(args) => extract(args, cli.quiet),
         Command::Segment(args) => segment(args, cli.quiet, &reporter),
         Command::Demos(args) => demos(args, cli.quiet),
+        Command::Replay(args) => replay(args, cli.quiet),
+        Command::Render(args) => render(args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -161,60 +167,165 @@ fn segment(args: SegmentArgs, quiet: bool, progress: &dyn Progress) -> Result<()
 }
 
 fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
-    match args.env {
+    let written = match args.env {
+        DemoEnv::Room => {
+            if args.noise.is_some() || args.speed.is_some() {
+                return Err(Error::Usage(
+                    "--noise and --speed apply to --env waypoints only".into(),
+                ));
+            }
+            let demos = room::expert::demonstrations(args.n, args.seed)?;
+            for demo in &demos {
+                demo.write(&args.output.join(&demo.source.file), None)?;
+            }
+            demos.len()
+        }
         DemoEnv::Waypoints => {
-            if !(args.noise.is_finite() && args.noise >= 0.0) {
+            let defaults = waypoints::WaypointParams::default();
+            let noise = args.noise.unwrap_or(defaults.noise);
+            if !(noise.is_finite() && noise >= 0.0) {
                 return Err(Error::Parameter {
                     name: "--noise".into(),
-                    message: format!("must be >= 0, got {}", args.noise),
+                    message: format!("must be >= 0, got {noise}"),
                 });
             }
-            let &[lo, hi] = args.speed.as_slice() else {
-                return Err(Error::Parameter {
-                    name: "--speed".into(),
-                    message: "expected two numbers, MIN,MAX".into(),
-                });
+            let speed = match args.speed.as_deref() {
+                None => defaults.speed,
+                Some(&[lo, hi]) if lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi => {
+                    (lo, hi)
+                }
+                Some(other) => {
+                    return Err(Error::Parameter {
+                        name: "--speed".into(),
+                        message: format!("expected MIN,MAX with 0 < MIN <= MAX, got {other:?}"),
+                    })
+                }
             };
-            if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi) {
-                return Err(Error::Parameter {
-                    name: "--speed".into(),
-                    message: format!("expected 0 < MIN <= MAX, got {lo},{hi}"),
-                });
-            }
             let params = waypoints::WaypointParams {
                 n: args.n,
                 seed: args.seed,
-                noise: args.noise,
-                speed: (lo, hi),
-                ..Default::default()
+                noise,
+                speed,
+                ..defaults
             };
             let generated = waypoints::generate(&params);
             let mut truth = Vec::new();
             for (demo, t) in &generated {
-                let name = demo.source.file.clone();
-                demo.write(&args.output.join(&name), None)?;
-                truth.push(serde_json::json!({ "file": name, "truth": t }));
+                demo.write(&args.output.join(&demo.source.file), None)?;
+                truth.push(serde_json::json!({ "file": demo.source.file, "truth": t }));
             }
-            let json = serde_json::to_string_pretty(
-                &serde_json::json!({ "params": params, "demos": truth }),
-            )
-            .expect("truth serialises");
-            hsg::io::write_atomic(
+            hsg::io::write_json(
                 &args.output.join("truth.json"),
-                format!("{json}\n").as_bytes(),
+                &serde_json::json!({ "params": params, "demos": truth }),
             )?;
-            if !quiet {
-                println!(
-                    "{} waypoint demonstrations -> {}",
-                    generated.len(),
-                    display(&args.output)
-                );
-            }
+            generated.len()
+        }
+    };
+    if !quiet {
+        println!("{written} demonstrations -> {}", args.output.display());
+    }
+    Ok(())
+}
+
+fn simulator(env: SimEnv) -> Box<dyn Env> {
+    match env {
+        SimEnv::Room => Box::new(room::Room::new(room::RoomConfig::default())),
+    }
+}
+
+/// The actions of the first demonstration in `path`.
+fn recorded_actions(path: &Path) -> Result<Vec<usize>, Error> {
+    let demos = demo::read_demonstrations(path)?;
+    let first = demos
+        .first()
+        .ok_or_else(|| Error::Usage(format!("{}: no demonstration", path.display())))?;
+    env::discrete_actions(first)
+}
+
+fn replay(args: ReplayArgs, quiet: bool) -> Result<(), Error> {
+    let actions = recorded_actions(&args.actions)?;
+    let mut sim = simulator(args.env);
+    let source = demo::DemoSource {
+        file: args.actions.clone(),
+        episode: None,
+    };
+    let (trajectory, left) = env::replay(sim.as_mut(), &actions, args.seed, source)?;
+    trajectory.write(&args.output, None)?;
+    if !quiet {
+        let reward = trajectory.column_index("reward").map_or(0.0, |c| {
+            (0..trajectory.len()).map(|t| trajectory.row(t)[c]).sum()
+        });
+        println!(
+            "{} steps, return {reward} -> {}",
+            trajectory.len(),
+            args.output.display()
+        );
+        if left > 0 {
+            eprintln!("hsg: note: the episode ended with {left} recorded actions left unplayed");
         }
     }
     Ok(())
 }
 
-fn display(p: &Path) -> String {
-    p.display().to_string()
+fn render(args: RenderArgs, quiet: bool) -> Result<(), Error> {
+    if args.scale == 0 || args.scale > 16 || args.every == 0 {
+        return Err(Error::Parameter {
+            name: "--scale/--every".into(),
+            message: "--scale must be 1..=16 and --every at least 1".into(),
+        });
+    }
+    if let Some(actions) = &args.actions {
+        let actions = recorded_actions(actions)?;
+        let mut sim = simulator(args.env);
+        sim.reset(0);
+        let mut written = 0;
+        for (t, &a) in actions.iter().enumerate() {
+            if t % args.every == 0 {
+                let frame = hsg::report::Canvas::from_frame(&sim.render(), args.scale);
+                frame.save_png(&args.output.join(format!("frame_{t:05}.png")))?;
+                written += 1;
+            }
+            let step = sim
+                .step(&hsg::env::Action::Discrete(a))
+                .map_err(|e| Error::Usage(e.to_string()))?;
+            if step.done() {
+                break;
+            }
+        }
+        if !quiet {
+            println!("{written} frames -> {}", args.output.display());
+        }
+        return Ok(());
+    }
+    let mut paths = Vec::new();
+    for path in &args.demos {
+        for d in demo::read_demonstrations(path)? {
+            let set =
+                FeatureSet::select(std::slice::from_ref(&d), Some(&["x".into(), "y".into()]))?;
+            paths.push(
+                set.demos[0]
+                    .values
+                    .chunks_exact(2)
+                    .map(|p| (p[0], p[1]))
+                    .collect(),
+            );
+        }
+    }
+    let mut subgoals = Vec::new();
+    if let Some(path) = &args.subgoals {
+        let file = tsc::SubgoalsFile::read(path)?;
+        for factor in file.factors.iter().filter(|f| f.features == ["x", "y"]) {
+            subgoals.extend(factor.subgoals.iter().map(|s| (s.center[0], s.center[1])));
+        }
+    }
+    room::render::trajectories(&paths, &subgoals, args.scale).save_png(&args.output)?;
+    if !quiet {
+        println!(
+            "{} trajectories, {} subgoals -> {}",
+            paths.len(),
+            subgoals.len(),
+            args.output.display()
+        );
+    }
+    Ok(())
 }

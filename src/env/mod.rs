@@ -6,7 +6,10 @@
 //! the same names demonstration CSVs use as columns. Simulators: [`room`] (Montezuma's Revenge's
 //! first room).
 
+mod replay;
 pub mod room;
+
+pub use replay::{discrete_actions, replay};
 
 use std::fmt;
 

@@ -1,0 +1,144 @@
+//! The 18 Atari actions (ALE's order) and the usual 8-action subset.
+
+/// ALE's 18 action names, index = action number in the real game.
+pub const ATARI_ACTIONS: [&str; 18] = [
+    "NOOP",
+    "FIRE",
+    "UP",
+    "RIGHT",
+    "LEFT",
+    "DOWN",
+    "UPRIGHT",
+    "UPLEFT",
+    "DOWNRIGHT",
+    "DOWNLEFT",
+    "UPFIRE",
+    "RIGHTFIRE",
+    "LEFTFIRE",
+    "DOWNFIRE",
+    "UPRIGHTFIRE",
+    "UPLEFTFIRE",
+    "DOWNRIGHTFIRE",
+    "DOWNLEFTFIRE",
+];
+
+/// The 8-action subset (index into [`ATARI_ACTIONS`]): NOOP, FIRE, UP, RIGHT, LEFT, DOWN,
+/// RIGHTFIRE, LEFTFIRE: enough for the human route (directional jumps included).
+pub const MINIMAL_ACTIONS: [usize; 8] = [0, 1, 2, 3, 4, 5, 11, 12];
+
+/// Which action set the room exposes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionSet {
+    /// All 18 Atari actions.
+    #[default]
+    Full,
+    /// [`MINIMAL_ACTIONS`].
+    Minimal,
+}
+
+impl ActionSet {
+    /// The names of the actions, in index order.
+    pub fn names(self) -> Vec<&'static str> {
+        match self {
+            ActionSet::Full => ATARI_ACTIONS.to_vec(),
+            ActionSet::Minimal => MINIMAL_ACTIONS.iter().map(|&a| ATARI_ACTIONS[a]).collect(),
+        }
+    }
+
+    /// The Atari action number of action `index` of this set.
+    pub fn atari(self, index: usize) -> Option<usize> {
+        match self {
+            ActionSet::Full => (index < 18).then_some(index),
+            ActionSet::Minimal => MINIMAL_ACTIONS.get(index).copied(),
+        }
+    }
+}
+
+/// What an Atari action asks for: horizontal direction (-1, 0, 1), vertical (-1 down, 0, 1 up)
+/// and whether the button (jump) is pressed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Controls {
+    /// -1 left, 1 right.
+    pub horizontal: i8,
+    /// -1 down, 1 up.
+    pub vertical: i8,
+    /// Jump.
+    pub fire: bool,
+}
+
+/// Decodes Atari action number `a` (< 18).
+pub fn controls(a: usize) -> Controls {
+    let name = ATARI_ACTIONS[a];
+    Controls {
+        horizontal: if name.contains("RIGHT") {
+            1
+        } else if name.contains("LEFT") {
+            -1
+        } else {
+            0
+        },
+        vertical: if name.contains("UP") {
+            1
+        } else if name.contains("DOWN") {
+            -1
+        } else {
+            0
+        },
+        fire: name.contains("FIRE"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decodes_compound_actions() {
+        assert_eq!(
+            controls(0),
+            Controls {
+                horizontal: 0,
+                vertical: 0,
+                fire: false
+            }
+        );
+        assert_eq!(
+            controls(11),
+            Controls {
+                horizontal: 1,
+                vertical: 0,
+                fire: true
+            }
+        );
+        assert_eq!(
+            controls(17),
+            Controls {
+                horizontal: -1,
+                vertical: -1,
+                fire: true
+            }
+        );
+        assert_eq!(
+            controls(6),
+            Controls {
+                horizontal: 1,
+                vertical: 1,
+                fire: false
+            }
+        );
+        assert_eq!(
+            ActionSet::Minimal.names(),
+            [
+                "NOOP",
+                "FIRE",
+                "UP",
+                "RIGHT",
+                "LEFT",
+                "DOWN",
+                "RIGHTFIRE",
+                "LEFTFIRE"
+            ]
+        );
+    }
+}

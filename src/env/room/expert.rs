@@ -1,0 +1,345 @@
+//! A scripted expert that plays the human route through the room: down the middle ladder, jump
+//! to the rope, jump to the right ledge, down the right ladder, over the skull, up the left
+//! ladder, jump for the key, and all the way back up to a door.
+//!
+//! Each demonstration varies (from its seed): pauses before some legs, where on the rope it
+//! climbs to before jumping, how close to the skull it jumps, small back-and-forth detours on the
+//! bottom floor, and which door it opens.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::geometry::*;
+use super::{Mode, Room, RoomState, WALK};
+
+/// Atari action numbers the expert uses.
+const NOOP: usize = 0;
+const FIRE: usize = 1;
+const UP: usize = 2;
+const RIGHT: usize = 3;
+const LEFT: usize = 4;
+const DOWN: usize = 5;
+const RIGHTFIRE: usize = 11;
+const LEFTFIRE: usize = 12;
+
+/// One leg of the route.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Leg {
+    /// Press `action` until the agent stands at height `y`.
+    ClimbTo { action: usize, y: f64 },
+    /// Walk until x is within `tolerance` of `x` (on the current platform).
+    WalkTo { x: f64, tolerance: f64 },
+    /// Jump with `action` and wait until the agent stands or hangs again.
+    Jump { action: usize },
+    /// On the rope, climb to about height `y`.
+    RopeTo { y: f64 },
+    /// Walk along the bottom floor to `x`, jumping over the skull on the way.
+    CrossFloor { x: f64 },
+    /// Do nothing for this many steps.
+    Pause(usize),
+}
+
+/// The expert's plan and progress for one demonstration.
+#[derive(Debug, Clone)]
+pub struct Expert {
+    legs: Vec<Leg>,
+    next: usize,
+    paused: usize,
+    jumped: bool,
+    /// Distance ahead of the agent at which it jumps over an approaching skull.
+    skull_trigger: f64,
+}
+
+impl Expert {
+    /// The plan for the demonstration with this seed.
+    pub fn new(seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let pause = |rng: &mut ChaCha8Rng| {
+            Leg::Pause(if rng.gen_bool(0.5) {
+                rng.gen_range(1..=6)
+            } else {
+                0
+            })
+        };
+        let left_door = rng.gen_bool(0.5);
+        let mut legs = vec![
+            pause(&mut rng),
+            Leg::ClimbTo {
+                action: DOWN,
+                y: MIDDLE_FLOOR,
+            },
+            Leg::WalkTo {
+                x: 88.5 + rng.gen_range(0.0..1.5),
+                tolerance: 0.6,
+            },
+            Leg::Jump { action: RIGHTFIRE },
+            Leg::RopeTo {
+                y: rng.gen_range(190.0..200.0),
+            },
+            pause(&mut rng),
+            Leg::Jump { action: RIGHTFIRE },
+            Leg::WalkTo {
+                x: LADDERS[2].x,
+                tolerance: 2.0,
+            },
+            Leg::ClimbTo {
+                action: DOWN,
+                y: BOTTOM_FLOOR,
+            },
+            pause(&mut rng),
+        ];
+        if rng.gen_bool(0.5) {
+            // A small detour: a few steps toward the skull and back.
+            let x = rng.gen_range(110.0..125.0);
+            legs.extend([
+                Leg::WalkTo { x, tolerance: 2.0 },
+                Leg::WalkTo {
+                    x: x + 6.0,
+                    tolerance: 2.0,
+                },
+            ]);
+        }
+        legs.extend([
+            Leg::CrossFloor { x: LADDERS[1].x },
+            Leg::ClimbTo {
+                action: UP,
+                y: MIDDLE_FLOOR,
+            },
+            Leg::WalkTo {
+                x: rng.gen_range(12.0..15.0),
+                tolerance: 1.6,
+            },
+            pause(&mut rng),
+            Leg::Jump { action: FIRE },
+            Leg::WalkTo {
+                x: LADDERS[1].x,
+                tolerance: 2.0,
+            },
+            Leg::ClimbTo {
+                action: DOWN,
+                y: BOTTOM_FLOOR,
+            },
+            Leg::CrossFloor { x: LADDERS[2].x },
+            Leg::ClimbTo {
+                action: UP,
+                y: MIDDLE_FLOOR,
+            },
+            Leg::WalkTo {
+                x: 123.0 + rng.gen_range(0.0..1.5),
+                tolerance: 1.6,
+            },
+            Leg::Jump { action: LEFTFIRE },
+            Leg::RopeTo {
+                y: rng.gen_range(190.0..200.0),
+            },
+            Leg::Jump { action: LEFTFIRE },
+            Leg::WalkTo {
+                x: LADDERS[0].x,
+                tolerance: 2.0,
+            },
+            Leg::ClimbTo {
+                action: UP,
+                y: TOP_FLOOR,
+            },
+            pause(&mut rng),
+        ]);
+        if left_door {
+            legs.extend([
+                Leg::WalkTo {
+                    x: 66.0 + rng.gen_range(0.0..1.0),
+                    tolerance: 1.6,
+                },
+                Leg::Jump { action: LEFTFIRE },
+                Leg::WalkTo {
+                    x: 0.0,
+                    tolerance: 0.0,
+                },
+            ]);
+        } else {
+            legs.extend([
+                Leg::WalkTo {
+                    x: 85.5 + rng.gen_range(0.0..1.0),
+                    tolerance: 1.6,
+                },
+                Leg::Jump { action: RIGHTFIRE },
+                Leg::WalkTo {
+                    x: 152.0,
+                    tolerance: 0.0,
+                },
+            ]);
+        }
+        let skull_trigger = rng.gen_range(13.5..16.0);
+        Expert {
+            legs,
+            next: 0,
+            paused: 0,
+            jumped: false,
+            skull_trigger,
+        }
+    }
+
+    /// True when the plan is used up (the agent should have opened a door by then).
+    pub fn finished(&self) -> bool {
+        self.next >= self.legs.len()
+    }
+
+    /// The Atari action for the room's current state.
+    pub fn act(&mut self, room: &Room) -> usize {
+        let s = room.state();
+        if matches!(s.mode, Mode::Dying(_)) {
+            return NOOP;
+        }
+        while let Some(&leg) = self.legs.get(self.next) {
+            if let Some(a) = self.leg_action(leg, s) {
+                return a;
+            }
+            self.next += 1;
+            self.paused = 0;
+            self.jumped = false;
+        }
+        NOOP
+    }
+
+    /// The action for `leg`, or `None` when it is done.
+    fn leg_action(&mut self, leg: Leg, s: &RoomState) -> Option<usize> {
+        let steady = matches!(s.mode, Mode::Standing | Mode::Rope);
+        match leg {
+            Leg::Pause(n) => (self.paused < n).then(|| {
+                self.paused += 1;
+                NOOP
+            }),
+            Leg::ClimbTo { action, y } => {
+                (!(s.mode == Mode::Standing && s.y == y)).then_some(action)
+            }
+            Leg::WalkTo { x, tolerance } => {
+                let drift = platform_at(s.x, s.y).map_or(0.0, |p| p.drift);
+                let ahead = x - (s.x + drift);
+                if s.mode != Mode::Standing || ahead.abs() <= tolerance.max(0.01) {
+                    return None;
+                }
+                if tolerance == 0.0 {
+                    // Walk into a wall (a door): keep going until the episode ends.
+                    return Some(if ahead > 0.0 { RIGHT } else { LEFT });
+                }
+                Some(if ahead > 0.0 {
+                    RIGHT
+                } else if ahead < -tolerance || drift == 0.0 {
+                    LEFT
+                } else {
+                    NOOP
+                })
+            }
+            Leg::Jump { action } => {
+                if !self.jumped {
+                    self.jumped = true;
+                    return Some(action);
+                }
+                (!steady).then_some(NOOP)
+            }
+            Leg::RopeTo { y } => {
+                if s.mode != Mode::Rope {
+                    return (!steady).then_some(NOOP);
+                }
+                if s.y < y - 1.5 {
+                    Some(UP)
+                } else if s.y > y + 1.5 && s.y > ROPE_BOTTOM + 3.0 {
+                    Some(DOWN)
+                } else {
+                    None
+                }
+            }
+            Leg::CrossFloor { x } => self.cross_floor(s, x),
+        }
+    }
+
+    /// Walks along the bottom floor to `x`, waiting for the skull to come toward the agent and
+    /// jumping over it at `skull_trigger` distance.
+    fn cross_floor(&mut self, s: &RoomState, x: f64) -> Option<usize> {
+        if s.mode != Mode::Standing {
+            return Some(NOOP); // in the middle of a jump
+        }
+        let dir = (x - s.x).signum();
+        if (x - s.x).abs() <= LADDER_SNAP - 1.0 {
+            return None;
+        }
+        // Distance to the skull along the walking direction (positive: ahead).
+        let ahead = (s.skull_x - s.x) * dir;
+        let approaching = s.skull_dir * dir < 0.0;
+        let passed = ahead < -SKULL_HALF_WIDTH;
+        if passed {
+            return Some(if dir > 0.0 { RIGHT } else { LEFT });
+        }
+        // Room for the skull to keep rolling toward us through the jump.
+        let room_to_roll = if s.skull_dir > 0.0 {
+            SKULL_RANGE.1 - s.skull_x
+        } else {
+            s.skull_x - SKULL_RANGE.0
+        };
+        if approaching
+            && room_to_roll >= 8.0
+            && ahead <= self.skull_trigger + 0.5
+            && ahead >= (self.skull_trigger - 4.0).max(9.5)
+        {
+            return Some(if dir > 0.0 { RIGHTFIRE } else { LEFTFIRE });
+        }
+        // Close in while the skull rolls away or is far; keep a safe distance otherwise.
+        let safe = if approaching {
+            self.skull_trigger + 4.0 + 1.0
+        } else {
+            22.0
+        };
+        if ahead > safe + WALK || (approaching && ahead > self.skull_trigger + 0.5) {
+            return Some(if dir > 0.0 { RIGHT } else { LEFT });
+        }
+        if ahead < 14.0 && !approaching {
+            // Too close to a skull rolling away: back off.
+            return Some(if dir > 0.0 { LEFT } else { RIGHT });
+        }
+        Some(NOOP)
+    }
+}
+
+/// Plays the expert demonstration with this seed in a default room and returns its Atari
+/// actions (the episode ends when a door opens, or at the step limit if the expert failed).
+pub fn actions(seed: u64) -> Vec<usize> {
+    let mut room = Room::new(super::RoomConfig::default());
+    let mut expert = Expert::new(seed);
+    let mut actions = Vec::new();
+    loop {
+        let a = expert.act(&room);
+        actions.push(a);
+        if room.step_atari(a).done() {
+            break;
+        }
+    }
+    actions
+}
+
+/// `n` expert demonstrations (columns `t`, the room's features, `action`, `reward`), the i-th
+/// played with seed `seed * 1000 + i` and named `demo_II.csv`. Fails if an expert run does not
+/// collect the key and open a door without losing a life.
+pub fn demonstrations(n: usize, seed: u64) -> crate::Result<Vec<crate::demo::Demonstration>> {
+    use crate::demo::DemoSource;
+    (0..n)
+        .map(|i| {
+            let demo_seed = seed.wrapping_mul(1000).wrapping_add(i as u64);
+            let source = DemoSource {
+                file: format!("demo_{i:02}.csv").into(),
+                episode: None,
+            };
+            let mut room = Room::new(super::RoomConfig::default());
+            let (demo, _) = crate::env::replay(&mut room, &actions(demo_seed), 0, source)?;
+            let reward = demo
+                .column_index("reward")
+                .expect("replay writes a reward column");
+            let total: f64 = (0..demo.len()).map(|t| demo.row(t)[reward]).sum();
+            if total < super::KEY_REWARD + super::DOOR_REWARD || room.state().lives < 5 {
+                return Err(crate::Error::Failed(format!(
+                    "the room expert failed on seed {demo_seed}: return {total}, {} lives left",
+                    room.state().lives
+                )));
+            }
+            Ok(demo)
+        })
+        .collect()
+}

@@ -1,0 +1,218 @@
+//! The layout of Montezuma's Revenge's first room, in the real game's RAM coordinates.
+//!
+//! x is ram[42] (the agent's horizontal position, 0 at the left wall), y is ram[43] (the height
+//! of the agent's feet, growing upwards). Measured against the ALE frame (160 x 210, y down;
+//! ../shared/notes/montezuma-room.md): RAM y = 328 - frame y of the floor under the agent (top
+//! floor 93 -> 235, conveyor 136 -> 192, bottom floor 180 -> 148), RAM x = frame x - 3 (start
+//! platform edges 68/91 -> 63/89 where walking off is fatal; rope 112 -> 109).
+//!
+//! The agent is a box `AGENT_HALF_WIDTH` to each side of x and `AGENT_HEIGHT` above y.
+
+/// Something the agent can stand on: `x0..=x1` at height `y`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Platform {
+    /// Name, for messages and pictures.
+    pub name: &'static str,
+    /// Left end.
+    pub x0: f64,
+    /// Right end.
+    pub x1: f64,
+    /// Height of its surface.
+    pub y: f64,
+    /// Horizontal drift of an agent standing on it, per step (the conveyor's belt).
+    pub drift: f64,
+}
+
+/// A ladder at `x` from `bottom` to `top`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ladder {
+    /// Name.
+    pub name: &'static str,
+    /// Horizontal position.
+    pub x: f64,
+    /// Height of its lower end (a platform).
+    pub bottom: f64,
+    /// Height of its upper end (a platform).
+    pub top: f64,
+}
+
+/// A closed region `x0..=x1, y0..=y1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Region {
+    /// Left.
+    pub x0: f64,
+    /// Right.
+    pub x1: f64,
+    /// Bottom.
+    pub y0: f64,
+    /// Top.
+    pub y1: f64,
+}
+
+impl Region {
+    /// True when the region overlaps the agent standing with its feet at (x, y).
+    pub fn touches_agent(&self, x: f64, y: f64) -> bool {
+        x + AGENT_HALF_WIDTH >= self.x0
+            && x - AGENT_HALF_WIDTH <= self.x1
+            && y + AGENT_HEIGHT >= self.y0
+            && y <= self.y1
+    }
+}
+
+/// Half the agent's width.
+pub const AGENT_HALF_WIDTH: f64 = 4.0;
+/// The agent's height (the sprite is about 21 pixels tall).
+pub const AGENT_HEIGHT: f64 = 20.0;
+
+/// Height of the top floor (start platform).
+pub const TOP_FLOOR: f64 = 235.0;
+/// Height of the conveyor and the two ledges.
+pub const MIDDLE_FLOOR: f64 = 192.0;
+/// Height of the bottom floor.
+pub const BOTTOM_FLOOR: f64 = 148.0;
+
+/// Where an episode starts (and the agent respawns).
+pub const START: (f64, f64) = (77.0, TOP_FLOOR);
+
+/// Every platform. The top floor is three pieces with gaps the agent jumps (or dies in).
+pub const PLATFORMS: [Platform; 7] = [
+    Platform {
+        name: "top left floor",
+        x0: 0.0,
+        x1: 52.0,
+        y: TOP_FLOOR,
+        drift: 0.0,
+    },
+    Platform {
+        name: "start platform",
+        x0: 63.0,
+        x1: 89.0,
+        y: TOP_FLOOR,
+        drift: 0.0,
+    },
+    Platform {
+        name: "top right floor",
+        x0: 101.0,
+        x1: 152.0,
+        y: TOP_FLOOR,
+        drift: 0.0,
+    },
+    Platform {
+        name: "left ledge",
+        x0: 0.0,
+        x1: 32.0,
+        y: MIDDLE_FLOOR,
+        drift: 0.0,
+    },
+    Platform {
+        name: "conveyor",
+        x0: 57.0,
+        x1: 96.0,
+        y: MIDDLE_FLOOR,
+        drift: -2.0,
+    },
+    Platform {
+        name: "right ledge",
+        x0: 121.0,
+        x1: 152.0,
+        y: MIDDLE_FLOOR,
+        drift: 0.0,
+    },
+    Platform {
+        name: "bottom floor",
+        x0: 0.0,
+        x1: 152.0,
+        y: BOTTOM_FLOOR,
+        drift: 0.0,
+    },
+];
+
+/// The three ladders.
+pub const LADDERS: [Ladder; 3] = [
+    Ladder {
+        name: "middle ladder",
+        x: 77.0,
+        bottom: MIDDLE_FLOOR,
+        top: TOP_FLOOR,
+    },
+    Ladder {
+        name: "left ladder",
+        x: 23.0,
+        bottom: BOTTOM_FLOOR,
+        top: MIDDLE_FLOOR,
+    },
+    Ladder {
+        name: "right ladder",
+        x: 133.0,
+        bottom: BOTTOM_FLOOR,
+        top: MIDDLE_FLOOR,
+    },
+];
+
+/// How far from a ladder's x the agent can be to climb it (it snaps onto the ladder).
+pub const LADDER_SNAP: f64 = 4.0;
+
+/// The rope: x and the range of the agent's feet while hanging on it.
+pub const ROPE_X: f64 = 109.0;
+/// Lowest feet height on the rope.
+pub const ROPE_BOTTOM: f64 = 174.0;
+/// Highest feet height on the rope.
+pub const ROPE_TOP: f64 = 205.0;
+/// How far from the rope a jumping agent catches it.
+pub const ROPE_CATCH: f64 = 4.0;
+
+/// The key, hanging above the left ledge: reached by jumping from the ledge (+100).
+pub const KEY: Region = Region {
+    x0: 10.0,
+    x1: 16.0,
+    y0: 215.0,
+    y1: 229.0,
+};
+
+/// The two doors on the top floor, each opened by touching it with the key (+300).
+pub const DOORS: [Region; 2] = [
+    Region {
+        x0: 17.0,
+        x1: 20.0,
+        y0: TOP_FLOOR,
+        y1: TOP_FLOOR + 36.0,
+    },
+    Region {
+        x0: 133.0,
+        x1: 136.0,
+        y0: TOP_FLOOR,
+        y1: TOP_FLOOR + 36.0,
+    },
+];
+
+/// The skull rolls on the bottom floor between these x (agent coordinates), 1 per step.
+pub const SKULL_RANGE: (f64, f64) = (52.0, 104.0);
+/// Where the skull starts (agent coordinates); it first rolls left.
+pub const SKULL_START: f64 = 92.0;
+/// The skull's RAM x (ram[47]) is its agent-coordinate x minus this (the real game: an agent at
+/// x 85 died touching a skull whose ram[47] read 48).
+pub const SKULL_RAM_OFFSET: f64 = 35.0;
+/// The skull kills when |agent x - skull x| is below this and the agent's feet are below
+/// `BOTTOM_FLOOR + SKULL_HEIGHT`.
+pub const SKULL_HALF_WIDTH: f64 = 5.0;
+/// Height of the skull.
+pub const SKULL_HEIGHT: f64 = 8.0;
+
+/// The platform the agent stands on at (x, y), if any.
+pub fn platform_at(x: f64, y: f64) -> Option<&'static Platform> {
+    PLATFORMS
+        .iter()
+        .find(|p| p.y == y && x >= p.x0 && x <= p.x1)
+}
+
+/// The ladder the agent at (x, y) can climb in direction `up`, if any.
+pub fn ladder_at(x: f64, y: f64, up: bool) -> Option<&'static Ladder> {
+    LADDERS.iter().find(|l| {
+        (x - l.x).abs() <= LADDER_SNAP
+            && if up {
+                y >= l.bottom && y < l.top
+            } else {
+                y > l.bottom && y <= l.top
+            }
+    })
+}

@@ -1,0 +1,438 @@
+//! `room`: the first room of Montezuma's Revenge as a deterministic platformer, in the real
+//! game's RAM coordinates (see [`geometry`]).
+//!
+//! Rules, per agent step (one step is 4 frames of the real game, ALE's usual action repeat):
+//! - **Walking** moves 3 per step; the conveyor carries a standing agent 2 per step to the left.
+//!   Walking off a platform starts a fall.
+//! - **Jumping** (FIRE, or RIGHTFIRE/LEFTFIRE for a directional jump): the feet rise
+//!   6, 5, 4, 2 (17 in 4 steps) and fall 3, 6, 8, then 8 per step until they land; a directional
+//!   jump moves 2.5 sideways per step (17.5 over a jump to the same height).
+//! - **Falls kill**: landing more than [`FATAL_FALL`] (32) below the highest point of the flight.
+//!   A jump on flat ground drops 17; walking off the start platform drops 43 (fatal, as in the
+//!   real game); the conveyor's left end drops 44 to the bottom floor (fatal).
+//! - **Ladders**: UP or DOWN within 4 of a ladder's x snaps onto it; climbing moves 4.5 per step.
+//! - **Rope**: a jumping or falling agent within 4 of the rope catches it; UP/DOWN move 3 along
+//!   it; RIGHTFIRE/LEFTFIRE jump off; DOWN at its lower end lets go.
+//! - **Skull**: rolls 1 per step back and forth on the bottom floor; touching it kills.
+//! - **Key** (+100): touched by jumping from the left ledge. **Doors** (+300): walls on the top
+//!   floor; touching one with the key opens it (and uses the key up).
+//! - **Lives**: 5 spare lives. Death freezes the agent for 15 steps, then it respawns at the
+//!   start with one life fewer; dying with no spare life ends the episode (`terminated`).
+//! - The episode also ends when a door opens (`end_on_door`, default on, as in the seed paper),
+//!   and is `truncated` after `max_steps` steps.
+
+pub mod actions;
+pub mod expert;
+pub mod geometry;
+pub mod render;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use self::actions::{controls, ActionSet, Controls};
+use self::geometry::*;
+use super::{Action, ActionSpace, Env, Frame, InvalidAction, Step};
+
+/// Walking speed, per step.
+pub const WALK: f64 = 3.0;
+/// Climbing speed on ladders.
+pub const CLIMB: f64 = 4.5;
+/// Climbing speed on the rope.
+pub const ROPE_CLIMB: f64 = 3.0;
+/// Height change per step of a jump; after the table the agent falls [`TERMINAL_FALL`] per step.
+pub const JUMP_DY: [f64; 7] = [6.0, 5.0, 4.0, 2.0, -3.0, -6.0, -8.0];
+/// Where in [`JUMP_DY`] a fall that is not a jump (walking off an edge) starts.
+pub const FALL_START: usize = 4;
+/// Falling speed once the jump table is used up.
+pub const TERMINAL_FALL: f64 = 8.0;
+/// Sideways speed of a directional jump.
+pub const JUMP_VX: f64 = 2.5;
+/// The deepest fall (below the flight's highest point) the agent survives.
+pub const FATAL_FALL: f64 = 32.0;
+/// Steps of the death animation before the respawn.
+pub const DEATH_STEPS: u32 = 15;
+/// Steps after jumping off the rope during which it cannot be caught again.
+pub const ROPE_COOLDOWN: u32 = 6;
+/// Rewards.
+pub const KEY_REWARD: f64 = 100.0;
+/// Reward for opening a door.
+pub const DOOR_REWARD: f64 = 300.0;
+
+/// Names of the observation features, in order.
+pub const FEATURES: [&str; 12] = [
+    "x",               // ram[42]: horizontal position
+    "y",               // ram[43]: height of the feet (up is positive)
+    "has_key",         // 1 while the key is carried (ram[65] key bit)
+    "lives",           // spare lives, ram[58]
+    "skull_x",         // the skull's ram[47]: its x minus SKULL_RAM_OFFSET
+    "on_ladder",       // 1 while climbing
+    "on_rope",         // 1 while hanging on the rope
+    "airborne",        // 1 while jumping or falling
+    "dying",           // 1 during the death animation (ram[55] non-zero)
+    "facing",          // 1 right, -1 left
+    "left_door_open",  // 1 once the left door is open
+    "right_door_open", // 1 once the right door is open
+];
+
+/// Settings of the room.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RoomConfig {
+    /// End the episode when a door opens.
+    pub end_on_door: bool,
+    /// Truncate after this many steps.
+    pub max_steps: usize,
+    /// Which actions the agent chooses from.
+    pub actions: ActionSet,
+    /// Up to this many NOOP steps (drawn from the reset seed) before the agent acts.
+    pub noop_max: usize,
+}
+
+impl Default for RoomConfig {
+    fn default() -> Self {
+        RoomConfig {
+            end_on_door: true,
+            max_steps: 5_000,
+            actions: ActionSet::Full,
+            noop_max: 0,
+        }
+    }
+}
+
+/// What the agent is doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Mode {
+    /// On a platform.
+    Standing,
+    /// On the ladder with this index in [`LADDERS`].
+    Climbing(usize),
+    /// Hanging on the rope.
+    Rope,
+    /// In the air, at this index of [`JUMP_DY`] (past its end: falling at terminal speed).
+    Airborne(usize),
+    /// In the death animation, this many steps from the respawn.
+    Dying(u32),
+}
+
+/// The full state of the room.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RoomState {
+    /// Agent x.
+    pub x: f64,
+    /// Agent feet height.
+    pub y: f64,
+    /// What the agent is doing.
+    pub mode: Mode,
+    /// Sideways speed in the air.
+    pub vx: f64,
+    /// Highest feet height of the current flight.
+    pub apex: f64,
+    /// 1 right, -1 left.
+    pub facing: f64,
+    /// Steps until the rope can be caught again.
+    pub rope_cooldown: u32,
+    /// Skull x (agent coordinates).
+    pub skull_x: f64,
+    /// Skull direction, 1 right, -1 left.
+    pub skull_dir: f64,
+    /// Carrying the key.
+    pub has_key: bool,
+    /// The key is gone from the room.
+    pub key_taken: bool,
+    /// Doors opened (left, right).
+    pub doors_open: [bool; 2],
+    /// Spare lives.
+    pub lives: u32,
+    /// Steps taken this episode.
+    pub steps: usize,
+    /// The episode is over.
+    pub done: bool,
+}
+
+impl RoomState {
+    fn initial() -> Self {
+        RoomState {
+            x: START.0,
+            y: START.1,
+            mode: Mode::Standing,
+            vx: 0.0,
+            apex: START.1,
+            facing: 1.0,
+            rope_cooldown: 0,
+            skull_x: SKULL_START,
+            skull_dir: -1.0,
+            has_key: false,
+            key_taken: false,
+            doors_open: [false, false],
+            lives: 5,
+            steps: 0,
+            done: false,
+        }
+    }
+}
+
+/// The room simulator.
+#[derive(Debug, Clone)]
+pub struct Room {
+    config: RoomConfig,
+    state: RoomState,
+    observation: [f64; FEATURES.len()],
+}
+
+impl Room {
+    /// A room with `config`, reset with seed 0.
+    pub fn new(config: RoomConfig) -> Self {
+        let mut room = Room {
+            config,
+            state: RoomState::initial(),
+            observation: [0.0; FEATURES.len()],
+        };
+        room.reset(0);
+        room
+    }
+
+    /// The full state (for experts, tests and pictures).
+    pub fn state(&self) -> &RoomState {
+        &self.state
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &RoomConfig {
+        &self.config
+    }
+
+    /// Advances one step with Atari action number `a` (< 18), whatever the action set.
+    pub fn step_atari(&mut self, a: usize) -> Step {
+        let s = &mut self.state;
+        if s.done {
+            return Step {
+                reward: 0.0,
+                terminated: true,
+                truncated: false,
+            };
+        }
+        s.steps += 1;
+        let mut step = Step {
+            reward: 0.0,
+            terminated: false,
+            truncated: false,
+        };
+        // The skull rolls whatever the agent does.
+        s.skull_x += s.skull_dir;
+        if s.skull_x <= SKULL_RANGE.0 || s.skull_x >= SKULL_RANGE.1 {
+            s.skull_x = s.skull_x.clamp(SKULL_RANGE.0, SKULL_RANGE.1);
+            s.skull_dir = -s.skull_dir;
+        }
+        let c = controls(a);
+        if c.horizontal != 0 {
+            s.facing = f64::from(c.horizontal);
+        }
+        let mut died = false;
+        match s.mode {
+            Mode::Dying(left) => {
+                if left <= 1 {
+                    let (skull_x, skull_dir) = (s.skull_x, s.skull_dir);
+                    let kept = (s.has_key, s.key_taken, s.doors_open, s.lives, s.steps);
+                    *s = RoomState::initial();
+                    (s.skull_x, s.skull_dir) = (skull_x, skull_dir);
+                    (s.has_key, s.key_taken, s.doors_open, s.lives, s.steps) = kept;
+                } else {
+                    s.mode = Mode::Dying(left - 1);
+                }
+            }
+            Mode::Standing => Self::stand(s, c),
+            Mode::Climbing(l) => Self::climb(s, c, &LADDERS[l]),
+            Mode::Rope => Self::hang(s, c),
+            Mode::Airborne(i) => died = Self::fly(s, i),
+        }
+        s.rope_cooldown = s.rope_cooldown.saturating_sub(1);
+        if !matches!(s.mode, Mode::Dying(_)) {
+            step.reward += Self::doors(s, &self.config, &mut step);
+            if !s.key_taken && KEY.touches_agent(s.x, s.y) {
+                s.key_taken = true;
+                s.has_key = true;
+                step.reward += KEY_REWARD;
+            }
+            let on_floor_level = s.y >= BOTTOM_FLOOR && s.y < BOTTOM_FLOOR + SKULL_HEIGHT;
+            if on_floor_level && (s.x - s.skull_x).abs() < SKULL_HALF_WIDTH {
+                died = true;
+            }
+        }
+        if died {
+            if s.lives == 0 {
+                step.terminated = true;
+            } else {
+                s.lives -= 1;
+                s.mode = Mode::Dying(DEATH_STEPS);
+            }
+        }
+        if !step.terminated && s.steps >= self.config.max_steps {
+            step.truncated = true;
+        }
+        s.done = step.done();
+        self.observe();
+        step
+    }
+
+    fn stand(s: &mut RoomState, c: Controls) {
+        if c.fire {
+            s.vx = f64::from(c.horizontal) * JUMP_VX;
+            s.apex = s.y;
+            s.mode = Mode::Airborne(0);
+            return;
+        }
+        if c.vertical != 0 {
+            if let Some(l) = ladder_at(s.x, s.y, c.vertical > 0) {
+                s.x = l.x;
+                s.mode = Mode::Climbing(LADDERS.iter().position(|m| m == l).unwrap_or(0));
+                return Self::climb(s, c, l);
+            }
+        }
+        s.x += f64::from(c.horizontal) * WALK;
+        if let Some(p) = platform_at(s.x, s.y) {
+            s.x += p.drift;
+        }
+        s.x = s.x.clamp(0.0, 152.0);
+        if platform_at(s.x, s.y).is_none() {
+            s.vx = 0.0;
+            s.apex = s.y;
+            s.mode = Mode::Airborne(FALL_START);
+        }
+    }
+
+    fn climb(s: &mut RoomState, c: Controls, l: &Ladder) {
+        s.y = (s.y + f64::from(c.vertical) * CLIMB).clamp(l.bottom, l.top);
+        if (s.y == l.top || s.y == l.bottom) && c.vertical != 0 {
+            s.mode = Mode::Standing;
+        }
+    }
+
+    fn hang(s: &mut RoomState, c: Controls) {
+        if c.fire && c.horizontal != 0 {
+            s.vx = f64::from(c.horizontal) * JUMP_VX;
+            s.apex = s.y;
+            s.rope_cooldown = ROPE_COOLDOWN;
+            s.mode = Mode::Airborne(0);
+        } else if c.vertical < 0 && s.y <= ROPE_BOTTOM {
+            s.vx = 0.0;
+            s.apex = s.y;
+            s.rope_cooldown = ROPE_COOLDOWN;
+            s.mode = Mode::Airborne(FALL_START);
+        } else {
+            s.y = (s.y + f64::from(c.vertical) * ROPE_CLIMB).clamp(ROPE_BOTTOM, ROPE_TOP);
+        }
+    }
+
+    /// One step of flight; true when the landing killed.
+    fn fly(s: &mut RoomState, i: usize) -> bool {
+        let dy = JUMP_DY.get(i).copied().unwrap_or(-TERMINAL_FALL);
+        let (old_y, new_x, new_y) = (s.y, (s.x + s.vx).clamp(0.0, 152.0), s.y + dy);
+        s.apex = s.apex.max(new_y);
+        if s.rope_cooldown == 0
+            && (new_x - ROPE_X).abs() <= ROPE_CATCH
+            && (ROPE_BOTTOM..=ROPE_TOP).contains(&new_y)
+        {
+            (s.x, s.y, s.mode) = (ROPE_X, new_y, Mode::Rope);
+            return false;
+        }
+        if dy < 0.0 {
+            let landing = PLATFORMS
+                .iter()
+                .filter(|p| p.y <= old_y && p.y >= new_y && new_x >= p.x0 && new_x <= p.x1)
+                .max_by(|a, b| a.y.total_cmp(&b.y));
+            if let Some(p) = landing {
+                (s.x, s.y, s.mode) = (new_x, p.y, Mode::Standing);
+                return s.apex - p.y > FATAL_FALL;
+            }
+        }
+        (s.x, s.y, s.mode) = (new_x, new_y, Mode::Airborne(i + 1));
+        false
+    }
+
+    /// Closed doors are walls; touching one with the key opens it. Returns the reward.
+    fn doors(s: &mut RoomState, config: &RoomConfig, step: &mut Step) -> f64 {
+        let mut reward = 0.0;
+        for (d, door) in DOORS.iter().enumerate() {
+            if s.doors_open[d] || !door.touches_agent(s.x, s.y) {
+                continue;
+            }
+            if s.has_key {
+                s.has_key = false;
+                s.doors_open[d] = true;
+                reward += DOOR_REWARD;
+                step.terminated |= config.end_on_door;
+            } else {
+                // Push the agent back out on the side it came from.
+                let centre = 0.5 * (door.x0 + door.x1);
+                s.x = if s.x < centre {
+                    door.x0 - AGENT_HALF_WIDTH - 0.5
+                } else {
+                    door.x1 + AGENT_HALF_WIDTH + 0.5
+                };
+            }
+        }
+        reward
+    }
+
+    fn observe(&mut self) {
+        let s = &self.state;
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        self.observation = [
+            s.x,
+            s.y,
+            flag(s.has_key),
+            f64::from(s.lives),
+            s.skull_x - SKULL_RAM_OFFSET,
+            flag(matches!(s.mode, Mode::Climbing(_))),
+            flag(s.mode == Mode::Rope),
+            flag(matches!(s.mode, Mode::Airborne(_))),
+            flag(matches!(s.mode, Mode::Dying(_))),
+            s.facing,
+            flag(s.doors_open[0]),
+            flag(s.doors_open[1]),
+        ];
+    }
+}
+
+impl Env for Room {
+    fn feature_names(&self) -> &'static [&'static str] {
+        &FEATURES
+    }
+
+    fn action_space(&self) -> ActionSpace {
+        ActionSpace::Discrete(self.config.actions.names())
+    }
+
+    fn reset(&mut self, seed: u64) {
+        self.state = RoomState::initial();
+        self.observe();
+        if self.config.noop_max > 0 {
+            let noops = ChaCha8Rng::seed_from_u64(seed).gen_range(0..=self.config.noop_max);
+            for _ in 0..noops {
+                self.step_atari(0);
+            }
+            self.state.steps = 0;
+        }
+    }
+
+    fn step(&mut self, action: &Action) -> Result<Step, InvalidAction> {
+        let invalid = || InvalidAction {
+            action: action.clone(),
+            space: self.action_space(),
+        };
+        let Action::Discrete(a) = action else {
+            return Err(invalid());
+        };
+        let atari = self.config.actions.atari(*a).ok_or_else(invalid)?;
+        Ok(self.step_atari(atari))
+    }
+
+    fn observation(&self) -> &[f64] {
+        &self.observation
+    }
+
+    fn render(&self) -> Frame {
+        render::frame(&self.state)
+    }
+}
