@@ -170,3 +170,74 @@ fn help_explains_each_stage() {
         "{seg}"
     );
 }
+
+fn room_demos() -> Vec<String> {
+    let mut files: Vec<String> = std::fs::read_dir("demos/room")
+        .unwrap()
+        .map(|e| e.unwrap().path().display().to_string())
+        .filter(|p| p.ends_with(".csv"))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn replaying_a_shipped_room_demo_reproduces_it_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    for demo in room_demos().iter().take(3) {
+        let out = dir.path().join("replayed.csv");
+        hsg().args(["replay", "--env", "room", "--actions", demo, "-o"]).arg(&out).assert().success();
+        assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(demo).unwrap(), "{demo}");
+    }
+}
+
+#[test]
+fn the_room_expert_writes_the_shipped_demos() {
+    let dir = tempfile::tempdir().unwrap();
+    hsg().args(["demos", "--env", "room", "--n", "10", "--seed", "1", "-q", "-o"]).arg(dir.path()).assert().success();
+    for demo in room_demos() {
+        let name = Path::new(&demo).file_name().unwrap();
+        assert_eq!(std::fs::read(dir.path().join(name)).unwrap(), std::fs::read(&demo).unwrap(), "{demo}");
+    }
+}
+
+#[test]
+fn segment_finds_the_room_route_subgoals_and_render_draws_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("subgoals.json");
+    hsg().arg("segment").args(room_demos()).args(["--features", "x,y,has_key", "-o"]).arg(&out).assert().success();
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    assert_eq!(s["factors"][1]["features"], serde_json::json!(["has_key"]));
+    assert_eq!(s["factors"][1]["subgoals"][0]["center"], serde_json::json!([1.0]));
+    let centres: Vec<(f64, f64)> = s["factors"][0]["subgoals"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| (g["center"][0].as_f64().unwrap(), g["center"][1].as_f64().unwrap()))
+        .collect();
+    // The route's turning points: the key (left ledge), the left and right ladders' feet, the
+    // skull jump on the bottom floor, the rope, the top of the middle ladder.
+    let near = |x: f64, y: f64, r: f64| centres.iter().any(|&(cx, cy)| (cx - x).hypot(cy - y) < r);
+    assert!(near(13.0, 192.0, 8.0), "key: {centres:?}");
+    assert!(near(23.0, 148.0, 6.0), "left ladder foot: {centres:?}");
+    assert!(near(133.0, 148.0, 6.0), "right ladder foot: {centres:?}");
+    assert!(near(93.0, 148.0, 15.0), "skull jump: {centres:?}");
+    assert!(near(109.0, 192.0, 12.0), "rope: {centres:?}");
+    assert!(near(77.0, 235.0, 8.0), "top of the middle ladder: {centres:?}");
+    let png = dir.path().join("room.png");
+    hsg().arg("render").args(["--env", "room"]).args(room_demos()).arg("--subgoals").arg(&out).arg("-o").arg(&png).assert().success();
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (640, 840));
+    // A subgoal is drawn as a red disc: the pixel at the key subgoal's centre is red.
+    let (x, y) = ((13.0 + 3.0 + 0.5) * 4.0, (328.0 - (192.0 + 10.0) + 0.5) * 4.0);
+    let reddish = (-12..=12).flat_map(|dx| (-12..=12).map(move |dy| (dx, dy))).any(|(dx, dy)| {
+        let i = 3 * (((y as i64 + dy) as usize) * 640 + (x as i64 + dx) as usize);
+        buf[i] > 200 && buf[i + 1] < 60
+    });
+    assert!(reddish);
+}

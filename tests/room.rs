@@ -1,0 +1,271 @@
+//! The `room` simulator: geometry, rules, fidelity to the real game (RAM coordinates), the
+//! expert, random play, determinism.
+
+use hsg::env::room::geometry::*;
+use hsg::env::room::{expert, Mode, Room, RoomConfig, RoomState, FATAL_FALL};
+use hsg::env::{Action, Env};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const NOOP: usize = 0;
+const FIRE: usize = 1;
+const UP: usize = 2;
+const RIGHT: usize = 3;
+const LEFT: usize = 4;
+const DOWN: usize = 5;
+const RIGHTFIRE: usize = 11;
+const LEFTFIRE: usize = 12;
+
+fn room() -> Room {
+    Room::new(RoomConfig::default())
+}
+
+/// Presses `a` until `done(state)` holds; returns the number of steps (panics after `limit`).
+fn press_until(room: &mut Room, a: usize, limit: usize, done: impl Fn(&hsg::env::room::RoomState) -> bool) -> usize {
+    for n in 1..=limit {
+        room.step_atari(a);
+        if done(room.state()) {
+            return n;
+        }
+    }
+    panic!("not reached after {limit} presses of {a}: {:?}", room.state());
+}
+
+fn lost_a_life(room: &Room) -> bool {
+    room.state().lives < 5 || matches!(room.state().mode, Mode::Dying(_))
+}
+
+#[test]
+fn geometry_matches_the_notes() {
+    // Start platform, in RAM coordinates.
+    let r = room();
+    assert_eq!((r.state().x, r.state().y), (77.0, 235.0));
+    assert_eq!(r.observation()[..2], [77.0, 235.0]);
+    // Ladders: middle x 77 from the start platform to the conveyor; left and right ladders at
+    // x 23 and 133 from the ledges (192) to the bottom floor (148).
+    assert_eq!((LADDERS[0].x, LADDERS[0].bottom, LADDERS[0].top), (77.0, 192.0, 235.0));
+    assert_eq!((LADDERS[1].x, LADDERS[1].bottom, LADDERS[1].top), (23.0, 148.0, 192.0));
+    assert_eq!((LADDERS[2].x, LADDERS[2].bottom, LADDERS[2].top), (133.0, 148.0, 192.0));
+    // Rope at x 109 (frame 112), hanging 174-205.
+    assert_eq!((ROPE_X, ROPE_BOTTOM, ROPE_TOP), (109.0, 174.0, 205.0));
+    // Key above the left ledge (frame x 13-19, y 99-113).
+    assert_eq!((KEY.x0, KEY.x1, KEY.y0, KEY.y1), (10.0, 16.0, 215.0, 229.0));
+    // Doors at frame x 20-23 and 136-139, standing on the top floor.
+    assert_eq!((DOORS[0].x0, DOORS[0].x1, DOORS[0].y0), (17.0, 20.0, 235.0));
+    assert_eq!((DOORS[1].x0, DOORS[1].x1, DOORS[1].y0), (133.0, 136.0, 235.0));
+    // The start platform's edges are where the real game's fatal walk-offs are (63 and 89).
+    let start = platform_at(77.0, 235.0).unwrap();
+    assert_eq!((start.x0, start.x1), (63.0, 89.0));
+    // Conveyor frame x 60-99.
+    let conveyor = platform_at(77.0, 192.0).unwrap();
+    assert_eq!((conveyor.name, conveyor.x0, conveyor.x1), ("conveyor", 57.0, 96.0));
+}
+
+#[test]
+fn middle_ladder_reaches_the_conveyor_in_about_nine_steps() {
+    let mut r = room();
+    let n = press_until(&mut r, DOWN, 20, |s| s.mode == Mode::Standing && s.y == 192.0);
+    assert!((8..=11).contains(&n), "{n} steps");
+    assert_eq!(r.state().x, 77.0);
+}
+
+fn dead(s: &RoomState) -> bool {
+    s.lives < 5 || matches!(s.mode, Mode::Dying(_))
+}
+
+#[test]
+fn the_conveyor_carries_the_agent_left_to_a_fatal_fall() {
+    let mut r = room();
+    press_until(&mut r, DOWN, 20, |s| s.mode == Mode::Standing && s.y == 192.0);
+    let x0 = r.state().x;
+    r.step_atari(NOOP);
+    assert_eq!(r.state().x, x0 - 2.0, "carried about 2 per step");
+    press_until(&mut r, NOOP, 60, |s| s.mode != Mode::Standing);
+    assert!(r.state().x < 57.0, "fell off the left end at x {}", r.state().x);
+    press_until(&mut r, NOOP, 20, dead);
+    assert_eq!(r.state().y, BOTTOM_FLOOR);
+    assert_eq!(r.state().lives, 4);
+}
+
+#[test]
+fn walking_off_the_start_platform_either_way_is_fatal() {
+    for dir in [RIGHT, LEFT] {
+        let mut r = room();
+        press_until(&mut r, dir, 30, dead);
+        assert_eq!(r.state().y, MIDDLE_FLOOR, "a 43-unit fall to y 192");
+        assert!(TOP_FLOOR - MIDDLE_FLOOR > FATAL_FALL);
+    }
+}
+
+#[test]
+fn a_life_is_lost_and_the_agent_respawns_at_the_start() {
+    let mut r = room();
+    press_until(&mut r, RIGHT, 30, dead);
+    press_until(&mut r, NOOP, 30, |s| s.mode == Mode::Standing);
+    assert_eq!((r.state().x, r.state().y, r.state().lives), (77.0, 235.0, 4));
+    // Five spare lives: the sixth death ends the episode.
+    let mut deaths = 1;
+    loop {
+        let mut ended = false;
+        for _ in 0..40 {
+            if r.step_atari(RIGHT).terminated {
+                ended = true;
+                break;
+            }
+            if matches!(r.state().mode, Mode::Dying(15)) {
+                deaths += 1;
+            }
+        }
+        if ended {
+            deaths += 1;
+            break;
+        }
+    }
+    assert_eq!(deaths, 6);
+}
+
+/// Down the ladder, right along the conveyor to x >= 88, then RIGHTFIRE.
+fn to_the_rope(r: &mut Room) {
+    press_until(r, DOWN, 20, |s| s.mode == Mode::Standing && s.y == 192.0);
+    press_until(r, RIGHT, 30, |s| s.x >= 88.0);
+    r.step_atari(RIGHTFIRE);
+    press_until(r, NOOP, 15, |s| s.mode != Mode::Airborne(s.mode_index()));
+}
+
+trait ModeIndex {
+    fn mode_index(&self) -> usize;
+}
+
+impl ModeIndex for RoomState {
+    fn mode_index(&self) -> usize {
+        match self.mode {
+            Mode::Airborne(i) => i,
+            _ => usize::MAX,
+        }
+    }
+}
+
+#[test]
+fn jump_from_the_ladder_bottom_catches_the_rope_at_109() {
+    let mut r = room();
+    to_the_rope(&mut r);
+    assert_eq!(r.state().mode, Mode::Rope);
+    assert_eq!(r.state().x, 109.0);
+    assert!((174.0..=205.0).contains(&r.state().y));
+    // UP and DOWN move along it.
+    let y = r.state().y;
+    r.step_atari(DOWN);
+    assert!(r.state().y < y);
+}
+
+#[test]
+fn jump_from_the_rope_lands_on_the_right_ledge_then_the_right_ladder_reaches_the_floor() {
+    let mut r = room();
+    to_the_rope(&mut r);
+    assert!((188.0..=196.0).contains(&r.state().y), "caught at y {}", r.state().y);
+    r.step_atari(RIGHTFIRE);
+    press_until(&mut r, NOOP, 15, |s| s.mode == Mode::Standing);
+    let s = r.state();
+    assert_eq!(s.y, 192.0);
+    assert!((120.0..=128.0).contains(&s.x), "landed at x {}", s.x);
+    assert!(!dead(s));
+    press_until(&mut r, RIGHT, 10, |s| (s.x - 133.0).abs() <= LADDER_SNAP);
+    let n = press_until(&mut r, DOWN, 20, |s| s.mode == Mode::Standing && s.y == 148.0);
+    assert!((9..=12).contains(&n), "{n} steps down the right ladder");
+    assert_eq!(r.state().x, 133.0);
+}
+
+#[test]
+fn jumping_from_the_rope_too_low_falls_to_death() {
+    let mut r = room();
+    to_the_rope(&mut r);
+    press_until(&mut r, DOWN, 15, |s| s.y <= ROPE_BOTTOM);
+    r.step_atari(RIGHTFIRE);
+    press_until(&mut r, NOOP, 20, dead);
+    assert_eq!(r.state().y, BOTTOM_FLOOR);
+}
+
+#[test]
+fn the_skull_kills_on_contact() {
+    let mut r = room();
+    to_the_rope(&mut r);
+    press_until(&mut r, UP, 10, |s| s.y >= 195.0);
+    r.step_atari(RIGHTFIRE);
+    press_until(&mut r, NOOP, 15, |s| s.mode == Mode::Standing);
+    press_until(&mut r, RIGHT, 10, |s| (s.x - 133.0).abs() <= LADDER_SNAP);
+    press_until(&mut r, DOWN, 20, |s| s.mode == Mode::Standing && s.y == 148.0);
+    // Walk left into the skull without jumping.
+    press_until(&mut r, LEFT, 60, dead);
+    assert!((r.state().x - r.state().skull_x).abs() < SKULL_HALF_WIDTH + 4.0);
+}
+
+#[test]
+fn every_expert_demo_gets_the_key_and_opens_a_door_without_dying() {
+    let demos = expert::demonstrations(30, 7).unwrap();
+    for d in &demos {
+        let (reward, lives) = (d.column_index("reward").unwrap(), d.column_index("lives").unwrap());
+        let rewards: Vec<f64> = (0..d.len()).map(|t| d.row(t)[reward]).filter(|&r| r != 0.0).collect();
+        assert_eq!(rewards, [100.0, 300.0], "{}", d.source);
+        assert!((0..d.len()).all(|t| d.row(t)[lives] == 5.0));
+    }
+    // Both doors are used.
+    let doors: std::collections::BTreeSet<bool> = demos
+        .iter()
+        .map(|d| {
+            let x = d.column_index("x").unwrap();
+            d.row(d.len() - 1)[x] < 77.0
+        })
+        .collect();
+    assert_eq!(doors.len(), 2);
+}
+
+#[test]
+fn a_hundred_random_episodes_of_a_thousand_steps_score_nothing() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut r = Room::new(RoomConfig { max_steps: 1000, ..RoomConfig::default() });
+    for episode in 0..100 {
+        r.reset(episode);
+        let mut total = 0.0;
+        for _ in 0..1000 {
+            let step = r.step(&Action::Discrete(rng.gen_range(0..18))).unwrap();
+            total += step.reward;
+            if step.done() {
+                break;
+            }
+        }
+        assert_eq!(total, 0.0, "episode {episode}");
+    }
+}
+
+#[test]
+fn same_seed_and_actions_give_the_same_trajectory_bit_for_bit() {
+    let actions: Vec<usize> = {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        (0..3000).map(|_| rng.gen_range(0..18)).collect()
+    };
+    let run = || {
+        let mut r = Room::new(RoomConfig { noop_max: 30, ..RoomConfig::default() });
+        r.reset(42);
+        let mut bits = Vec::new();
+        for &a in &actions {
+            let step = r.step(&Action::Discrete(a)).unwrap();
+            bits.extend(r.observation().iter().map(|v| v.to_bits()));
+            bits.push(step.reward.to_bits());
+            if step.done() {
+                r.reset(43);
+            }
+        }
+        bits
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn the_minimal_action_set_maps_to_atari_actions_and_rejects_others() {
+    let mut r = Room::new(RoomConfig { actions: hsg::env::room::actions::ActionSet::Minimal, ..RoomConfig::default() });
+    assert!(r.step(&Action::Discrete(8)).is_err());
+    assert!(r.step(&Action::Continuous(vec![0.0])).is_err());
+    r.step(&Action::Discrete(5)).unwrap(); // DOWN
+    assert_eq!(r.state().mode, Mode::Climbing(0));
+    let _ = (FIRE, LEFTFIRE, UP);
+}
