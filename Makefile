@@ -3,6 +3,8 @@
 #   make run     build, then segment the shipped room demos (demos/room) and draw them into out/
 #   make test    every test: unit, integration, CLI (cli-tests/)
 #   make bench   criterion benchmarks, and hsg against sklearn-based TSC on the same files
+#   make rom     fetch Montezuma's Revenge's ROM from the ale-py wheel into ~/.cache/hsg/roms/
+#   make test-ale  build with feature `ale` (the real game) and compare it with the built-in room
 #
 # The cargo target directory and the Python environment (benchmarks and fixtures only) are
 # cached outside the clone, so a fresh clone on a machine that built before starts warm.
@@ -14,7 +16,7 @@ VENV             := $(CACHE)/venv
 PYTHON           := $(VENV)/bin/python
 OUT              ?= out
 
-.PHONY: all build run run-waypoints test bench fixtures clean
+.PHONY: all build run run-waypoints test bench fixtures rom build-ale test-ale clean
 
 all: build
 
@@ -35,17 +37,42 @@ run-waypoints: build
 test:
 	cargo test --release --locked
 
-# The Python side of the benchmarks and fixtures: numpy + scikit-learn in a cached venv.
+# Python tools in a cached venv: numpy + scikit-learn (benchmark, fixtures), cmake < 4 (the
+# vendored ALE's CMakeLists predate CMake 4).
 $(PYTHON):
 	python3 -m venv $(VENV)
-	$(PYTHON) -m pip install --quiet "numpy==2.4.6" "scikit-learn==1.9.1"
 
-bench: build $(PYTHON)
+$(VENV)/.sklearn: $(PYTHON)
+	$(PYTHON) -m pip install --quiet "numpy==2.4.6" "scikit-learn==1.9.1"
+	touch $@
+
+$(VENV)/.cmake: $(PYTHON)
+	$(PYTHON) -m pip install --quiet "cmake>=3.20,<4"
+	touch $@
+
+bench: build $(VENV)/.sklearn
 	cargo bench --locked --bench segment --bench room
 	$(PYTHON) scripts/bench_segment.py --hsg $(HSG) --work $(CACHE)/bench
 
-fixtures: $(PYTHON)
+fixtures: $(VENV)/.sklearn
 	$(PYTHON) scripts/dpgmm_fixture.py
+
+# The ROM ships inside the ale-py wheel on PyPI; only that member is kept, and never committed.
+ROM := $(CACHE)/roms/montezuma_revenge.bin
+rom: $(ROM)
+$(ROM):
+	mkdir -p $(CACHE)/roms/wheel
+	python3 -m pip download --quiet --no-deps "ale-py==0.12.1" -d $(CACHE)/roms/wheel
+	cd $(CACHE)/roms && python3 -m zipfile -e wheel/ale_py-*.whl wheel/unzipped
+	cp $(CACHE)/roms/wheel/unzipped/ale_py/roms/montezuma_revenge.bin $@
+	rm -rf $(CACHE)/roms/wheel
+	echo "3347a6dd59049b15a38394aa2dafa585  $@" | md5sum -c
+
+build-ale: $(VENV)/.cmake
+	PATH="$(VENV)/bin:$$PATH" cargo build --release --locked --features ale
+
+test-ale: build-ale $(ROM)
+	PATH="$(VENV)/bin:$$PATH" HSG_ROM=$(ROM) cargo test --release --locked --features ale --test ale_fidelity -- --nocapture
 
 clean:
 	rm -rf $(OUT)

@@ -11,19 +11,11 @@ use hsg::tsc::{segment, TscParams};
 
 fn bench_segment(c: &mut Criterion) {
     let mut group = c.benchmark_group("segment");
-    group
-        .sample_size(10)
-        .measurement_time(Duration::from_secs(20));
+    group.sample_size(10).measurement_time(Duration::from_secs(20));
     for n in [10usize, 100, 1000] {
-        let gen = WaypointParams {
-            n,
-            seed: 7,
-            speed: (0.9, 1.1),
-            ..WaypointParams::default()
-        };
+        let gen = WaypointParams { n, seed: 7, speed: (0.9, 1.1), ..WaypointParams::default() };
         let demos: Vec<_> = generate(&gen).into_iter().map(|(d, _)| d).collect();
-        let set =
-            FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
+        let set = FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
         let factors = identify_factors(&set, &FactorParams::default()).unwrap();
         let steps: usize = set.demos.iter().map(|d| d.len).sum();
         group.throughput(Throughput::Elements(steps as u64));

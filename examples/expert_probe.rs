@@ -1,9 +1,6 @@
 use hsg::env::room::{expert, Mode, Room, RoomConfig};
 fn main() {
-    let args: Vec<u64> = std::env::args()
-        .skip(1)
-        .map(|a| a.parse().unwrap())
-        .collect();
+    let args: Vec<u64> = std::env::args().skip(1).map(|a| a.parse().unwrap()).collect();
     let (lo, hi, verbose) = (args[0], args[1], args.len() > 2);
     let mut fails = 0;
     for seed in lo..hi {

@@ -173,6 +173,9 @@ pub enum DemoEnv {
 pub enum SimEnv {
     /// Montezuma's Revenge's first room, built in (18 Atari actions).
     Room,
+    /// The real game through the Arcade Learning Environment (hsg built with `--features ale`).
+    #[value(name = "ale:montezuma_revenge")]
+    AleMontezumaRevenge,
 }
 
 /// `hsg replay`.
@@ -187,6 +190,10 @@ pub struct ReplayArgs {
     /// Seed of the simulator's reset.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// The Montezuma's Revenge ROM (ale:montezuma_revenge; default: $HSG_ROM, the installed
+    /// ale_py package, or ~/.cache/hsg/roms/).
+    #[arg(long, value_name = "FILE")]
+    pub rom: Option<PathBuf>,
     /// Output trajectory CSV.
     #[arg(short, long, value_name = "OUT.csv")]
     pub output: PathBuf,
@@ -213,6 +220,9 @@ pub struct RenderArgs {
     /// Pixels per frame pixel.
     #[arg(long, default_value_t = 4)]
     pub scale: usize,
+    /// The Montezuma's Revenge ROM (ale:montezuma_revenge).
+    #[arg(long, value_name = "FILE")]
+    pub rom: Option<PathBuf>,
     /// Output PNG (or folder of PNG frames with --actions).
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,

@@ -78,30 +78,16 @@ impl Error {
         }
     }
 
-    pub(crate) fn malformed(
-        path: impl Into<PathBuf>,
-        location: impl Into<String>,
-        message: impl Into<String>,
-    ) -> Self {
-        Error::Malformed {
-            path: path.into(),
-            location: location.into(),
-            message: message.into(),
-        }
+    pub(crate) fn malformed(path: impl Into<PathBuf>, location: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Malformed { path: path.into(), location: location.into(), message: message.into() }
     }
 
     pub(crate) fn unusable(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
-        Error::Unusable {
-            path: path.into(),
-            message: message.into(),
-        }
+        Error::Unusable { path: path.into(), message: message.into() }
     }
 
     pub(crate) fn parameter(name: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Parameter {
-            name: name.into(),
-            message: message.into(),
-        }
+        Error::Parameter { name: name.into(), message: message.into() }
     }
 }
 

@@ -15,16 +15,11 @@ use hsg::progress::Progress;
 use hsg::tsc::{self, TscParams};
 use hsg::Error;
 
-use cli::{
-    Cli, Command, DemoEnv, DemosArgs, ExtractArgs, FactorArgs, RenderArgs, ReplayArgs, SegmentArgs,
-    SimEnv,
-};
+use cli::{Cli, Command, DemoEnv, DemosArgs, ExtractArgs, FactorArgs, RenderArgs, ReplayArgs, SegmentArgs, SimEnv};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let reporter = StageReporter {
-        show: !cli.quiet && std::io::stderr().is_terminal(),
-    };
+    let reporter = StageReporter { show: !cli.quiet && std::io::stderr().is_terminal() };
     let result = match cli.command {
         Command::Extract(args) => extract(args, cli.quiet),
         Command::Segment(args) => segment(args, cli.quiet, &reporter),
@@ -55,29 +50,19 @@ impl Progress for StageReporter {
 }
 
 /// Loads the demos, selects features and settles the factors, as `extract` and `segment` share.
-fn load(
-    paths: &[PathBuf],
-    args: &FactorArgs,
-) -> Result<(Vec<Demonstration>, FeatureSet, Vec<Factor>), Error> {
+fn load(paths: &[PathBuf], args: &FactorArgs) -> Result<(Vec<Demonstration>, FeatureSet, Vec<Factor>), Error> {
     let demos = demo::read_all(paths)?;
     if let Some(path) = &args.factors {
         let set = FactorSet::read(path)?;
         if let Some(first) = demos.first() {
-            let available: Vec<String> = first
-                .observation_columns()
-                .into_iter()
-                .map(str::to_owned)
-                .collect();
+            let available: Vec<String> = first.observation_columns().into_iter().map(str::to_owned).collect();
             set.check_features(path, &available)?;
         }
         let features = FeatureSet::select(&demos, Some(&set.features()))?;
         return Ok((demos, features, set.factors));
     }
     let features = FeatureSet::select(&demos, args.features.as_deref())?;
-    let params = FactorParams {
-        window: args.cooccur_window,
-        threshold: args.cooccur_threshold,
-    };
+    let params = FactorParams { window: args.cooccur_window, threshold: args.cooccur_threshold };
     let factors = identify_factors(&features, &params)?;
     Ok((demos, features, factors))
 }
@@ -100,10 +85,7 @@ fn extract(args: ExtractArgs, quiet: bool) -> Result<(), Error> {
     let factors_path = args.output.join("factors.json");
     FactorSet::new(factors.clone()).write(&factors_path)?;
     if !quiet {
-        let groups: Vec<String> = factors
-            .iter()
-            .map(|f| format!("({})", f.features.join(", ")))
-            .collect();
+        let groups: Vec<String> = factors.iter().map(|f| format!("({})", f.features.join(", "))).collect();
         println!(
             "{} demonstrations -> {}; factors {} -> {}",
             demos.len(),
@@ -117,10 +99,7 @@ fn extract(args: ExtractArgs, quiet: bool) -> Result<(), Error> {
 
 /// `demos/a.csv` -> `a.csv`; episode 3 of it -> `a_ep3.csv`.
 fn features_file_name(source: &demo::DemoSource) -> String {
-    let stem = source
-        .file
-        .file_stem()
-        .map_or("demo".into(), |s| s.to_string_lossy().into_owned());
+    let stem = source.file.file_stem().map_or("demo".into(), |s| s.to_string_lossy().into_owned());
     match source.episode {
         Some(e) => format!("{stem}_ep{e}.csv"),
         None => format!("{stem}.csv"),
@@ -149,11 +128,8 @@ fn segment(args: SegmentArgs, quiet: bool, progress: &dyn Progress) -> Result<()
     if args.json {
         print!("{}", subgoals.to_json());
     } else if !quiet {
-        let per_factor: Vec<String> = subgoals
-            .factors
-            .iter()
-            .map(|f| format!("{} {}", f.subgoals.len(), f.name))
-            .collect();
+        let per_factor: Vec<String> =
+            subgoals.factors.iter().map(|f| format!("{} {}", f.subgoals.len(), f.name)).collect();
         println!(
             "{} demonstrations, {} factors: {} subgoals ({}) -> {}",
             subgoals.demos.len(),
@@ -170,9 +146,7 @@ fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
     let written = match args.env {
         DemoEnv::Room => {
             if args.noise.is_some() || args.speed.is_some() {
-                return Err(Error::Usage(
-                    "--noise and --speed apply to --env waypoints only".into(),
-                ));
+                return Err(Error::Usage("--noise and --speed apply to --env waypoints only".into()));
             }
             let demos = room::expert::demonstrations(args.n, args.seed)?;
             for demo in &demos {
@@ -184,16 +158,11 @@ fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
             let defaults = waypoints::WaypointParams::default();
             let noise = args.noise.unwrap_or(defaults.noise);
             if !(noise.is_finite() && noise >= 0.0) {
-                return Err(Error::Parameter {
-                    name: "--noise".into(),
-                    message: format!("must be >= 0, got {noise}"),
-                });
+                return Err(Error::Parameter { name: "--noise".into(), message: format!("must be >= 0, got {noise}") });
             }
             let speed = match args.speed.as_deref() {
                 None => defaults.speed,
-                Some(&[lo, hi]) if lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi => {
-                    (lo, hi)
-                }
+                Some(&[lo, hi]) if lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi => (lo, hi),
                 Some(other) => {
                     return Err(Error::Parameter {
                         name: "--speed".into(),
@@ -201,13 +170,7 @@ fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
                     })
                 }
             };
-            let params = waypoints::WaypointParams {
-                n: args.n,
-                seed: args.seed,
-                noise,
-                speed,
-                ..defaults
-            };
+            let params = waypoints::WaypointParams { n: args.n, seed: args.seed, noise, speed, ..defaults };
             let generated = waypoints::generate(&params);
             let mut truth = Vec::new();
             for (demo, t) in &generated {
@@ -227,39 +190,40 @@ fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
     Ok(())
 }
 
-fn simulator(env: SimEnv) -> Box<dyn Env> {
+fn simulator(env: SimEnv, rom: Option<&Path>) -> Result<Box<dyn Env>, Error> {
     match env {
-        SimEnv::Room => Box::new(room::Room::new(room::RoomConfig::default())),
+        SimEnv::Room => Ok(Box::new(room::Room::new(room::RoomConfig::default()))),
+        #[cfg(feature = "ale")]
+        SimEnv::AleMontezumaRevenge => {
+            let rom = env::ale::find_rom(rom)?;
+            Ok(Box::new(env::ale::Ale::open(&rom, env::ale::AleConfig::default())?))
+        }
+        #[cfg(not(feature = "ale"))]
+        SimEnv::AleMontezumaRevenge => {
+            let _ = rom;
+            Err(Error::Usage("ale:montezuma_revenge needs hsg built with the `ale` feature (make build-ale)".into()))
+        }
     }
 }
 
 /// The actions of the first demonstration in `path`.
 fn recorded_actions(path: &Path) -> Result<Vec<usize>, Error> {
     let demos = demo::read_demonstrations(path)?;
-    let first = demos
-        .first()
-        .ok_or_else(|| Error::Usage(format!("{}: no demonstration", path.display())))?;
+    let first = demos.first().ok_or_else(|| Error::Usage(format!("{}: no demonstration", path.display())))?;
     env::discrete_actions(first)
 }
 
 fn replay(args: ReplayArgs, quiet: bool) -> Result<(), Error> {
     let actions = recorded_actions(&args.actions)?;
-    let mut sim = simulator(args.env);
-    let source = demo::DemoSource {
-        file: args.actions.clone(),
-        episode: None,
-    };
+    let mut sim = simulator(args.env, args.rom.as_deref())?;
+    let source = demo::DemoSource { file: args.actions.clone(), episode: None };
     let (trajectory, left) = env::replay(sim.as_mut(), &actions, args.seed, source)?;
     trajectory.write(&args.output, None)?;
     if !quiet {
-        let reward = trajectory.column_index("reward").map_or(0.0, |c| {
-            (0..trajectory.len()).map(|t| trajectory.row(t)[c]).sum()
-        });
-        println!(
-            "{} steps, return {reward} -> {}",
-            trajectory.len(),
-            args.output.display()
-        );
+        let reward = trajectory
+            .column_index("reward")
+            .map_or(0.0, |c| (0..trajectory.len()).map(|t| trajectory.row(t)[c]).sum());
+        println!("{} steps, return {reward} -> {}", trajectory.len(), args.output.display());
         if left > 0 {
             eprintln!("hsg: note: the episode ended with {left} recorded actions left unplayed");
         }
@@ -276,7 +240,7 @@ fn render(args: RenderArgs, quiet: bool) -> Result<(), Error> {
     }
     if let Some(actions) = &args.actions {
         let actions = recorded_actions(actions)?;
-        let mut sim = simulator(args.env);
+        let mut sim = simulator(args.env, args.rom.as_deref())?;
         sim.reset(0);
         let mut written = 0;
         for (t, &a) in actions.iter().enumerate() {
@@ -285,9 +249,7 @@ fn render(args: RenderArgs, quiet: bool) -> Result<(), Error> {
                 frame.save_png(&args.output.join(format!("frame_{t:05}.png")))?;
                 written += 1;
             }
-            let step = sim
-                .step(&hsg::env::Action::Discrete(a))
-                .map_err(|e| Error::Usage(e.to_string()))?;
+            let step = sim.step(&hsg::env::Action::Discrete(a)).map_err(|e| Error::Usage(e.to_string()))?;
             if step.done() {
                 break;
             }
@@ -300,15 +262,8 @@ fn render(args: RenderArgs, quiet: bool) -> Result<(), Error> {
     let mut paths = Vec::new();
     for path in &args.demos {
         for d in demo::read_demonstrations(path)? {
-            let set =
-                FeatureSet::select(std::slice::from_ref(&d), Some(&["x".into(), "y".into()]))?;
-            paths.push(
-                set.demos[0]
-                    .values
-                    .chunks_exact(2)
-                    .map(|p| (p[0], p[1]))
-                    .collect(),
-            );
+            let set = FeatureSet::select(std::slice::from_ref(&d), Some(&["x".into(), "y".into()]))?;
+            paths.push(set.demos[0].values.chunks_exact(2).map(|p| (p[0], p[1])).collect());
         }
     }
     let mut subgoals = Vec::new();
@@ -320,12 +275,7 @@ fn render(args: RenderArgs, quiet: bool) -> Result<(), Error> {
     }
     room::render::trajectories(&paths, &subgoals, args.scale).save_png(&args.output)?;
     if !quiet {
-        println!(
-            "{} trajectories, {} subgoals -> {}",
-            paths.len(),
-            subgoals.len(),
-            args.output.display()
-        );
+        println!("{} trajectories, {} subgoals -> {}", paths.len(), subgoals.len(), args.output.display());
     }
     Ok(())
 }

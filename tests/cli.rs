@@ -51,9 +51,7 @@ fn extract_then_segment_the_shipped_demos() {
     assert!(first.starts_with("t,x,y,has_key\n0,"), "{}", &first[..40]);
 
     let out = dir.path().join("subgoals.json");
-    let mut feature_files: Vec<_> = (0..10)
-        .map(|i| features.join(format!("demo_{i:02}.csv")))
-        .collect();
+    let mut feature_files: Vec<_> = (0..10).map(|i| features.join(format!("demo_{i:02}.csv"))).collect();
     feature_files.sort();
     hsg()
         .arg("segment")
@@ -64,23 +62,16 @@ fn extract_then_segment_the_shipped_demos() {
         .arg(&out)
         .assert()
         .success();
-    let subgoals: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let subgoals: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
     let truth: serde_json::Value =
         serde_json::from_slice(&std::fs::read("demos/waypoints/truth.json").unwrap()).unwrap();
     let waypoints = truth["params"]["waypoints"].as_array().unwrap();
     let position = subgoals["factors"][0]["subgoals"].as_array().unwrap();
     assert_eq!(position.len(), waypoints.len() - 1);
     for (s, w) in position.iter().zip(&waypoints[1..]) {
-        let (cx, cy) = (
-            s["center"][0].as_f64().unwrap(),
-            s["center"][1].as_f64().unwrap(),
-        );
+        let (cx, cy) = (s["center"][0].as_f64().unwrap(), s["center"][1].as_f64().unwrap());
         let (wx, wy) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
-        assert!(
-            (cx - wx).hypot(cy - wy) < 3.0,
-            "subgoal {s} vs waypoint {w}"
-        );
+        assert!((cx - wx).hypot(cy - wy) < 3.0, "subgoal {s} vs waypoint {w}");
     }
     assert_eq!(subgoals["factors"][1]["subgoals"][0]["id"], "has_key/0");
     assert_eq!(subgoals["demos"].as_array().unwrap().len(), 10);
@@ -120,55 +111,26 @@ fn an_episode_column_splits_one_file_into_demos() {
     }
     std::fs::write(&combined, text).unwrap();
     let out = dir.path().join("s.json");
-    hsg()
-        .arg("segment")
-        .arg(&combined)
-        .args(["--features", "x,y,has_key", "-o"])
-        .arg(&out)
-        .assert()
-        .success();
+    hsg().arg("segment").arg(&combined).args(["--features", "x,y,has_key", "-o"]).arg(&out).assert().success();
     let s: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
     assert_eq!(s["demos"].as_array().unwrap().len(), 10);
     assert_eq!(s["demos"][3]["episode"], 3);
     assert_eq!(s["factors"][0]["subgoals"].as_array().unwrap().len(), 4);
     let features = dir.path().join("features");
-    hsg()
-        .arg("extract")
-        .arg(&combined)
-        .args(["--features", "x,y,has_key", "-o"])
-        .arg(&features)
-        .assert()
-        .success();
+    hsg().arg("extract").arg(&combined).args(["--features", "x,y,has_key", "-o"]).arg(&features).assert().success();
     assert!(Path::new(&features.join("all_ep9.csv")).exists());
 }
 
 #[test]
 fn help_explains_each_stage() {
-    let out = hsg()
-        .arg("--help")
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
+    let out = hsg().arg("--help").assert().success().get_output().stdout.clone();
     let text = String::from_utf8(out).unwrap();
     for stage in ["extract", "segment", "demos"] {
         assert!(text.contains(stage), "{text}");
     }
-    let seg = String::from_utf8(
-        hsg()
-            .args(["segment", "--help"])
-            .assert()
-            .success()
-            .get_output()
-            .stdout
-            .clone(),
-    )
-    .unwrap();
-    assert!(
-        seg.contains("--rho") && seg.contains("cross-factor"),
-        "{seg}"
-    );
+    let seg =
+        String::from_utf8(hsg().args(["segment", "--help"]).assert().success().get_output().stdout.clone()).unwrap();
+    assert!(seg.contains("--rho") && seg.contains("cross-factor"), "{seg}");
 }
 
 fn room_demos() -> Vec<String> {
@@ -221,11 +183,28 @@ fn segment_finds_the_room_route_subgoals_and_render_draws_them() {
     assert!(near(13.0, 192.0, 8.0), "key: {centres:?}");
     assert!(near(23.0, 148.0, 6.0), "left ladder foot: {centres:?}");
     assert!(near(133.0, 148.0, 6.0), "right ladder foot: {centres:?}");
-    assert!(near(93.0, 148.0, 15.0), "skull jump: {centres:?}");
-    assert!(near(109.0, 192.0, 12.0), "rope: {centres:?}");
+    // The skull jump: somewhere on the bottom floor between the two ladders (the skull rolls 57-107).
+    assert!(
+        centres.iter().any(|&(x, y)| (50.0..=110.0).contains(&x) && (y - 148.0).abs() < 6.0),
+        "skull jump: {centres:?}"
+    );
+    // The rope: hanging on it (x 109, feet 173-208) or jumping on and off it.
+    assert!(
+        centres.iter().any(|&(x, y)| (x - 109.0).abs() < 10.0 && (170.0..=225.0).contains(&y)),
+        "rope: {centres:?}"
+    );
     assert!(near(77.0, 235.0, 8.0), "top of the middle ladder: {centres:?}");
     let png = dir.path().join("room.png");
-    hsg().arg("render").args(["--env", "room"]).args(room_demos()).arg("--subgoals").arg(&out).arg("-o").arg(&png).assert().success();
+    hsg()
+        .arg("render")
+        .args(["--env", "room"])
+        .args(room_demos())
+        .arg("--subgoals")
+        .arg(&out)
+        .arg("-o")
+        .arg(&png)
+        .assert()
+        .success();
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[1..4], b"PNG");
     let decoder = png::Decoder::new(std::io::Cursor::new(bytes));

@@ -17,10 +17,7 @@ fn floats(v: &Value) -> Vec<f64> {
         .unwrap()
         .iter()
         .flat_map(|x| {
-            x.as_array().map_or_else(
-                || vec![x.as_f64().unwrap()],
-                |r| r.iter().map(|y| y.as_f64().unwrap()).collect(),
-            )
+            x.as_array().map_or_else(|| vec![x.as_f64().unwrap()], |r| r.iter().map(|y| y.as_f64().unwrap()).collect())
         })
         .collect()
 }
@@ -32,12 +29,8 @@ fn matches_sklearn_from_the_same_initial_labels() {
         let name = case["name"].as_str().unwrap();
         let dim = case["data"][0].as_array().unwrap().len();
         let points = Points::new(floats(&case["data"]), dim, None);
-        let labels: Vec<usize> = case["init_labels"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|l| l.as_u64().unwrap() as usize)
-            .collect();
+        let labels: Vec<usize> =
+            case["init_labels"].as_array().unwrap().iter().map(|l| l.as_u64().unwrap() as usize).collect();
         let params = DpGmmParams {
             n_components: case["n_components"].as_u64().unwrap() as usize,
             convergence: Convergence::LowerBoundChange(case["tol"].as_f64().unwrap()),
@@ -47,16 +40,9 @@ fn matches_sklearn_from_the_same_initial_labels() {
             ..DpGmmParams::default()
         };
         let model = params.fit(&points).unwrap();
-        assert_eq!(
-            model.n_iter() as u64,
-            case["n_iter"].as_u64().unwrap(),
-            "{name}: iterations"
-        );
+        assert_eq!(model.n_iter() as u64, case["n_iter"].as_u64().unwrap(), "{name}: iterations");
         for (ours, theirs) in model.weights().iter().zip(floats(&case["weights"])) {
-            assert!(
-                (ours - theirs).abs() < 1e-6,
-                "{name}: weight {ours} vs sklearn {theirs}"
-            );
+            assert!((ours - theirs).abs() < 1e-6, "{name}: weight {ours} vs sklearn {theirs}");
         }
         let means = floats(&case["means"]);
         for c in 0..model.n_components() {
@@ -84,9 +70,7 @@ fn mixture(centres: &[[f64; 2]], n: usize, sd: f64, seed: u64) -> Points {
     let data = centres
         .iter()
         .flat_map(|c| {
-            (0..n)
-                .flat_map(|_| [c[0] + noise.sample(&mut rng), c[1] + noise.sample(&mut rng)])
-                .collect::<Vec<_>>()
+            (0..n).flat_map(|_| [c[0] + noise.sample(&mut rng), c[1] + noise.sample(&mut rng)]).collect::<Vec<_>>()
         })
         .collect();
     Points::new(data, 2, None)
@@ -97,36 +81,18 @@ fn recovers_the_number_of_well_separated_components() {
     let layouts: [&[[f64; 2]]; 3] = [
         &[[0.0, 0.0], [20.0, 0.0]],
         &[[0.0, 0.0], [20.0, 0.0], [0.0, 20.0]],
-        &[
-            [0.0, 0.0],
-            [20.0, 0.0],
-            [0.0, 20.0],
-            [20.0, 20.0],
-            [10.0, 40.0],
-        ],
+        &[[0.0, 0.0], [20.0, 0.0], [0.0, 20.0], [20.0, 20.0], [10.0, 40.0]],
     ];
     for (i, centres) in layouts.iter().enumerate() {
         for seed in 0..3 {
             let points = mixture(centres, 200, 1.0, 100 * i as u64 + seed);
-            let model = DpGmmParams {
-                n_components: 10,
-                seed,
-                ..DpGmmParams::default()
-            }
-            .fit(&points)
-            .unwrap();
+            let model = DpGmmParams { n_components: 10, seed, ..DpGmmParams::default() }.fit(&points).unwrap();
             let used = model.components_holding(0.95);
-            assert_eq!(
-                used.len(),
-                centres.len(),
-                "layout {i} seed {seed}: weights {:?}",
-                model.weights()
-            );
+            assert_eq!(used.len(), centres.len(), "layout {i} seed {seed}: weights {:?}", model.weights());
             // Each true centre has one fitted mean near it.
             for c in centres.iter() {
                 assert!(
-                    used.iter()
-                        .any(|&k| (model.mean(k)[0] - c[0]).hypot(model.mean(k)[1] - c[1]) < 0.5),
+                    used.iter().any(|&k| (model.mean(k)[0] - c[0]).hypot(model.mean(k)[1] - c[1]) < 0.5),
                     "no mean near {c:?}"
                 );
             }
@@ -141,28 +107,12 @@ fn weights_equal_copies() {
     let rows: Vec<f64> = (0..base.len()).flat_map(|i| base.row(i).to_vec()).collect();
     let weighted = Points::new(rows.clone(), 2, Some(vec![3.0; base.len()]));
     let copied = Points::new((0..3).flat_map(|_| rows.clone()).collect(), 2, None);
-    let labels: Vec<usize> = (0..base.len())
-        .map(|i| usize::from(base.row(i)[0] > 5.0))
-        .collect();
+    let labels: Vec<usize> = (0..base.len()).map(|i| usize::from(base.row(i)[0] > 5.0)).collect();
     let fit = |p: &Points, l: Vec<usize>| {
-        DpGmmParams {
-            n_components: 3,
-            init: Init::Labels(l),
-            ..DpGmmParams::default()
-        }
-        .fit(p)
-        .unwrap()
+        DpGmmParams { n_components: 3, init: Init::Labels(l), ..DpGmmParams::default() }.fit(p).unwrap()
     };
     let a = fit(&weighted, labels.clone());
-    let b = fit(
-        &copied,
-        labels
-            .iter()
-            .cycle()
-            .take(3 * labels.len())
-            .copied()
-            .collect(),
-    );
+    let b = fit(&copied, labels.iter().cycle().take(3 * labels.len()).copied().collect());
     assert_eq!(a.n_iter(), b.n_iter());
     for (x, y) in a.weights().iter().zip(b.weights()) {
         assert!((x - y).abs() < 1e-9);
@@ -173,31 +123,13 @@ fn weights_equal_copies() {
 #[test]
 fn same_seed_same_fit_and_parameters_are_checked() {
     let points = mixture(&[[0.0, 0.0], [5.0, 5.0]], 100, 1.0, 9);
-    let p = DpGmmParams {
-        seed: 4,
-        ..DpGmmParams::default()
-    };
+    let p = DpGmmParams { seed: 4, ..DpGmmParams::default() };
     let (a, b) = (p.fit(&points).unwrap(), p.fit(&points).unwrap());
     assert_eq!(a.weights(), b.weights());
     assert_eq!(a.lower_bound().to_bits(), b.lower_bound().to_bits());
-    assert!(DpGmmParams {
-        n_components: 0,
-        ..DpGmmParams::default()
-    }
-    .fit(&points)
-    .is_err());
-    assert!(DpGmmParams {
-        reg_covar: -1.0,
-        ..DpGmmParams::default()
-    }
-    .fit(&points)
-    .is_err());
-    assert!(DpGmmParams {
-        mean_precision_prior: 0.0,
-        ..DpGmmParams::default()
-    }
-    .fit(&points)
-    .is_err());
+    assert!(DpGmmParams { n_components: 0, ..DpGmmParams::default() }.fit(&points).is_err());
+    assert!(DpGmmParams { reg_covar: -1.0, ..DpGmmParams::default() }.fit(&points).is_err());
+    assert!(DpGmmParams { mean_precision_prior: 0.0, ..DpGmmParams::default() }.fit(&points).is_err());
     let nan = Points::new(vec![0.0, f64::NAN], 2, None);
     assert!(DpGmmParams::default().fit(&nan).is_err());
 }

@@ -2,7 +2,7 @@
 //! expert, random play, determinism.
 
 use hsg::env::room::geometry::*;
-use hsg::env::room::{expert, Mode, Room, RoomConfig, RoomState, FATAL_FALL};
+use hsg::env::room::{expert, Mode, Room, RoomConfig, RoomState, DEATH_STEPS, FATAL_FALL};
 use hsg::env::{Action, Env};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -46,8 +46,8 @@ fn geometry_matches_the_notes() {
     assert_eq!((LADDERS[0].x, LADDERS[0].bottom, LADDERS[0].top), (77.0, 192.0, 235.0));
     assert_eq!((LADDERS[1].x, LADDERS[1].bottom, LADDERS[1].top), (23.0, 148.0, 192.0));
     assert_eq!((LADDERS[2].x, LADDERS[2].bottom, LADDERS[2].top), (133.0, 148.0, 192.0));
-    // Rope at x 109 (frame 112), hanging 174-205.
-    assert_eq!((ROPE_X, ROPE_BOTTOM, ROPE_TOP), (109.0, 174.0, 205.0));
+    // Rope at x 109 (frame 112); feet from 173 (its lower end, measured in the real game) up.
+    assert_eq!((ROPE_X, ROPE_BOTTOM, ROPE_TOP), (109.0, 173.0, 208.0));
     // Key above the left ledge (frame x 13-19, y 99-113).
     assert_eq!((KEY.x0, KEY.x1, KEY.y0, KEY.y1), (10.0, 16.0, 215.0, 229.0));
     // Doors at frame x 20-23 and 136-139, standing on the top floor.
@@ -56,17 +56,18 @@ fn geometry_matches_the_notes() {
     // The start platform's edges are where the real game's fatal walk-offs are (63 and 89).
     let start = platform_at(77.0, 235.0).unwrap();
     assert_eq!((start.x0, start.x1), (63.0, 89.0));
-    // Conveyor frame x 60-99.
+    // Conveyor frame x 60-99; the real game lets the agent stand from x 56 to 98.
     let conveyor = platform_at(77.0, 192.0).unwrap();
-    assert_eq!((conveyor.name, conveyor.x0, conveyor.x1), ("conveyor", 57.0, 96.0));
+    assert_eq!((conveyor.name, conveyor.x0, conveyor.x1), ("conveyor", 56.0, 98.0));
 }
 
 #[test]
 fn middle_ladder_reaches_the_conveyor_in_about_nine_steps() {
     let mut r = room();
     let n = press_until(&mut r, DOWN, 20, |s| s.mode == Mode::Standing && s.y == 192.0);
-    assert!((8..=11).contains(&n), "{n} steps");
-    assert_eq!(r.state().x, 77.0);
+    assert!((8..=10).contains(&n), "{n} steps");
+    // The belt takes the agent as it steps off (the real game reads x 76 here).
+    assert_eq!(r.state().x, 76.0);
 }
 
 fn dead(s: &RoomState) -> bool {
@@ -112,7 +113,7 @@ fn a_life_is_lost_and_the_agent_respawns_at_the_start() {
                 ended = true;
                 break;
             }
-            if matches!(r.state().mode, Mode::Dying(15)) {
+            if r.state().mode == Mode::Dying(DEATH_STEPS) {
                 deaths += 1;
             }
         }
@@ -167,7 +168,8 @@ fn jump_from_the_rope_lands_on_the_right_ledge_then_the_right_ladder_reaches_the
     press_until(&mut r, NOOP, 15, |s| s.mode == Mode::Standing);
     let s = r.state();
     assert_eq!(s.y, 192.0);
-    assert!((120.0..=128.0).contains(&s.x), "landed at x {}", s.x);
+    // Notes: "x about 120-127"; the real game, jumping from the rope at y 204, landed at 130.
+    assert!((120.0..=131.0).contains(&s.x), "landed at x {}", s.x);
     assert!(!dead(s));
     press_until(&mut r, RIGHT, 10, |s| (s.x - 133.0).abs() <= LADDER_SNAP);
     let n = press_until(&mut r, DOWN, 20, |s| s.mode == Mode::Standing && s.y == 148.0);

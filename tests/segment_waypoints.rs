@@ -9,8 +9,7 @@ fn run(gen: &WaypointParams, params: &TscParams) -> (SubgoalsFile, Vec<Truth>) {
     let generated = generate(gen);
     let demos: Vec<_> = generated.iter().map(|(d, _)| d.clone()).collect();
     let truth = generated.into_iter().map(|(_, t)| t).collect();
-    let set =
-        FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
+    let set = FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
     let factors = identify_factors(&set, &FactorParams::default()).unwrap();
     assert_eq!(factors.len(), 2, "factors: {factors:?}");
     (segment(&set, &factors, params, &Silent).unwrap(), truth)
@@ -20,12 +19,7 @@ fn run(gen: &WaypointParams, params: &TscParams) -> (SubgoalsFile, Vec<Truth>) {
 fn switch_f1(out: &SubgoalsFile, truth: &[Truth]) -> f64 {
     let (mut tp, mut found, mut real) = (0usize, 0usize, 0usize);
     for (demo, t) in out.demos.iter().zip(truth) {
-        let mut times: Vec<usize> = demo
-            .transitions
-            .iter()
-            .filter(|x| x.factor == "x+y")
-            .map(|x| x.t)
-            .collect();
+        let mut times: Vec<usize> = demo.transitions.iter().filter(|x| x.factor == "x+y").map(|x| x.t).collect();
         times.dedup();
         found += times.len();
         real += t.switch_times.len();
@@ -48,43 +42,18 @@ fn switch_f1(out: &SubgoalsFile, truth: &[Truth]) -> f64 {
 fn check(gen: &WaypointParams, params: &TscParams) {
     let (out, truth) = run(gen, params);
     let f1 = switch_f1(&out, &truth);
-    let label = format!(
-        "seed {} noise {} n {} speed {:?}",
-        gen.seed, gen.noise, gen.n, gen.speed
-    );
+    let label = format!("seed {} noise {} n {} speed {:?}", gen.seed, gen.noise, gen.n, gen.speed);
     assert!(f1 >= 0.9, "{label}: switch-time F1 {f1:.3}");
     let position = &out.factors[0];
-    assert_eq!(
-        position.subgoals.len(),
-        gen.waypoints.len() - 1,
-        "{label}: {:#?}",
-        position.subgoals
-    );
+    assert_eq!(position.subgoals.len(), gen.waypoints.len() - 1, "{label}: {:#?}", position.subgoals);
     for (k, w) in gen.waypoints.iter().enumerate().skip(1) {
-        let near = position
-            .subgoals
-            .iter()
-            .filter(|s| (s.center[0] - w[0]).hypot(s.center[1] - w[1]) < 3.0)
-            .count();
-        assert_eq!(
-            near, 1,
-            "{label}: waypoint {k} {w:?} has {near} subgoals near it"
-        );
+        let near = position.subgoals.iter().filter(|s| (s.center[0] - w[0]).hypot(s.center[1] - w[1]) < 3.0).count();
+        assert_eq!(near, 1, "{label}: waypoint {k} {w:?} has {near} subgoals near it");
     }
     for s in out.subgoals() {
-        assert!(
-            s.support >= params.rho,
-            "{label}: {} has support {}",
-            s.id,
-            s.support
-        );
+        assert!(s.support >= params.rho, "{label}: {} has support {}", s.id, s.support);
     }
-    assert_eq!(
-        out.factors[1].subgoals.len(),
-        1,
-        "{label}: key subgoals {:?}",
-        out.factors[1].subgoals
-    );
+    assert_eq!(out.factors[1].subgoals.len(), 1, "{label}: key subgoals {:?}", out.factors[1].subgoals);
     assert_eq!(out.factors[1].subgoals[0].center, vec![1.0]);
 }
 
@@ -101,27 +70,11 @@ fn finds_switch_times_and_waypoints_across_seeds_noise_and_demo_counts() {
         .map(|s| {
             let speed = speeds[s % 3];
             let noise = relative_noise[s % 5] * speed.0;
-            WaypointParams {
-                n: demos[(s / 2) % 5],
-                seed: s as u64,
-                noise,
-                speed,
-                ..WaypointParams::default()
-            }
+            WaypointParams { n: demos[(s / 2) % 5], seed: s as u64, noise, speed, ..WaypointParams::default() }
         })
         .collect();
-    cases.push(WaypointParams {
-        n: 15,
-        seed: 22,
-        noise: 0.5,
-        ..WaypointParams::default()
-    });
-    cases.push(WaypointParams {
-        n: 20,
-        seed: 23,
-        noise: 0.5,
-        ..WaypointParams::default()
-    });
+    cases.push(WaypointParams { n: 15, seed: 22, noise: 0.5, ..WaypointParams::default() });
+    cases.push(WaypointParams { n: 20, seed: 23, noise: 0.5, ..WaypointParams::default() });
     for gen in cases {
         check(&gen, &TscParams::default());
     }
@@ -129,101 +82,33 @@ fn finds_switch_times_and_waypoints_across_seeds_noise_and_demo_counts() {
 
 #[test]
 fn copies_and_window_three_still_find_them() {
-    let gen = WaypointParams {
-        n: 10,
-        seed: 11,
-        noise: 0.2,
-        ..WaypointParams::default()
-    };
-    check(
-        &gen,
-        &TscParams {
-            copies: 10,
-            ..TscParams::default()
-        },
-    );
-    check(
-        &gen,
-        &TscParams {
-            window: 3,
-            ..TscParams::default()
-        },
-    );
+    let gen = WaypointParams { n: 10, seed: 11, noise: 0.2, ..WaypointParams::default() };
+    check(&gen, &TscParams { copies: 10, ..TscParams::default() });
+    check(&gen, &TscParams { window: 3, ..TscParams::default() });
 }
 
 #[test]
 fn cross_factor_step_puts_a_position_subgoal_where_the_flag_flips() {
     // The flag flips halfway along leg 1, where the motion itself does not change.
-    let gen = WaypointParams {
-        n: 10,
-        seed: 21,
-        noise: 0.1,
-        flip: Flip::AlongLeg(1, 0.5),
-        ..WaypointParams::default()
-    };
+    let gen = WaypointParams { n: 10, seed: 21, noise: 0.1, flip: Flip::AlongLeg(1, 0.5), ..WaypointParams::default() };
     let (with, truth) = run(&gen, &TscParams::default());
-    let (without, _) = run(
-        &gen,
-        &TscParams {
-            cross_factor: false,
-            ..TscParams::default()
-        },
-    );
-    let flip = truth.iter().fold([0.0, 0.0], |a, t| {
-        [
-            a[0] + t.flip_position[0] / 10.0,
-            a[1] + t.flip_position[1] / 10.0,
-        ]
-    });
+    let (without, _) = run(&gen, &TscParams { cross_factor: false, ..TscParams::default() });
+    let flip =
+        truth.iter().fold([0.0, 0.0], |a, t| [a[0] + t.flip_position[0] / 10.0, a[1] + t.flip_position[1] / 10.0]);
     let near_flip = |out: &SubgoalsFile| {
-        out.factors[0]
-            .subgoals
-            .iter()
-            .filter(|s| (s.center[0] - flip[0]).hypot(s.center[1] - flip[1]) < 3.0)
-            .count()
+        out.factors[0].subgoals.iter().filter(|s| (s.center[0] - flip[0]).hypot(s.center[1] - flip[1]) < 3.0).count()
     };
-    assert_eq!(
-        near_flip(&with),
-        1,
-        "with the cross-factor step: {:#?}",
-        with.factors[0].subgoals
-    );
-    assert_eq!(
-        near_flip(&without),
-        0,
-        "without it: {:#?}",
-        without.factors[0].subgoals
-    );
+    assert_eq!(near_flip(&with), 1, "with the cross-factor step: {:#?}", with.factors[0].subgoals);
+    assert_eq!(near_flip(&without), 0, "without it: {:#?}", without.factors[0].subgoals);
     // And the key factor does not gain a spurious "still 0" subgoal from the position switches.
     assert_eq!(with.factors[1].subgoals.len(), 1);
 }
 
 #[test]
 fn same_input_and_seed_give_the_same_bytes() {
-    let gen = WaypointParams {
-        n: 8,
-        seed: 31,
-        noise: 0.2,
-        ..WaypointParams::default()
-    };
-    let a = run(
-        &gen,
-        &TscParams {
-            seed: 5,
-            ..TscParams::default()
-        },
-    )
-    .0
-    .to_json();
-    let b = run(
-        &gen,
-        &TscParams {
-            seed: 5,
-            ..TscParams::default()
-        },
-    )
-    .0
-    .to_json();
+    let gen = WaypointParams { n: 8, seed: 31, noise: 0.2, ..WaypointParams::default() };
+    let a = run(&gen, &TscParams { seed: 5, ..TscParams::default() }).0.to_json();
+    let b = run(&gen, &TscParams { seed: 5, ..TscParams::default() }).0.to_json();
     assert_eq!(a, b);
 }
 
@@ -232,32 +117,18 @@ fn rare_detours_are_pruned_by_rho() {
     // Half of the demos take a detour waypoint; with rho 0.8 its corner is no subgoal.
     let mut demos = Vec::new();
     for (i, detour) in [false, true].into_iter().enumerate() {
-        let mut gen = WaypointParams {
-            n: 5,
-            seed: 40 + i as u64,
-            ..WaypointParams::default()
-        };
+        let mut gen = WaypointParams { n: 5, seed: 40 + i as u64, ..WaypointParams::default() };
         if detour {
             gen.waypoints.insert(1, [40.0, -30.0]);
         }
         demos.extend(generate(&gen).into_iter().map(|(d, _)| d));
     }
-    let set =
-        FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
+    let set = FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
     let factors = identify_factors(&set, &FactorParams::default()).unwrap();
     let out = segment(&set, &factors, &TscParams::default(), &Silent).unwrap();
-    let near_detour = out.factors[0]
-        .subgoals
-        .iter()
-        .any(|s| (s.center[0] - 40.0).hypot(s.center[1] + 30.0) < 5.0);
+    let near_detour = out.factors[0].subgoals.iter().any(|s| (s.center[0] - 40.0).hypot(s.center[1] + 30.0) < 5.0);
     assert!(!near_detour, "{:#?}", out.factors[0].subgoals);
-    let low = TscParams {
-        rho: 0.4,
-        ..TscParams::default()
-    };
+    let low = TscParams { rho: 0.4, ..TscParams::default() };
     let out = segment(&set, &factors, &low, &Silent).unwrap();
-    assert!(out.factors[0]
-        .subgoals
-        .iter()
-        .any(|s| (s.center[0] - 40.0).hypot(s.center[1] + 30.0) < 5.0));
+    assert!(out.factors[0].subgoals.iter().any(|s| (s.center[0] - 40.0).hypot(s.center[1] + 30.0) < 5.0));
 }

@@ -9,10 +9,7 @@ use crate::io::write_atomic;
 /// Reads one CSV file: one demonstration, or one per value of its `episode` column (in order of
 /// first appearance).
 pub fn read_demonstrations(path: &Path) -> Result<Vec<Demonstration>> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = std::fs::read(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
     parse(path, &bytes)
 }
 
@@ -23,26 +20,15 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Vec<Demonstration>> {
             "empty file: expected a header row of column names and one row per time step",
         ));
     }
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_reader(bytes);
+    let mut reader = csv::ReaderBuilder::new().has_headers(true).trim(csv::Trim::All).from_reader(bytes);
     let header = reader.headers().map_err(|e| csv_error(path, &e))?.clone();
     let columns: Vec<String> = header.iter().map(str::to_owned).collect();
     for (i, name) in columns.iter().enumerate() {
         if name.is_empty() {
-            return Err(Error::malformed(
-                path,
-                "line 1",
-                format!("column {} has an empty name", i + 1),
-            ));
+            return Err(Error::malformed(path, "line 1", format!("column {} has an empty name", i + 1)));
         }
         if columns[..i].contains(name) {
-            return Err(Error::malformed(
-                path,
-                "line 1",
-                format!("duplicate column name \"{name}\""),
-            ));
+            return Err(Error::malformed(path, "line 1", format!("duplicate column name \"{name}\"")));
         }
     }
     let width = columns.len();
@@ -74,15 +60,9 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Vec<Demonstration>> {
         }
     }
     if values.is_empty() {
-        return Err(Error::unusable(
-            path,
-            "header only: expected at least one row of data after the header",
-        ));
+        return Err(Error::unusable(path, "header only: expected at least one row of data after the header"));
     }
-    let source = DemoSource {
-        file: path.to_path_buf(),
-        episode: None,
-    };
+    let source = DemoSource { file: path.to_path_buf(), episode: None };
     let Some(ep) = columns.iter().position(|c| c == "episode") else {
         return Ok(vec![Demonstration::new(source, columns, values)]);
     };
@@ -115,14 +95,7 @@ fn split_episodes(
     Ok(episodes
         .into_iter()
         .map(|(e, rows)| {
-            Demonstration::new(
-                DemoSource {
-                    file: path.to_path_buf(),
-                    episode: Some(e),
-                },
-                columns.clone(),
-                rows,
-            )
+            Demonstration::new(DemoSource { file: path.to_path_buf(), episode: Some(e) }, columns.clone(), rows)
         })
         .collect())
 }
@@ -130,27 +103,19 @@ fn split_episodes(
 fn csv_error(path: &Path, e: &csv::Error) -> Error {
     let line = e.position().map_or(0, |p| p.line());
     match e.kind() {
-        csv::ErrorKind::UnequalLengths {
-            expected_len, len, ..
-        } => Error::malformed(
+        csv::ErrorKind::UnequalLengths { expected_len, len, .. } => Error::malformed(
             path,
             format!("line {line}"),
             format!("ragged row: {len} fields where the header has {expected_len}"),
         ),
-        csv::ErrorKind::Utf8 { .. } => {
-            Error::malformed(path, format!("line {line}"), "not valid UTF-8 text")
-        }
+        csv::ErrorKind::Utf8 { .. } => Error::malformed(path, format!("line {line}"), "not valid UTF-8 text"),
         _ => Error::malformed(path, format!("line {line}"), e.to_string()),
     }
 }
 
 /// Writes a CSV with `header` and numeric `rows` to `path`, atomically. Integers are written
 /// without a fractional part.
-pub fn write_csv(
-    path: &Path,
-    header: &[&str],
-    rows: impl IntoIterator<Item = Vec<f64>>,
-) -> Result<()> {
+pub fn write_csv(path: &Path, header: &[&str], rows: impl IntoIterator<Item = Vec<f64>>) -> Result<()> {
     let mut out = String::new();
     out.push_str(&header.join(","));
     out.push('\n');
@@ -200,12 +165,8 @@ mod tests {
         let msg = |s: &str| parse_str(s).unwrap_err().to_string();
         assert!(msg("").contains("empty file"));
         assert!(msg("x,y\n").contains("header only"));
-        assert_eq!(
-            msg("x,y\n1,2\n1,zz\n"),
-            "d.csv:line 3, column \"y\": expected a number, found \"zz\""
-        );
-        assert!(msg("x,y\n1,2\n1\n")
-            .starts_with("d.csv:line 3: ragged row: 1 fields where the header has 2"));
+        assert_eq!(msg("x,y\n1,2\n1,zz\n"), "d.csv:line 3, column \"y\": expected a number, found \"zz\"");
+        assert!(msg("x,y\n1,2\n1\n").starts_with("d.csv:line 3: ragged row: 1 fields where the header has 2"));
         assert!(msg("x,y\n1,NaN\n").contains("line 2, column \"y\": expected a finite number"));
         assert!(msg("x,y\n1,inf\n").contains("finite"));
         assert!(msg("x,x\n1,2\n").contains("duplicate column name \"x\""));

@@ -47,15 +47,8 @@ impl Demonstration {
     /// # Panics
     /// If `values` is not a whole number of rows (a programming error).
     pub fn new(source: DemoSource, columns: Vec<String>, values: Vec<f64>) -> Self {
-        assert!(
-            !columns.is_empty() && values.len() % columns.len() == 0,
-            "values must fill whole rows"
-        );
-        Demonstration {
-            source,
-            columns,
-            values,
-        }
+        assert!(!columns.is_empty() && values.len() % columns.len() == 0, "values must fill whole rows");
+        Demonstration { source, columns, values }
     }
 
     /// Number of time steps.
@@ -86,11 +79,7 @@ impl Demonstration {
 
     /// The observation columns: every column that is not reserved.
     pub fn observation_columns(&self) -> Vec<&str> {
-        self.columns
-            .iter()
-            .map(String::as_str)
-            .filter(|c| !is_reserved_column(c))
-            .collect()
+        self.columns.iter().map(String::as_str).filter(|c| !is_reserved_column(c)).collect()
     }
 
     /// Writes the demonstration to `path` as CSV, restricted to `columns` (all when `None`).
@@ -98,8 +87,7 @@ impl Demonstration {
         let all: Vec<usize> = (0..self.columns.len()).collect();
         let cols = columns.unwrap_or(&all);
         let header: Vec<&str> = cols.iter().map(|&c| self.columns[c].as_str()).collect();
-        let rows =
-            (0..self.len()).map(|t| cols.iter().map(|&c| self.row(t)[c]).collect::<Vec<_>>());
+        let rows = (0..self.len()).map(|t| cols.iter().map(|&c| self.row(t)[c]).collect::<Vec<_>>());
         write_csv(path, &header, rows)
     }
 }
@@ -107,9 +95,7 @@ impl Demonstration {
 /// True for the columns that are not observations: `episode`, `t`, `reward`, `action`, `action_K`.
 pub fn is_reserved_column(name: &str) -> bool {
     matches!(name, "episode" | "t" | "reward" | "action")
-        || name
-            .strip_prefix("action_")
-            .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
+        || name.strip_prefix("action_").is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
 }
 
 /// Reads every file in `paths`, in order; a multi-episode file contributes one demonstration

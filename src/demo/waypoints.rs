@@ -50,13 +50,7 @@ impl Default for WaypointParams {
         WaypointParams {
             n: 10,
             seed: 0,
-            waypoints: vec![
-                [0.0, 0.0],
-                [80.0, 0.0],
-                [80.0, 60.0],
-                [20.0, 90.0],
-                [20.0, 150.0],
-            ],
+            waypoints: vec![[0.0, 0.0], [80.0, 0.0], [80.0, 60.0], [20.0, 90.0], [20.0, 150.0]],
             speed: (1.6, 2.4),
             jitter: 2.0,
             noise: 0.1,
@@ -106,15 +100,10 @@ pub fn generate(params: &WaypointParams) -> Vec<(Demonstration, Truth)> {
             let mut path = vec![waypoints[0]];
             let mut switch_times = Vec::new();
             for leg in waypoints.windows(2) {
-                let len = ((leg[1][0] - leg[0][0]).hypot(leg[1][1] - leg[0][1]) / speed)
-                    .round()
-                    .max(1.0) as usize;
+                let len = ((leg[1][0] - leg[0][0]).hypot(leg[1][1] - leg[0][1]) / speed).round().max(1.0) as usize;
                 for s in 1..=len {
                     let f = s as f64 / len as f64;
-                    path.push([
-                        leg[0][0] + f * (leg[1][0] - leg[0][0]),
-                        leg[0][1] + f * (leg[1][1] - leg[0][1]),
-                    ]);
+                    path.push([leg[0][0] + f * (leg[1][0] - leg[0][0]), leg[0][1] + f * (leg[1][1] - leg[0][1])]);
                 }
                 switch_times.push(path.len() - 1);
             }
@@ -130,30 +119,15 @@ pub fn generate(params: &WaypointParams) -> Vec<(Demonstration, Truth)> {
             };
             let mut values = Vec::with_capacity(path.len() * 4);
             for (t, p) in path.iter().enumerate() {
-                values.extend([
-                    t as f64,
-                    p[0] + noise.sample(&mut rng),
-                    p[1] + noise.sample(&mut rng),
-                ]);
+                values.extend([t as f64, p[0] + noise.sample(&mut rng), p[1] + noise.sample(&mut rng)]);
                 values.push(if t >= flip_time { 1.0 } else { 0.0 });
             }
             let demo = Demonstration::new(
-                DemoSource {
-                    file: format!("demo_{i:02}.csv").into(),
-                    episode: None,
-                },
+                DemoSource { file: format!("demo_{i:02}.csv").into(), episode: None },
                 ["t", "x", "y", "has_key"].map(String::from).to_vec(),
                 values,
             );
-            (
-                demo,
-                Truth {
-                    switch_times,
-                    waypoints,
-                    flip_time,
-                    flip_position: path[flip_time],
-                },
-            )
+            (demo, Truth { switch_times, waypoints, flip_time, flip_position: path[flip_time] })
         })
         .collect()
 }

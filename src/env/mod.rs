@@ -4,8 +4,10 @@
 //! whether the episode `terminated` (the task ended: success, death with no lives left) or was
 //! `truncated` (a step limit). The observation is a vector of named features (`feature_names`),
 //! the same names demonstration CSVs use as columns. Simulators: [`room`] (Montezuma's Revenge's
-//! first room).
+//! first room) and, with cargo feature `ale`, `ale` (the real game).
 
+#[cfg(feature = "ale")]
+pub mod ale;
 mod replay;
 pub mod room;
 

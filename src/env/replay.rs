@@ -9,12 +9,7 @@ use crate::error::{Error, Result};
 /// simulator's features (the observation *before* each action), `action` and `reward`, one row
 /// per action taken. Replay stops early when the episode ends; the second value is how many
 /// actions were left unplayed.
-pub fn replay(
-    env: &mut dyn Env,
-    actions: &[usize],
-    seed: u64,
-    source: DemoSource,
-) -> Result<(Demonstration, usize)> {
+pub fn replay(env: &mut dyn Env, actions: &[usize], seed: u64, source: DemoSource) -> Result<(Demonstration, usize)> {
     env.reset(seed);
     let mut columns = vec!["t".to_owned()];
     columns.extend(env.feature_names().iter().map(|s| s.to_string()));
@@ -23,13 +18,9 @@ pub fn replay(
     let mut played = 0;
     for (t, &a) in actions.iter().enumerate() {
         let before = env.observation().to_vec();
-        let step = env.step(&Action::Discrete(a)).map_err(|e| {
-            Error::malformed(
-                &source.file,
-                format!("line {}, column \"action\"", t + 2),
-                e.to_string(),
-            )
-        })?;
+        let step = env
+            .step(&Action::Discrete(a))
+            .map_err(|e| Error::malformed(&source.file, format!("line {}, column \"action\"", t + 2), e.to_string()))?;
         values.push(t as f64);
         values.extend(before);
         values.extend([a as f64, step.reward]);
@@ -38,22 +29,15 @@ pub fn replay(
             break;
         }
     }
-    Ok((
-        Demonstration::new(source, columns, values),
-        actions.len() - played,
-    ))
+    Ok((Demonstration::new(source, columns, values), actions.len() - played))
 }
 
 /// The `action` column of `demo` as discrete actions; a value that is not a non-negative
 /// integer is an error naming the file and line.
 pub fn discrete_actions(demo: &Demonstration) -> Result<Vec<usize>> {
-    let col = demo.column_index("action").ok_or_else(|| {
-        Error::malformed(
-            &demo.source.file,
-            "line 1",
-            "no column \"action\" to replay",
-        )
-    })?;
+    let col = demo
+        .column_index("action")
+        .ok_or_else(|| Error::malformed(&demo.source.file, "line 1", "no column \"action\" to replay"))?;
     (0..demo.len())
         .map(|t| {
             let a = demo.row(t)[col];

@@ -37,10 +37,7 @@ pub struct FactorSet {
 impl FactorSet {
     /// Wraps factors in the current version.
     pub fn new(factors: Vec<Factor>) -> Self {
-        FactorSet {
-            version: FACTORS_VERSION,
-            factors,
-        }
+        FactorSet { version: FACTORS_VERSION, factors }
     }
 
     /// Reads and validates factors.json (version, non-empty names, no feature in two factors).
@@ -55,18 +52,11 @@ impl FactorSet {
             return Err(Error::malformed(
                 path,
                 "version",
-                format!(
-                    "version {} is not supported; this hsg reads version {FACTORS_VERSION}",
-                    self.version
-                ),
+                format!("version {} is not supported; this hsg reads version {FACTORS_VERSION}", self.version),
             ));
         }
         if self.factors.is_empty() {
-            return Err(Error::malformed(
-                path,
-                "factors",
-                "expected at least one factor",
-            ));
+            return Err(Error::malformed(path, "factors", "expected at least one factor"));
         }
         let mut seen: Vec<&str> = Vec::new();
         for (i, f) in self.factors.iter().enumerate() {
@@ -85,11 +75,7 @@ impl FactorSet {
                 ));
             }
             if f.features.is_empty() {
-                return Err(Error::malformed(
-                    path,
-                    format!("factors[{i}].features"),
-                    "expected at least one feature",
-                ));
+                return Err(Error::malformed(path, format!("factors[{i}].features"), "expected at least one feature"));
             }
             for (j, feat) in f.features.iter().enumerate() {
                 if seen.contains(&feat.as_str()) {
@@ -113,10 +99,7 @@ impl FactorSet {
                     return Err(Error::malformed(
                         path,
                         format!("factors[{i}].features[{j}]"),
-                        format!(
-                            "unknown feature \"{feat}\"; the demonstrations have: {}",
-                            available.join(", ")
-                        ),
+                        format!("unknown feature \"{feat}\"; the demonstrations have: {}", available.join(", ")),
                     ));
                 }
             }
@@ -126,10 +109,7 @@ impl FactorSet {
 
     /// Every feature of every factor, in order.
     pub fn features(&self) -> Vec<String> {
-        self.factors
-            .iter()
-            .flat_map(|f| f.features.iter().cloned())
-            .collect()
+        self.factors.iter().flat_map(|f| f.features.iter().cloned()).collect()
     }
 
     /// Writes factors.json atomically.
@@ -147,9 +127,7 @@ mod tests {
         let p = dir.path().join("factors.json");
         std::fs::write(&p, s).unwrap();
         FactorSet::read(&p).map_err(|e| match e {
-            Error::Malformed {
-                location, message, ..
-            } => Error::malformed("f", location, message),
+            Error::Malformed { location, message, .. } => Error::malformed("f", location, message),
             e => e,
         })
     }
@@ -158,23 +136,19 @@ mod tests {
     fn rejects_bad_files_naming_the_field() {
         let err = |s: &str| read_str(s).unwrap_err().to_string();
         assert!(err(r#"{"version": 1, "factors": [{"name": "p", "feat"#).contains("truncated"));
-        assert!(err(r#"{"version": 2, "factors": []}"#)
-            .contains("f:version: version 2 is not supported"));
-        assert!(err(r#"{"version": 1, "factors": [{"name": "a", "features": ["x"]}, {"name": "b", "features": ["x"]}]}"#)
-            .contains("factors[1].features[0]"));
+        assert!(err(r#"{"version": 2, "factors": []}"#).contains("f:version: version 2 is not supported"));
         assert!(err(
-            r#"{"version": 1, "factors": [{"name": "a", "features": ["x"], "extra": 1}]}"#
+            r#"{"version": 1, "factors": [{"name": "a", "features": ["x"]}, {"name": "b", "features": ["x"]}]}"#
         )
-        .contains("unknown field"));
+        .contains("factors[1].features[0]"));
+        assert!(err(r#"{"version": 1, "factors": [{"name": "a", "features": ["x"], "extra": 1}]}"#)
+            .contains("unknown field"));
     }
 
     #[test]
     fn unknown_feature_names_the_field() {
-        let set = read_str(r#"{"version": 1, "factors": [{"name": "a", "features": ["x", "q"]}]}"#)
-            .unwrap();
-        let e = set
-            .check_features(Path::new("f.json"), &["x".into(), "y".into()])
-            .unwrap_err();
+        let set = read_str(r#"{"version": 1, "factors": [{"name": "a", "features": ["x", "q"]}]}"#).unwrap();
+        let e = set.check_features(Path::new("f.json"), &["x".into(), "y".into()]).unwrap_err();
         assert_eq!(
             e.to_string(),
             "f.json:factors[0].features[1]: unknown feature \"q\"; the demonstrations have: x, y"

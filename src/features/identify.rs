@@ -26,10 +26,7 @@ pub struct FactorParams {
 
 impl Default for FactorParams {
     fn default() -> Self {
-        FactorParams {
-            window: 5,
-            threshold: 0.5,
-        }
+        FactorParams { window: 5, threshold: 0.5 }
     }
 }
 
@@ -37,10 +34,7 @@ impl FactorParams {
     /// Checks the parameters.
     pub fn check(&self) -> Result<()> {
         if !(self.threshold > 0.0 && self.threshold <= 1.0) {
-            return Err(Error::parameter(
-                "--cooccur-threshold",
-                format!("must be in (0, 1], got {}", self.threshold),
-            ));
+            return Err(Error::parameter("--cooccur-threshold", format!("must be in (0, 1], got {}", self.threshold)));
         }
         Ok(())
     }
@@ -50,15 +44,8 @@ impl FactorParams {
 pub fn identify_factors(set: &FeatureSet, params: &FactorParams) -> Result<Vec<Factor>> {
     params.check()?;
     let p = set.names.len();
-    let activity: Vec<Vec<Vec<bool>>> = set
-        .demos
-        .iter()
-        .map(|d| {
-            (0..p)
-                .map(|f| activity(&column(d, f, p), params.window))
-                .collect()
-        })
-        .collect();
+    let activity: Vec<Vec<Vec<bool>>> =
+        set.demos.iter().map(|d| (0..p).map(|f| activity(&column(d, f, p), params.window)).collect()).collect();
     let score = |f: usize, g: usize| {
         let (mut both, mut either) = (0usize, 0usize);
         for demo in &activity {
@@ -98,13 +85,7 @@ pub fn identify_factors(set: &FeatureSet, params: &FactorParams) -> Result<Vec<F
             None => groups.push((r, vec![set.names[f].clone()])),
         }
     }
-    Ok(groups
-        .into_iter()
-        .map(|(_, features)| Factor {
-            name: features.join("+"),
-            features,
-        })
-        .collect())
+    Ok(groups.into_iter().map(|(_, features)| Factor { name: features.join("+"), features }).collect())
 }
 
 fn column(d: &super::FeatureTrajectory, f: usize, p: usize) -> Vec<f64> {
@@ -134,10 +115,7 @@ mod tests {
         FeatureSet {
             names: columns.iter().map(|s| s.to_string()).collect(),
             demos: vec![FeatureTrajectory {
-                source: DemoSource {
-                    file: "d".into(),
-                    episode: None,
-                },
+                source: DemoSource { file: "d".into(), episode: None },
                 len: rows.len(),
                 values: rows.concat(),
             }],
@@ -157,8 +135,7 @@ mod tests {
             }
             rows.push(vec![x, y, if t >= 120 { 1.0 } else { 0.0 }]);
         }
-        let factors =
-            identify_factors(&set(&["x", "y", "flag"], &rows), &FactorParams::default()).unwrap();
+        let factors = identify_factors(&set(&["x", "y", "flag"], &rows), &FactorParams::default()).unwrap();
         assert_eq!(factors.len(), 2);
         assert_eq!(factors[0].features, ["x", "y"]);
         assert_eq!(factors[0].name, "x+y");
@@ -167,23 +144,9 @@ mod tests {
 
     #[test]
     fn flags_that_flip_together_form_one_factor() {
-        let rows: Vec<Vec<f64>> = (0..100)
-            .map(|t| {
-                vec![
-                    t as f64,
-                    f64::from(u8::from(t >= 50)),
-                    f64::from(u8::from(t >= 50)),
-                ]
-            })
-            .collect();
-        let factors =
-            identify_factors(&set(&["x", "a", "b"], &rows), &FactorParams::default()).unwrap();
-        assert_eq!(
-            factors
-                .iter()
-                .map(|f| f.features.clone())
-                .collect::<Vec<_>>(),
-            vec![vec!["x"], vec!["a", "b"]]
-        );
+        let rows: Vec<Vec<f64>> =
+            (0..100).map(|t| vec![t as f64, f64::from(u8::from(t >= 50)), f64::from(u8::from(t >= 50))]).collect();
+        let factors = identify_factors(&set(&["x", "a", "b"], &rows), &FactorParams::default()).unwrap();
+        assert_eq!(factors.iter().map(|f| f.features.clone()).collect::<Vec<_>>(), vec![vec!["x"], vec!["a", "b"]]);
     }
 }

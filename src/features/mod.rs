@@ -41,29 +41,17 @@ impl FeatureSet {
     /// Selects the columns `names` from every demonstration. A missing column is an error naming
     /// the file and the column; `None` selects every observation column of the first demo.
     pub fn select(demos: &[Demonstration], names: Option<&[String]>) -> Result<Self> {
-        let first = demos
-            .first()
-            .ok_or_else(|| Error::Usage("no demonstrations given".into()))?;
+        let first = demos.first().ok_or_else(|| Error::Usage("no demonstrations given".into()))?;
         let names: Vec<String> = match names {
             Some(n) => n.to_vec(),
-            None => first
-                .observation_columns()
-                .into_iter()
-                .map(str::to_owned)
-                .collect(),
+            None => first.observation_columns().into_iter().map(str::to_owned).collect(),
         };
         if names.is_empty() {
-            return Err(Error::unusable(
-                &first.source.file,
-                "no observation columns to use as features",
-            ));
+            return Err(Error::unusable(&first.source.file, "no observation columns to use as features"));
         }
         for (i, n) in names.iter().enumerate() {
             if names[..i].contains(n) {
-                return Err(Error::parameter(
-                    "--features",
-                    format!("feature \"{n}\" is named twice"),
-                ));
+                return Err(Error::parameter("--features", format!("feature \"{n}\" is named twice")));
             }
         }
         let demos = demos
@@ -76,22 +64,13 @@ impl FeatureSet {
                             Error::malformed(
                                 &d.source.file,
                                 "line 1",
-                                format!(
-                                    "no column \"{n}\"; the header has: {}",
-                                    d.columns().join(", ")
-                                ),
+                                format!("no column \"{n}\"; the header has: {}", d.columns().join(", ")),
                             )
                         })
                     })
                     .collect::<Result<_>>()?;
-                let values = (0..d.len())
-                    .flat_map(|t| idx.iter().map(move |&c| d.row(t)[c]))
-                    .collect();
-                Ok(FeatureTrajectory {
-                    source: d.source.clone(),
-                    len: d.len(),
-                    values,
-                })
+                let values = (0..d.len()).flat_map(|t| idx.iter().map(move |&c| d.row(t)[c])).collect();
+                Ok(FeatureTrajectory { source: d.source.clone(), len: d.len(), values })
             })
             .collect::<Result<_>>()?;
         Ok(FeatureSet { names, demos })

@@ -20,11 +20,7 @@ pub struct Canvas {
 impl Canvas {
     /// A canvas filled with `background`.
     pub fn new(width: usize, height: usize, background: Rgb) -> Self {
-        Canvas {
-            width,
-            height,
-            rgb: background.repeat(width * height),
-        }
+        Canvas { width, height, rgb: background.repeat(width * height) }
     }
 
     /// Width in pixels.
@@ -86,11 +82,7 @@ impl Canvas {
 
     /// The canvas as a [`Frame`].
     pub fn into_frame(self) -> Frame {
-        Frame {
-            width: self.width,
-            height: self.height,
-            rgb: self.rgb,
-        }
+        Frame { width: self.width, height: self.height, rgb: self.rgb }
     }
 
     /// A canvas holding `frame`, scaled up `scale` times.

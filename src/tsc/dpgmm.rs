@@ -125,10 +125,7 @@ impl DpGmmParams {
     pub fn check(&self, dim: usize) -> Result<(), DpGmmError> {
         let bad = |name, message: String| Err(DpGmmError::InvalidParameter { name, message });
         if dim == 0 || dim > MAX_DIM {
-            return bad(
-                "dim",
-                format!("data dimension must be 1..={MAX_DIM}, got {dim}"),
-            );
+            return bad("dim", format!("data dimension must be 1..={MAX_DIM}, got {dim}"));
         }
         if self.n_components == 0 {
             return bad("n_components", "must be at least 1".into());
@@ -137,10 +134,7 @@ impl DpGmmParams {
             Convergence::LowerBoundChange(t) | Convergence::PerPointChange(t) => t,
         };
         if !(tol.is_finite() && tol >= 0.0) {
-            return bad(
-                "convergence",
-                format!("tolerance must be a non-negative number, got {tol}"),
-            );
+            return bad("convergence", format!("tolerance must be a non-negative number, got {tol}"));
         }
         if self.max_iter == 0 {
             return bad("max_iter", "must be at least 1".into());
@@ -150,35 +144,20 @@ impl DpGmmParams {
         }
         if let Some(g) = self.weight_concentration_prior {
             if !(g.is_finite() && g > 0.0) {
-                return bad(
-                    "weight_concentration_prior",
-                    format!("must be > 0, got {g}"),
-                );
+                return bad("weight_concentration_prior", format!("must be > 0, got {g}"));
             }
         }
         if !(self.mean_precision_prior.is_finite() && self.mean_precision_prior > 0.0) {
-            return bad(
-                "mean_precision_prior",
-                format!("must be > 0, got {}", self.mean_precision_prior),
-            );
+            return bad("mean_precision_prior", format!("must be > 0, got {}", self.mean_precision_prior));
         }
         if let Some(nu) = self.degrees_of_freedom_prior {
             if !(nu.is_finite() && nu > dim as f64 - 1.0) {
-                return bad(
-                    "degrees_of_freedom_prior",
-                    format!("must be > dim - 1 = {}, got {nu}", dim as f64 - 1.0),
-                );
+                return bad("degrees_of_freedom_prior", format!("must be > dim - 1 = {}, got {nu}", dim as f64 - 1.0));
             }
         }
         if let Init::Labels(labels) = &self.init {
             if let Some(&l) = labels.iter().find(|&&l| l >= self.n_components) {
-                return bad(
-                    "init",
-                    format!(
-                        "label {l} is not below n_components = {}",
-                        self.n_components
-                    ),
-                );
+                return bad("init", format!("label {l} is not below n_components = {}", self.n_components));
             }
         }
         Ok(())
@@ -191,9 +170,7 @@ impl DpGmmParams {
         if points.is_empty() {
             return Err(DpGmmError::NoPoints);
         }
-        if let Some(index) =
-            (0..points.len()).find(|&i| points.row(i).iter().any(|x| !x.is_finite()))
-        {
+        if let Some(index) = (0..points.len()).find(|&i| points.row(i).iter().any(|x| !x.is_finite())) {
             return Err(DpGmmError::NonFinite { index });
         }
         if let Init::Labels(labels) = &self.init {
@@ -393,12 +370,8 @@ impl DpGmm {
         (0..self.k)
             .map(|c| {
                 let nu = self.degrees_of_freedom[c];
-                let log_lambda = d * 2f64.ln()
-                    + (0..self.d)
-                        .map(|j| digamma(0.5 * (nu - j as f64)))
-                        .sum::<f64>();
-                -0.5 * d * (2.0 * std::f64::consts::PI).ln() + self.log_det_precision_cholesky(c)
-                    - 0.5 * d * nu.ln()
+                let log_lambda = d * 2f64.ln() + (0..self.d).map(|j| digamma(0.5 * (nu - j as f64))).sum::<f64>();
+                -0.5 * d * (2.0 * std::f64::consts::PI).ln() + self.log_det_precision_cholesky(c) - 0.5 * d * nu.ln()
                     + 0.5 * (log_lambda - d / self.mean_precision[c])
                     + log_weights[c]
             })
@@ -419,19 +392,12 @@ impl DpGmm {
         }
     }
 
-    fn weighted_log_prob_fixed<const D: usize>(
-        &self,
-        x: &[f64],
-        constants: &[f64],
-        out: &mut [f64],
-    ) {
+    fn weighted_log_prob_fixed<const D: usize>(&self, x: &[f64], constants: &[f64], out: &mut [f64]) {
         let x: &[f64; D] = x.try_into().expect("point of dimension D");
         let packed = D * (D + 1) / 2;
         for (c, o) in out.iter_mut().enumerate() {
             let columns = &self.packed_precision[c * packed..(c + 1) * packed];
-            let offsets: &[f64; D] = self.precision_offset[c * D..(c + 1) * D]
-                .try_into()
-                .expect("D offsets");
+            let offsets: &[f64; D] = self.precision_offset[c * D..(c + 1) * D].try_into().expect("D offsets");
             let mut maha = 0.0;
             let mut start = 0;
             for j in 0..D {
@@ -476,8 +442,7 @@ impl DpGmm {
             let mu = &self.means[c * d..(c + 1) * d];
             for j in 0..d {
                 self.packed_precision.extend((0..=j).map(|i| u[i * d + j]));
-                self.precision_offset
-                    .push((0..=j).map(|i| mu[i] * u[i * d + j]).sum());
+                self.precision_offset.push((0..=j).map(|i| mu[i] * u[i * d + j]).sum());
             }
         }
     }
@@ -548,8 +513,8 @@ impl DpGmm {
             let sc = &mut sk[c * d * d..(c + 1) * d * d];
             for p in 0..d {
                 for q in 0..=p {
-                    let v = a[1 + d + p * d + q] - a[1 + p] * delta[q] - delta[p] * a[1 + q]
-                        + n_raw * delta[p] * delta[q];
+                    let v =
+                        a[1 + d + p * d + q] - a[1 + p] * delta[q] - delta[p] * a[1 + q] + n_raw * delta[p] * delta[q];
                     sc[p * d + q] = v / nk[c];
                     sc[q * d + p] = sc[p * d + q];
                 }
@@ -568,8 +533,7 @@ impl DpGmm {
         for c in 0..k {
             self.mean_precision[c] = beta0 + nk[c];
             for j in 0..d {
-                self.means[c * d + j] =
-                    (beta0 * self.prior.mean[j] + nk[c] * xk[c * d + j]) / self.mean_precision[c];
+                self.means[c * d + j] = (beta0 * self.prior.mean[j] + nk[c] * xk[c * d + j]) / self.mean_precision[c];
             }
         }
         // Wishart posterior.
@@ -582,10 +546,8 @@ impl DpGmm {
                 let da = xk[c * d + a] - self.prior.mean[a];
                 for b in 0..d {
                     let db = xk[c * d + b] - self.prior.mean[b];
-                    cov[a * d + b] = (self.prior.covariance[a * d + b]
-                        + nk[c] * sk[c * d * d + a * d + b]
-                        + shrink * da * db)
-                        / nu;
+                    cov[a * d + b] =
+                        (self.prior.covariance[a * d + b] + nk[c] * sk[c * d * d + a * d + b] + shrink * da * db) / nu;
                 }
             }
             let chol = DMatrix::from_row_slice(d, d, cov)
@@ -625,9 +587,7 @@ impl DpGmm {
                 if r == 0.0 {
                     continue;
                 }
-                let reference: &[f64; D] = self.means[c * D..(c + 1) * D]
-                    .try_into()
-                    .expect("mean of dimension D");
+                let reference: &[f64; D] = self.means[c * D..(c + 1) * D].try_into().expect("mean of dimension D");
                 let a = &mut acc[c * width..(c + 1) * width];
                 let mut diff = [0.0; D];
                 a[0] += r;
@@ -645,13 +605,7 @@ impl DpGmm {
         }
     }
 
-    fn accumulate_any(
-        &self,
-        points: &Points,
-        resp: &[f64],
-        rows: std::ops::Range<usize>,
-        acc: &mut [f64],
-    ) {
+    fn accumulate_any(&self, points: &Points, resp: &[f64], rows: std::ops::Range<usize>, acc: &mut [f64]) {
         let (k, d) = (self.k, self.d);
         let width = 1 + d + d * d;
         let mut diff = [0.0f64; MAX_DIM];
@@ -712,10 +666,7 @@ impl DpGmm {
             let mut scratch = vec![0.0; self.k];
             rows.map(|i| {
                 self.weighted_log_prob(points.row(i), &constants, &mut scratch);
-                *allowed
-                    .iter()
-                    .max_by(|&&a, &&b| scratch[a].total_cmp(&scratch[b]).then(b.cmp(&a)))
-                    .unwrap_or(&0)
+                *allowed.iter().max_by(|&&a, &&b| scratch[a].total_cmp(&scratch[b]).then(b.cmp(&a))).unwrap_or(&0)
             })
             .collect::<Vec<_>>()
         })

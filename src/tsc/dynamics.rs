@@ -57,9 +57,7 @@ impl RegimeDynamics {
     /// The mean step of a window (row-major `w x p`).
     pub fn step_of(&self, window: &[f64]) -> DVector<f64> {
         let w = self.w.max(2);
-        DVector::from_fn(self.p, |j, _| {
-            (window[(self.w - 1) * self.p + j] - window[j]) / (w - 1) as f64
-        })
+        DVector::from_fn(self.p, |j, _| (window[(self.w - 1) * self.p + j] - window[j]) / (w - 1) as f64)
     }
 
     /// True when `window`'s step is plausible under regime `c` (always, for windows of 1 step).
@@ -84,9 +82,7 @@ impl RegimeDynamics {
         let diff = ma - mb;
         let pooled = (ia + ib) * 0.5; // average precision: symmetric and cheap
         let same = diff.dot(&(&pooled * &diff)).sqrt() < SAME_DYNAMICS;
-        let fits = |x: &DVector<f64>, m: &DVector<f64>, inv: &DMatrix<f64>| {
-            Self::plausible(x, m, inv, self.p)
-        };
+        let fits = |x: &DVector<f64>, m: &DVector<f64>, inv: &DMatrix<f64>| Self::plausible(x, m, inv, self.p);
         let (sb, sa) = (self.step_of(before), self.step_of(after));
         same && fits(&sb, mb, ib) && fits(&sa, ma, ia) && fits(&sb, ma, ia) && fits(&sa, mb, ib)
     }

@@ -25,10 +25,7 @@ pub fn kmeans_labels(points: &Points, k: usize, rng: &mut ChaCha8Rng) -> Vec<usi
         for (i, &label) in labels.iter().enumerate() {
             let w = points.weight(i);
             mass[label] += w;
-            for (s, x) in sums[label * d..(label + 1) * d]
-                .iter_mut()
-                .zip(points.row(i))
-            {
+            for (s, x) in sums[label * d..(label + 1) * d].iter_mut().zip(points.row(i)) {
                 *s += w * x;
             }
         }
@@ -61,9 +58,7 @@ fn seed_plus_plus(points: &Points, k: usize, rng: &mut ChaCha8Rng) -> Vec<f64> {
     let mut centres = Vec::with_capacity(k * d);
     let first = sample_weighted(rng, n, |i| points.weight(i));
     centres.extend_from_slice(points.row(first));
-    let mut closest: Vec<f64> = (0..n)
-        .map(|i| sq_dist(points.row(i), points.row(first)))
-        .collect();
+    let mut closest: Vec<f64> = (0..n).map(|i| sq_dist(points.row(i), points.row(first))).collect();
     while centres.len() < k * d {
         let potential: f64 = (0..n).map(|i| points.weight(i) * closest[i]).sum();
         if potential <= 0.0 {
@@ -74,11 +69,8 @@ fn seed_plus_plus(points: &Points, k: usize, rng: &mut ChaCha8Rng) -> Vec<f64> {
         let mut best: Option<(f64, usize)> = None;
         for _ in 0..trials {
             let cand = sample_weighted(rng, n, |i| points.weight(i) * closest[i]);
-            let pot: f64 = (0..n)
-                .map(|i| {
-                    points.weight(i) * closest[i].min(sq_dist(points.row(i), points.row(cand)))
-                })
-                .sum();
+            let pot: f64 =
+                (0..n).map(|i| points.weight(i) * closest[i].min(sq_dist(points.row(i), points.row(cand)))).sum();
             if best.is_none_or(|(b, _)| pot < b) {
                 best = Some((pot, cand));
             }

@@ -22,21 +22,14 @@ pub fn map_chunks_mut<T: Send>(
     buf: &mut [f64],
     f: impl Fn(Range<usize>, &mut [f64]) -> T + Sync,
 ) -> Vec<T> {
-    assert!(
-        width > 0 && buf.len() == n * width,
-        "buffer holds n rows of width values"
-    );
+    assert!(width > 0 && buf.len() == n * width, "buffer holds n rows of width values");
     let jobs: Vec<(usize, &mut [f64])> = buf.chunks_mut(CHUNK_ROWS * width).enumerate().collect();
     run(n, jobs, f)
 }
 
 /// Runs `f` on every (chunk index, payload) job, spread round-robin over the available cores,
 /// and returns the results in chunk order.
-fn run<J: Send, T: Send>(
-    n: usize,
-    jobs: Vec<(usize, J)>,
-    f: impl Fn(Range<usize>, J) -> T + Sync,
-) -> Vec<T> {
+fn run<J: Send, T: Send>(n: usize, jobs: Vec<(usize, J)>, f: impl Fn(Range<usize>, J) -> T + Sync) -> Vec<T> {
     let range = |c: usize| c * CHUNK_ROWS..((c + 1) * CHUNK_ROWS).min(n);
     let available = std::thread::available_parallelism().map_or(1, |n| n.get());
     let workers = available.min(jobs.len()).max(1);
@@ -52,17 +45,10 @@ fn run<J: Send, T: Send>(
             .into_iter()
             .map(|jobs| {
                 let (f, range) = (&f, &range);
-                s.spawn(move || {
-                    jobs.into_iter()
-                        .map(|(c, j)| (c, f(range(c), j)))
-                        .collect::<Vec<_>>()
-                })
+                s.spawn(move || jobs.into_iter().map(|(c, j)| (c, f(range(c), j))).collect::<Vec<_>>())
             })
             .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().expect("worker thread panicked"))
-            .collect()
+        handles.into_iter().flat_map(|h| h.join().expect("worker thread panicked")).collect()
     });
     out.sort_by_key(|(c, _)| *c);
     out.into_iter().map(|(_, t)| t).collect()

@@ -18,10 +18,7 @@ impl Points {
     /// If `data.len()` is not a multiple of `dim` or the weights do not match: a programming
     /// error, never a user's.
     pub fn new(data: Vec<f64>, dim: usize, weights: Option<Vec<f64>>) -> Self {
-        assert!(
-            dim > 0 && data.len() % dim == 0,
-            "point data must be a whole number of rows"
-        );
+        assert!(dim > 0 && data.len() % dim == 0, "point data must be a whole number of rows");
         if let Some(w) = &weights {
             assert_eq!(w.len(), data.len() / dim, "one weight per point");
         }
@@ -55,9 +52,7 @@ impl Points {
 
     /// Sum of the weights (the number of points, counting copies).
     pub fn total_weight(&self) -> f64 {
-        self.weights
-            .as_ref()
-            .map_or(self.len() as f64, |w| w.iter().sum())
+        self.weights.as_ref().map_or(self.len() as f64, |w| w.iter().sum())
     }
 
     /// Weighted mean.

@@ -36,9 +36,7 @@ use serde::{Deserialize, Serialize};
 use super::dpgmm::{Convergence, DpGmmParams};
 use super::dynamics::{absorb_short_runs, RegimeDynamics};
 use super::points::Points;
-use super::subgoals::{
-    DemoTransitions, FactorSubgoals, Subgoal, SubgoalsFile, Transition, SUBGOALS_VERSION,
-};
+use super::subgoals::{DemoTransitions, FactorSubgoals, Subgoal, SubgoalsFile, Transition, SUBGOALS_VERSION};
 use crate::error::{Error, Result};
 use crate::features::{Factor, FeatureSet};
 use crate::progress::Progress;
@@ -129,10 +127,7 @@ impl TscParams {
             return bad("--max-iter", "must be at least 1".into());
         }
         if !(self.reg_covar.is_finite() && self.reg_covar > 0.0) {
-            return bad(
-                "--reg-covar",
-                format!("must be > 0, got {}", self.reg_covar),
-            );
+            return bad("--reg-covar", format!("must be > 0, got {}", self.reg_covar));
         }
         Ok(())
     }
@@ -169,16 +164,10 @@ pub fn segment(
     }
     for d in &set.demos {
         if d.len <= params.window {
-            let which = d
-                .source
-                .episode
-                .map_or_else(String::new, |e| format!("episode {e} "));
+            let which = d.source.episode.map_or_else(String::new, |e| format!("episode {e} "));
             return Err(Error::unusable(
                 &d.source.file,
-                format!(
-                    "{which}has {} steps; TSC needs more than the window ({} steps)",
-                    d.len, params.window
-                ),
+                format!("{which}has {} steps; TSC needs more than the window ({} steps)", d.len, params.window),
             ));
         }
     }
@@ -188,9 +177,7 @@ pub fn segment(
             f.features
                 .iter()
                 .map(|n| {
-                    set.index(n).ok_or_else(|| {
-                        Error::Usage(format!("factor {}: unknown feature \"{n}\"", f.name))
-                    })
+                    set.index(n).ok_or_else(|| Error::Usage(format!("factor {}: unknown feature \"{n}\"", f.name)))
                 })
                 .collect()
         })
@@ -200,12 +187,7 @@ pub fn segment(
     let mut own: Vec<Vec<TransitionTime>> = Vec::with_capacity(factors.len());
     for (fi, factor) in factors.iter().enumerate() {
         progress.stage(&format!("{}: regimes", factor.name));
-        own.push(regime_switches(
-            set,
-            &columns[fi],
-            params,
-            sub_seed(params.seed, fi, 0),
-        )?);
+        own.push(regime_switches(set, &columns[fi], params, sub_seed(params.seed, fi, 0))?);
     }
     // Step 5: every factor's transitions, with the other factors' switch times added.
     let all: Vec<Vec<TransitionTime>> = (0..factors.len())
@@ -213,12 +195,8 @@ pub fn segment(
             if !params.cross_factor {
                 return own[fi].clone();
             }
-            let others: Vec<TransitionTime> = own
-                .iter()
-                .enumerate()
-                .filter(|(g, _)| *g != fi)
-                .flat_map(|(_, v)| v.iter().copied())
-                .collect();
+            let others: Vec<TransitionTime> =
+                own.iter().enumerate().filter(|(g, _)| *g != fi).flat_map(|(_, v)| v.iter().copied()).collect();
             with_cross_factor(set, &columns[fi], &own[fi], &others)
         })
         .collect();
@@ -242,11 +220,7 @@ pub fn segment(
                 mean_time: c.mean_time,
             });
         }
-        factor_out.push(FactorSubgoals {
-            name: factor.name.clone(),
-            features: factor.features.clone(),
-            subgoals,
-        });
+        factor_out.push(FactorSubgoals { name: factor.name.clone(), features: factor.features.clone(), subgoals });
     }
     let demos = set
         .demos
@@ -260,21 +234,12 @@ pub fn segment(
                 length: d.len,
                 transitions: tr
                     .into_iter()
-                    .map(|(t, fi, subgoal)| Transition {
-                        t,
-                        factor: factors[fi].name.clone(),
-                        subgoal,
-                    })
+                    .map(|(t, fi, subgoal)| Transition { t, factor: factors[fi].name.clone(), subgoal })
                     .collect(),
             }
         })
         .collect();
-    Ok(SubgoalsFile {
-        version: SUBGOALS_VERSION,
-        params: params.clone(),
-        factors: factor_out,
-        demos,
-    })
+    Ok(SubgoalsFile { version: SUBGOALS_VERSION, params: params.clone(), factors: factor_out, demos })
 }
 
 /// The state of factor `cols` in demo `demo` at time `t`.
@@ -285,12 +250,7 @@ fn state(set: &FeatureSet, cols: &[usize], demo: usize, t: usize) -> Vec<f64> {
 }
 
 /// Steps 1-4: windows, regime mixture, mass cut, smoothing, regime changes.
-fn regime_switches(
-    set: &FeatureSet,
-    cols: &[usize],
-    params: &TscParams,
-    seed: u64,
-) -> Result<Vec<TransitionTime>> {
+fn regime_switches(set: &FeatureSet, cols: &[usize], params: &TscParams, seed: u64) -> Result<Vec<TransitionTime>> {
     let w = params.window;
     let dim = cols.len() * w;
     let mut data = Vec::new();
@@ -306,9 +266,7 @@ fn regime_switches(
     }
     let n = data.len() / dim;
     let points = Points::new(data, dim, weights(n, params.copies));
-    let model = params
-        .mixture(params.regime_components, seed)
-        .fit(&points)?;
+    let model = params.mixture(params.regime_components, seed).fit(&points)?;
     let all: Vec<usize> = (0..model.n_components()).collect();
     let mut regimes = model.components_holding(params.mass);
     for c in regimes_most_demos_dwell_in(&model.predict_among(&points, &all), &spans, params.rho) {
@@ -350,11 +308,7 @@ fn regime_switches(
 /// The mass cut alone drops a regime that every demo passes through briefly (a 10-step rest
 /// at the end of 300-step demos holds 3% of the weight); a regime most demonstrations spend
 /// time in is real however small.
-fn regimes_most_demos_dwell_in(
-    labels: &[usize],
-    spans: &[std::ops::Range<usize>],
-    rho: f64,
-) -> Vec<usize> {
+fn regimes_most_demos_dwell_in(labels: &[usize], spans: &[std::ops::Range<usize>], rho: f64) -> Vec<usize> {
     const DWELL: usize = 3;
     let mut demos_per_regime: std::collections::BTreeMap<usize, usize> = Default::default();
     for span in spans {
@@ -373,11 +327,7 @@ fn regimes_most_demos_dwell_in(
             *demos_per_regime.entry(c).or_default() += 1;
         }
     }
-    demos_per_regime
-        .into_iter()
-        .filter(|&(_, n)| n as f64 >= rho * spans.len() as f64)
-        .map(|(c, _)| c)
-        .collect()
+    demos_per_regime.into_iter().filter(|&(_, n)| n as f64 >= rho * spans.len() as f64).map(|(c, _)| c).collect()
 }
 
 /// Step 5: `own` transitions plus those `others` that find this factor changed since its
@@ -390,26 +340,14 @@ fn with_cross_factor(
 ) -> Vec<TransitionTime> {
     let mut out = Vec::with_capacity(own.len() + others.len());
     for demo in 0..set.demos.len() {
-        let mut times: Vec<(usize, bool)> = own
-            .iter()
-            .filter(|x| x.demo == demo)
-            .map(|x| (x.t, true))
-            .collect();
-        times.extend(
-            others
-                .iter()
-                .filter(|x| x.demo == demo)
-                .map(|x| (x.t, false)),
-        );
+        let mut times: Vec<(usize, bool)> = own.iter().filter(|x| x.demo == demo).map(|x| (x.t, true)).collect();
+        times.extend(others.iter().filter(|x| x.demo == demo).map(|x| (x.t, false)));
         times.sort();
         times.dedup_by_key(|(t, _)| *t);
         let mut last = state(set, cols, demo, 0);
         for (t, is_own) in times {
             let now = state(set, cols, demo, t);
-            let changed = now
-                .iter()
-                .zip(&last)
-                .any(|(a, b)| (a - b).abs() > 1e-9 * b.abs().max(1.0));
+            let changed = now.iter().zip(&last).any(|(a, b)| (a - b).abs() > 1e-9 * b.abs().max(1.0));
             if is_own || changed {
                 out.push(TransitionTime { demo, t });
                 last = now;
@@ -442,14 +380,9 @@ fn cluster_transitions(
     }
     let n_demos = set.demos.len();
     let p = cols.len();
-    let data: Vec<f64> = transitions
-        .iter()
-        .flat_map(|x| state(set, cols, x.demo, x.t))
-        .collect();
+    let data: Vec<f64> = transitions.iter().flat_map(|x| state(set, cols, x.demo, x.t)).collect();
     let points = Points::new(data, p, weights(transitions.len(), params.copies));
-    let model = params
-        .mixture(params.state_components, sub_seed(params.seed, factor, 1))
-        .fit(&points)?;
+    let model = params.mixture(params.state_components, sub_seed(params.seed, factor, 1)).fit(&points)?;
     let kept = model.components_holding(params.mass);
     let labels = model.predict_among(&points, &kept);
 
@@ -468,35 +401,22 @@ fn cluster_transitions(
         // Step 8: time clusters within the state cluster.
         let times: Vec<f64> = members.iter().map(|&i| transitions[i].t as f64).collect();
         let time_points = Points::new(times.clone(), 1, weights(times.len(), params.copies));
-        let time_model = params
-            .mixture(
-                params.time_components,
-                sub_seed(params.seed, factor, 2 + c as u64),
-            )
-            .fit(&time_points)?;
+        let time_model =
+            params.mixture(params.time_components, sub_seed(params.seed, factor, 2 + c as u64)).fit(&time_points)?;
         let time_kept = time_model.components_holding(params.time_mass);
         let time_labels = time_model.predict_among(&time_points, &time_kept);
         let visits_of = |tc: usize| -> Vec<usize> {
-            (0..members.len())
-                .filter(|&j| time_labels[j] == tc)
-                .map(|j| members[j])
-                .collect()
+            (0..members.len()).filter(|&j| time_labels[j] == tc).map(|j| members[j]).collect()
         };
         let mut survivors = Vec::new();
         let mut visits = Vec::new();
-        for group in distinct_visits(
-            time_kept.iter().map(|&tc| visits_of(tc)).collect(),
-            transitions,
-        ) {
+        for group in distinct_visits(time_kept.iter().map(|&tc| visits_of(tc)).collect(), transitions) {
             if support(&group) < params.rho {
                 continue;
             }
             for demo in 0..n_demos {
-                let mut ts: Vec<usize> = group
-                    .iter()
-                    .filter(|&&i| transitions[i].demo == demo)
-                    .map(|&i| transitions[i].t)
-                    .collect();
+                let mut ts: Vec<usize> =
+                    group.iter().filter(|&&i| transitions[i].demo == demo).map(|&i| transitions[i].t).collect();
                 if ts.is_empty() {
                     continue;
                 }
@@ -509,35 +429,18 @@ fn cluster_transitions(
             continue;
         }
         let states: Vec<Vec<f64>> = survivors.iter().map(|&i| points.row(i).to_vec()).collect();
-        let center: Vec<f64> = (0..p)
-            .map(|j| states.iter().map(|s| s[j]).sum::<f64>() / states.len() as f64)
-            .collect();
-        let radius = (states
-            .iter()
-            .map(|s| {
-                s.iter()
-                    .zip(&center)
-                    .map(|(a, b)| (a - b).powi(2))
-                    .sum::<f64>()
-            })
-            .sum::<f64>()
-            / states.len() as f64)
-            .sqrt();
+        let center: Vec<f64> = (0..p).map(|j| states.iter().map(|s| s[j]).sum::<f64>() / states.len() as f64).collect();
+        let radius =
+            (states.iter().map(|s| s.iter().zip(&center).map(|(a, b)| (a - b).powi(2)).sum::<f64>()).sum::<f64>()
+                / states.len() as f64)
+                .sqrt();
         let mean_time = visits.iter().map(|&(_, t)| t as f64).sum::<f64>() / visits.len() as f64;
-        clusters.push(Cluster {
-            center,
-            radius,
-            support: support(&survivors),
-            mean_time,
-            visits,
-        });
+        clusters.push(Cluster { center, radius, support: support(&survivors), mean_time, visits });
     }
     clusters.sort_by(|a, b| {
-        a.mean_time.total_cmp(&b.mean_time).then_with(|| {
-            a.center
-                .partial_cmp(&b.center)
-                .unwrap_or(std::cmp::Ordering::Equal)
-        })
+        a.mean_time
+            .total_cmp(&b.mean_time)
+            .then_with(|| a.center.partial_cmp(&b.center).unwrap_or(std::cmp::Ordering::Equal))
     });
     Ok(clusters)
 }
@@ -549,13 +452,8 @@ fn cluster_transitions(
 /// times also splits a single visit whose timing varies from demo to demo, and dropping each part
 /// for its low support would lose the subgoal. So, in time order, a cluster joins the previous
 /// group when fewer than half of the demos of the smaller of the two also appear in the other.
-fn distinct_visits(
-    mut clusters: Vec<Vec<usize>>,
-    transitions: &[TransitionTime],
-) -> Vec<Vec<usize>> {
-    let mean_time = |c: &[usize]| {
-        c.iter().map(|&i| transitions[i].t as f64).sum::<f64>() / c.len().max(1) as f64
-    };
+fn distinct_visits(mut clusters: Vec<Vec<usize>>, transitions: &[TransitionTime]) -> Vec<Vec<usize>> {
+    let mean_time = |c: &[usize]| c.iter().map(|&i| transitions[i].t as f64).sum::<f64>() / c.len().max(1) as f64;
     clusters.retain(|c| !c.is_empty());
     clusters.sort_by(|a, b| mean_time(a).total_cmp(&mean_time(b)));
     let demos_of = |c: &[usize]| {
@@ -585,9 +483,7 @@ fn weights(n: usize, copies: usize) -> Option<Vec<f64>> {
 
 /// A seed for one mixture fit, derived from the user's seed (splitmix64 of the parts).
 fn sub_seed(seed: u64, factor: usize, stage: u64) -> u64 {
-    let mut z = seed
-        ^ (factor as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ stage.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    let mut z = seed ^ (factor as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ stage.wrapping_mul(0xD1B5_4A32_D192_ED03);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)

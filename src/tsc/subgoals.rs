@@ -103,11 +103,7 @@ impl SubgoalsFile {
     pub fn read(path: &Path) -> Result<Self> {
         let file: SubgoalsFile = read_json(path)?;
         if file.version != SUBGOALS_VERSION {
-            return Err(Error::malformed(
-                path,
-                "version",
-                format!("version {} is not supported", file.version),
-            ));
+            return Err(Error::malformed(path, "version", format!("version {} is not supported", file.version)));
         }
         Ok(file)
     }

@@ -95,50 +95,13 @@ mod tests {
 
     #[test]
     fn decodes_compound_actions() {
-        assert_eq!(
-            controls(0),
-            Controls {
-                horizontal: 0,
-                vertical: 0,
-                fire: false
-            }
-        );
-        assert_eq!(
-            controls(11),
-            Controls {
-                horizontal: 1,
-                vertical: 0,
-                fire: true
-            }
-        );
-        assert_eq!(
-            controls(17),
-            Controls {
-                horizontal: -1,
-                vertical: -1,
-                fire: true
-            }
-        );
-        assert_eq!(
-            controls(6),
-            Controls {
-                horizontal: 1,
-                vertical: 1,
-                fire: false
-            }
-        );
+        assert_eq!(controls(0), Controls { horizontal: 0, vertical: 0, fire: false });
+        assert_eq!(controls(11), Controls { horizontal: 1, vertical: 0, fire: true });
+        assert_eq!(controls(17), Controls { horizontal: -1, vertical: -1, fire: true });
+        assert_eq!(controls(6), Controls { horizontal: 1, vertical: 1, fire: false });
         assert_eq!(
             ActionSet::Minimal.names(),
-            [
-                "NOOP",
-                "FIRE",
-                "UP",
-                "RIGHT",
-                "LEFT",
-                "DOWN",
-                "RIGHTFIRE",
-                "LEFTFIRE"
-            ]
+            ["NOOP", "FIRE", "UP", "RIGHT", "LEFT", "DOWN", "RIGHTFIRE", "LEFTFIRE"]
         );
     }
 }

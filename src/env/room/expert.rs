@@ -10,7 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::geometry::*;
-use super::{Mode, Room, RoomState, WALK};
+use super::{Mode, Room, RoomState, ROPE_CLIMB, WALK};
 
 /// Atari action numbers the expert uses.
 const NOOP: usize = 0;
@@ -54,128 +54,60 @@ impl Expert {
     /// The plan for the demonstration with this seed.
     pub fn new(seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let pause = |rng: &mut ChaCha8Rng| {
-            Leg::Pause(if rng.gen_bool(0.5) {
-                rng.gen_range(1..=6)
-            } else {
-                0
-            })
-        };
+        let pause = |rng: &mut ChaCha8Rng| Leg::Pause(if rng.gen_bool(0.5) { rng.gen_range(1..=6) } else { 0 });
         let left_door = rng.gen_bool(0.5);
+        // Targets follow from the jump's reach (3 + 4 + 4 + 4 + 4 sideways in the arc, then 1-2
+        // per step falling), the rope's catch distance (4) and the belt's drift (-2).
         let mut legs = vec![
             pause(&mut rng),
-            Leg::ClimbTo {
-                action: DOWN,
-                y: MIDDLE_FLOOR,
-            },
-            Leg::WalkTo {
-                x: 88.5 + rng.gen_range(0.0..1.5),
-                tolerance: 0.6,
-            },
+            Leg::ClimbTo { action: DOWN, y: MIDDLE_FLOOR },
+            Leg::WalkTo { x: 89.0 + rng.gen_range(0.0..2.0), tolerance: 1.0 },
             Leg::Jump { action: RIGHTFIRE },
-            Leg::RopeTo {
-                y: rng.gen_range(190.0..200.0),
-            },
+            Leg::RopeTo { y: rng.gen_range(186.0..204.0) },
             pause(&mut rng),
             Leg::Jump { action: RIGHTFIRE },
-            Leg::WalkTo {
-                x: LADDERS[2].x,
-                tolerance: 2.0,
-            },
-            Leg::ClimbTo {
-                action: DOWN,
-                y: BOTTOM_FLOOR,
-            },
+            Leg::WalkTo { x: LADDERS[2].x, tolerance: 2.0 },
+            Leg::ClimbTo { action: DOWN, y: BOTTOM_FLOOR },
             pause(&mut rng),
         ];
         if rng.gen_bool(0.5) {
             // A small detour: a few steps toward the skull and back.
             let x = rng.gen_range(110.0..125.0);
-            legs.extend([
-                Leg::WalkTo { x, tolerance: 2.0 },
-                Leg::WalkTo {
-                    x: x + 6.0,
-                    tolerance: 2.0,
-                },
-            ]);
+            legs.extend([Leg::WalkTo { x, tolerance: 2.0 }, Leg::WalkTo { x: x + 8.0, tolerance: 2.0 }]);
         }
         legs.extend([
             Leg::CrossFloor { x: LADDERS[1].x },
-            Leg::ClimbTo {
-                action: UP,
-                y: MIDDLE_FLOOR,
-            },
-            Leg::WalkTo {
-                x: rng.gen_range(12.0..15.0),
-                tolerance: 1.6,
-            },
+            Leg::ClimbTo { action: UP, y: MIDDLE_FLOOR },
+            Leg::WalkTo { x: rng.gen_range(11.0..15.0), tolerance: 2.0 },
             pause(&mut rng),
             Leg::Jump { action: FIRE },
-            Leg::WalkTo {
-                x: LADDERS[1].x,
-                tolerance: 2.0,
-            },
-            Leg::ClimbTo {
-                action: DOWN,
-                y: BOTTOM_FLOOR,
-            },
+            Leg::WalkTo { x: LADDERS[1].x, tolerance: 2.0 },
+            Leg::ClimbTo { action: DOWN, y: BOTTOM_FLOOR },
             Leg::CrossFloor { x: LADDERS[2].x },
-            Leg::ClimbTo {
-                action: UP,
-                y: MIDDLE_FLOOR,
-            },
-            Leg::WalkTo {
-                x: 123.0 + rng.gen_range(0.0..1.5),
-                tolerance: 1.6,
-            },
+            Leg::ClimbTo { action: UP, y: MIDDLE_FLOOR },
+            Leg::WalkTo { x: 124.0 + rng.gen_range(0.0..2.0), tolerance: 1.0 },
             Leg::Jump { action: LEFTFIRE },
-            Leg::RopeTo {
-                y: rng.gen_range(190.0..200.0),
-            },
+            Leg::RopeTo { y: rng.gen_range(192.0..204.0) },
             Leg::Jump { action: LEFTFIRE },
-            Leg::WalkTo {
-                x: LADDERS[0].x,
-                tolerance: 2.0,
-            },
-            Leg::ClimbTo {
-                action: UP,
-                y: TOP_FLOOR,
-            },
+            Leg::WalkTo { x: LADDERS[0].x, tolerance: 2.0 },
+            Leg::ClimbTo { action: UP, y: TOP_FLOOR },
             pause(&mut rng),
         ]);
         if left_door {
             legs.extend([
-                Leg::WalkTo {
-                    x: 66.0 + rng.gen_range(0.0..1.0),
-                    tolerance: 1.6,
-                },
+                Leg::WalkTo { x: 66.0 + rng.gen_range(0.0..2.0), tolerance: 1.0 },
                 Leg::Jump { action: LEFTFIRE },
-                Leg::WalkTo {
-                    x: 0.0,
-                    tolerance: 0.0,
-                },
+                Leg::WalkTo { x: 0.0, tolerance: 0.0 },
             ]);
         } else {
             legs.extend([
-                Leg::WalkTo {
-                    x: 85.5 + rng.gen_range(0.0..1.0),
-                    tolerance: 1.6,
-                },
+                Leg::WalkTo { x: 85.0 + rng.gen_range(0.0..2.0), tolerance: 1.0 },
                 Leg::Jump { action: RIGHTFIRE },
-                Leg::WalkTo {
-                    x: 152.0,
-                    tolerance: 0.0,
-                },
+                Leg::WalkTo { x: 152.0, tolerance: 0.0 },
             ]);
         }
-        let skull_trigger = rng.gen_range(13.5..16.0);
-        Expert {
-            legs,
-            next: 0,
-            paused: 0,
-            jumped: false,
-            skull_trigger,
-        }
+        let skull_trigger = rng.gen_range(12.0..15.5);
+        Expert { legs, next: 0, paused: 0, jumped: false, skull_trigger }
     }
 
     /// True when the plan is used up (the agent should have opened a door by then).
@@ -208,26 +140,24 @@ impl Expert {
                 self.paused += 1;
                 NOOP
             }),
-            Leg::ClimbTo { action, y } => {
-                (!(s.mode == Mode::Standing && s.y == y)).then_some(action)
-            }
+            Leg::ClimbTo { action, y } => (!(s.mode == Mode::Standing && s.y == y)).then_some(action),
             Leg::WalkTo { x, tolerance } => {
                 let drift = platform_at(s.x, s.y).map_or(0.0, |p| p.drift);
-                let ahead = x - (s.x + drift);
-                if s.mode != Mode::Standing || ahead.abs() <= tolerance.max(0.01) {
+                let ahead = x - s.x;
+                if s.mode != Mode::Standing {
                     return None;
                 }
                 if tolerance == 0.0 {
                     // Walk into a wall (a door): keep going until the episode ends.
                     return Some(if ahead > 0.0 { RIGHT } else { LEFT });
                 }
-                Some(if ahead > 0.0 {
-                    RIGHT
-                } else if ahead < -tolerance || drift == 0.0 {
-                    LEFT
-                } else {
-                    NOOP
-                })
+                // Half a step of the net motion either way (walking plus the belt) is as close
+                // as the agent can get.
+                let step = if ahead > 0.0 { WALK + drift } else { WALK - drift };
+                if ahead.abs() <= tolerance.max(step.abs() / 2.0) {
+                    return None;
+                }
+                Some(if ahead > 0.0 { RIGHT } else { LEFT })
             }
             Leg::Jump { action } => {
                 if !self.jumped {
@@ -240,9 +170,11 @@ impl Expert {
                 if s.mode != Mode::Rope {
                     return (!steady).then_some(NOOP);
                 }
-                if s.y < y - 1.5 {
+                // Within half a climbing step of the target is as close as it gets.
+                let half = ROPE_CLIMB / 2.0 + 0.1;
+                if s.y < y - half && s.y < ROPE_TOP {
                     Some(UP)
-                } else if s.y > y + 1.5 && s.y > ROPE_BOTTOM + 3.0 {
+                } else if s.y > y + half && s.y > ROPE_BOTTOM + ROPE_CLIMB {
                     Some(DOWN)
                 } else {
                     None
@@ -270,24 +202,16 @@ impl Expert {
             return Some(if dir > 0.0 { RIGHT } else { LEFT });
         }
         // Room for the skull to keep rolling toward us through the jump.
-        let room_to_roll = if s.skull_dir > 0.0 {
-            SKULL_RANGE.1 - s.skull_x
-        } else {
-            s.skull_x - SKULL_RANGE.0
-        };
+        let room_to_roll = if s.skull_dir > 0.0 { SKULL_RANGE.1 - s.skull_x } else { s.skull_x - SKULL_RANGE.0 };
         if approaching
             && room_to_roll >= 8.0
             && ahead <= self.skull_trigger + 0.5
-            && ahead >= (self.skull_trigger - 4.0).max(9.5)
+            && ahead >= (self.skull_trigger - 5.0).max(7.5)
         {
             return Some(if dir > 0.0 { RIGHTFIRE } else { LEFTFIRE });
         }
         // Close in while the skull rolls away or is far; keep a safe distance otherwise.
-        let safe = if approaching {
-            self.skull_trigger + 4.0 + 1.0
-        } else {
-            22.0
-        };
+        let safe = if approaching { self.skull_trigger + 6.0 } else { 24.0 };
         if ahead > safe + WALK || (approaching && ahead > self.skull_trigger + 0.5) {
             return Some(if dir > 0.0 { RIGHT } else { LEFT });
         }
@@ -323,15 +247,10 @@ pub fn demonstrations(n: usize, seed: u64) -> crate::Result<Vec<crate::demo::Dem
     (0..n)
         .map(|i| {
             let demo_seed = seed.wrapping_mul(1000).wrapping_add(i as u64);
-            let source = DemoSource {
-                file: format!("demo_{i:02}.csv").into(),
-                episode: None,
-            };
+            let source = DemoSource { file: format!("demo_{i:02}.csv").into(), episode: None };
             let mut room = Room::new(super::RoomConfig::default());
             let (demo, _) = crate::env::replay(&mut room, &actions(demo_seed), 0, source)?;
-            let reward = demo
-                .column_index("reward")
-                .expect("replay writes a reward column");
+            let reward = demo.column_index("reward").expect("replay writes a reward column");
             let total: f64 = (0..demo.len()).map(|t| demo.row(t)[reward]).sum();
             if total < super::KEY_REWARD + super::DOOR_REWARD || room.state().lives < 5 {
                 return Err(crate::Error::Failed(format!(

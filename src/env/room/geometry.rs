@@ -76,119 +76,49 @@ pub const START: (f64, f64) = (77.0, TOP_FLOOR);
 
 /// Every platform. The top floor is three pieces with gaps the agent jumps (or dies in).
 pub const PLATFORMS: [Platform; 7] = [
-    Platform {
-        name: "top left floor",
-        x0: 0.0,
-        x1: 52.0,
-        y: TOP_FLOOR,
-        drift: 0.0,
-    },
-    Platform {
-        name: "start platform",
-        x0: 63.0,
-        x1: 89.0,
-        y: TOP_FLOOR,
-        drift: 0.0,
-    },
-    Platform {
-        name: "top right floor",
-        x0: 101.0,
-        x1: 152.0,
-        y: TOP_FLOOR,
-        drift: 0.0,
-    },
-    Platform {
-        name: "left ledge",
-        x0: 0.0,
-        x1: 32.0,
-        y: MIDDLE_FLOOR,
-        drift: 0.0,
-    },
-    Platform {
-        name: "conveyor",
-        x0: 57.0,
-        x1: 96.0,
-        y: MIDDLE_FLOOR,
-        drift: -2.0,
-    },
-    Platform {
-        name: "right ledge",
-        x0: 121.0,
-        x1: 152.0,
-        y: MIDDLE_FLOOR,
-        drift: 0.0,
-    },
-    Platform {
-        name: "bottom floor",
-        x0: 0.0,
-        x1: 152.0,
-        y: BOTTOM_FLOOR,
-        drift: 0.0,
-    },
+    Platform { name: "top left floor", x0: 0.0, x1: 52.0, y: TOP_FLOOR, drift: 0.0 },
+    Platform { name: "start platform", x0: 63.0, x1: 89.0, y: TOP_FLOOR, drift: 0.0 },
+    Platform { name: "top right floor", x0: 101.0, x1: 152.0, y: TOP_FLOOR, drift: 0.0 },
+    Platform { name: "left ledge", x0: 0.0, x1: 32.0, y: MIDDLE_FLOOR, drift: 0.0 },
+    Platform { name: "conveyor", x0: 56.0, x1: 98.0, y: MIDDLE_FLOOR, drift: -2.0 },
+    Platform { name: "right ledge", x0: 121.0, x1: 152.0, y: MIDDLE_FLOOR, drift: 0.0 },
+    Platform { name: "bottom floor", x0: 0.0, x1: 152.0, y: BOTTOM_FLOOR, drift: 0.0 },
 ];
 
 /// The three ladders.
 pub const LADDERS: [Ladder; 3] = [
-    Ladder {
-        name: "middle ladder",
-        x: 77.0,
-        bottom: MIDDLE_FLOOR,
-        top: TOP_FLOOR,
-    },
-    Ladder {
-        name: "left ladder",
-        x: 23.0,
-        bottom: BOTTOM_FLOOR,
-        top: MIDDLE_FLOOR,
-    },
-    Ladder {
-        name: "right ladder",
-        x: 133.0,
-        bottom: BOTTOM_FLOOR,
-        top: MIDDLE_FLOOR,
-    },
+    Ladder { name: "middle ladder", x: 77.0, bottom: MIDDLE_FLOOR, top: TOP_FLOOR },
+    Ladder { name: "left ladder", x: 23.0, bottom: BOTTOM_FLOOR, top: MIDDLE_FLOOR },
+    Ladder { name: "right ladder", x: 133.0, bottom: BOTTOM_FLOOR, top: MIDDLE_FLOOR },
 ];
 
-/// How far from a ladder's x the agent can be to climb it (it snaps onto the ladder).
-pub const LADDER_SNAP: f64 = 4.0;
+/// How far from a ladder's x the agent can be to climb it (it snaps onto the ladder; measured:
+/// 1 climbs, 5 does not).
+pub const LADDER_SNAP: f64 = 3.0;
 
 /// The rope: x and the range of the agent's feet while hanging on it.
 pub const ROPE_X: f64 = 109.0;
 /// Lowest feet height on the rope.
-pub const ROPE_BOTTOM: f64 = 174.0;
+pub const ROPE_BOTTOM: f64 = 173.0;
 /// Highest feet height on the rope.
-pub const ROPE_TOP: f64 = 205.0;
-/// How far from the rope a jumping agent catches it.
-pub const ROPE_CATCH: f64 = 4.0;
+pub const ROPE_TOP: f64 = 208.0;
+/// How far from the rope a jumping agent catches it (measured: 5 catches, 6 does not).
+pub const ROPE_CATCH: f64 = 5.0;
 
 /// The key, hanging above the left ledge: reached by jumping from the ledge (+100).
-pub const KEY: Region = Region {
-    x0: 10.0,
-    x1: 16.0,
-    y0: 215.0,
-    y1: 229.0,
-};
+pub const KEY: Region = Region { x0: 10.0, x1: 16.0, y0: 215.0, y1: 229.0 };
 
 /// The two doors on the top floor, each opened by touching it with the key (+300).
 pub const DOORS: [Region; 2] = [
-    Region {
-        x0: 17.0,
-        x1: 20.0,
-        y0: TOP_FLOOR,
-        y1: TOP_FLOOR + 36.0,
-    },
-    Region {
-        x0: 133.0,
-        x1: 136.0,
-        y0: TOP_FLOOR,
-        y1: TOP_FLOOR + 36.0,
-    },
+    Region { x0: 17.0, x1: 20.0, y0: TOP_FLOOR, y1: TOP_FLOOR + 36.0 },
+    Region { x0: 133.0, x1: 136.0, y0: TOP_FLOOR, y1: TOP_FLOOR + 36.0 },
 ];
 
-/// The skull rolls on the bottom floor between these x (agent coordinates), 1 per step.
-pub const SKULL_RANGE: (f64, f64) = (52.0, 104.0);
-/// Where the skull starts (agent coordinates); it first rolls left.
-pub const SKULL_START: f64 = 92.0;
+/// The skull rolls on the bottom floor between these x (agent coordinates; ram[47] 22 to 72 in
+/// the real game), 1 per step.
+pub const SKULL_RANGE: (f64, f64) = (57.0, 107.0);
+/// Where the skull starts (agent coordinates; ram[47] reads 58 at reset); it first rolls left.
+pub const SKULL_START: f64 = 93.0;
 /// The skull's RAM x (ram[47]) is its agent-coordinate x minus this (the real game: an agent at
 /// x 85 died touching a skull whose ram[47] read 48).
 pub const SKULL_RAM_OFFSET: f64 = 35.0;
@@ -200,19 +130,12 @@ pub const SKULL_HEIGHT: f64 = 8.0;
 
 /// The platform the agent stands on at (x, y), if any.
 pub fn platform_at(x: f64, y: f64) -> Option<&'static Platform> {
-    PLATFORMS
-        .iter()
-        .find(|p| p.y == y && x >= p.x0 && x <= p.x1)
+    PLATFORMS.iter().find(|p| p.y == y && x >= p.x0 && x <= p.x1)
 }
 
 /// The ladder the agent at (x, y) can climb in direction `up`, if any.
 pub fn ladder_at(x: f64, y: f64, up: bool) -> Option<&'static Ladder> {
     LADDERS.iter().find(|l| {
-        (x - l.x).abs() <= LADDER_SNAP
-            && if up {
-                y >= l.bottom && y < l.top
-            } else {
-                y > l.bottom && y <= l.top
-            }
+        (x - l.x).abs() <= LADDER_SNAP && if up { y >= l.bottom && y < l.top } else { y > l.bottom && y <= l.top }
     })
 }

@@ -35,23 +35,31 @@ use self::geometry::*;
 use super::{Action, ActionSpace, Env, Frame, InvalidAction, Step};
 
 /// Walking speed, per step.
-pub const WALK: f64 = 3.0;
+pub const WALK: f64 = 4.0;
 /// Climbing speed on ladders.
-pub const CLIMB: f64 = 4.5;
+pub const CLIMB: f64 = 4.0;
+/// The first step onto a ladder going down moves this far (measured in the real game).
+pub const MOUNT_DOWN: f64 = 12.0;
+/// The first step onto a ladder going up moves this far.
+pub const MOUNT_UP: f64 = 9.0;
+/// A climb down that ends this close to the bottom steps off the ladder.
+pub const LADDER_END_SNAP: f64 = 3.0;
 /// Climbing speed on the rope.
-pub const ROPE_CLIMB: f64 = 3.0;
-/// Height change per step of a jump; after the table the agent falls [`TERMINAL_FALL`] per step.
-pub const JUMP_DY: [f64; 7] = [6.0, 5.0, 4.0, 2.0, -3.0, -6.0, -8.0];
-/// Where in [`JUMP_DY`] a fall that is not a jump (walking off an edge) starts.
-pub const FALL_START: usize = 4;
-/// Falling speed once the jump table is used up.
-pub const TERMINAL_FALL: f64 = 8.0;
-/// Sideways speed of a directional jump.
-pub const JUMP_VX: f64 = 2.5;
-/// The deepest fall (below the flight's highest point) the agent survives.
-pub const FATAL_FALL: f64 = 32.0;
+pub const ROPE_CLIMB: f64 = 4.0;
+/// Height change per step of a jump's arc; after it the agent falls freely.
+pub const JUMP_DY: [f64; 5] = [9.0, 7.0, 1.0, -4.0, -10.0];
+/// Sideways speed per step of a directional jump's arc.
+pub const JUMP_VX: [f64; 5] = [3.0, 4.0, 4.0, 4.0, 4.0];
+/// Drop per step of a free fall: 9 on the first step after a jump's arc, then 8 (measured).
+pub const FALL_DY: [f64; 2] = [9.0, 8.0];
+/// Sideways speed of a directional jump once falling freely (1 on the first step, then 2).
+pub const FALL_VX: [f64; 2] = [1.0, 2.0];
+/// The highest hold on the rope a catch gives (measured: catches from above end at 198).
+pub const ROPE_CATCH_TOP: f64 = 198.0;
+/// The deepest free fall (from where the arc ended, or the edge walked off) the agent survives.
+pub const FATAL_FALL: f64 = 20.0;
 /// Steps of the death animation before the respawn.
-pub const DEATH_STEPS: u32 = 15;
+pub const DEATH_STEPS: u32 = 13;
 /// Steps after jumping off the rope during which it cannot be caught again.
 pub const ROPE_COOLDOWN: u32 = 6;
 /// Rewards.
@@ -91,12 +99,7 @@ pub struct RoomConfig {
 
 impl Default for RoomConfig {
     fn default() -> Self {
-        RoomConfig {
-            end_on_door: true,
-            max_steps: 5_000,
-            actions: ActionSet::Full,
-            noop_max: 0,
-        }
+        RoomConfig { end_on_door: true, max_steps: 5_000, actions: ActionSet::Full, noop_max: 0 }
     }
 }
 
@@ -109,7 +112,8 @@ pub enum Mode {
     Climbing(usize),
     /// Hanging on the rope.
     Rope,
-    /// In the air, at this index of [`JUMP_DY`] (past its end: falling at terminal speed).
+    /// In the air, at this step of the flight: below [`JUMP_DY`]'s length in a jump's arc,
+    /// from there on falling freely.
     Airborne(usize),
     /// In the death animation, this many steps from the respawn.
     Dying(u32),
@@ -124,10 +128,10 @@ pub struct RoomState {
     pub y: f64,
     /// What the agent is doing.
     pub mode: Mode,
-    /// Sideways speed in the air.
-    pub vx: f64,
-    /// Highest feet height of the current flight.
-    pub apex: f64,
+    /// Direction of the current flight: -1 left, 0 straight, 1 right.
+    pub flight_dir: f64,
+    /// Height where the current free fall began.
+    pub fall_start: f64,
     /// 1 right, -1 left.
     pub facing: f64,
     /// Steps until the rope can be caught again.
@@ -156,8 +160,8 @@ impl RoomState {
             x: START.0,
             y: START.1,
             mode: Mode::Standing,
-            vx: 0.0,
-            apex: START.1,
+            flight_dir: 0.0,
+            fall_start: START.1,
             facing: 1.0,
             rope_cooldown: 0,
             skull_x: SKULL_START,
@@ -183,11 +187,7 @@ pub struct Room {
 impl Room {
     /// A room with `config`, reset with seed 0.
     pub fn new(config: RoomConfig) -> Self {
-        let mut room = Room {
-            config,
-            state: RoomState::initial(),
-            observation: [0.0; FEATURES.len()],
-        };
+        let mut room = Room { config, state: RoomState::initial(), observation: [0.0; FEATURES.len()] };
         room.reset(0);
         room
     }
@@ -206,23 +206,19 @@ impl Room {
     pub fn step_atari(&mut self, a: usize) -> Step {
         let s = &mut self.state;
         if s.done {
-            return Step {
-                reward: 0.0,
-                terminated: true,
-                truncated: false,
-            };
+            return Step { reward: 0.0, terminated: true, truncated: false };
         }
         s.steps += 1;
-        let mut step = Step {
-            reward: 0.0,
-            terminated: false,
-            truncated: false,
-        };
-        // The skull rolls whatever the agent does.
-        s.skull_x += s.skull_dir;
-        if s.skull_x <= SKULL_RANGE.0 || s.skull_x >= SKULL_RANGE.1 {
-            s.skull_x = s.skull_x.clamp(SKULL_RANGE.0, SKULL_RANGE.1);
-            s.skull_dir = -s.skull_dir;
+        let mut step = Step { reward: 0.0, terminated: false, truncated: false };
+        // The skull rolls unless the agent is dying; at either end it turns, standing still
+        // for that step (as the real game's ram[47] does).
+        if !matches!(s.mode, Mode::Dying(_)) {
+            let end = if s.skull_dir > 0.0 { SKULL_RANGE.1 } else { SKULL_RANGE.0 };
+            if s.skull_x == end {
+                s.skull_dir = -s.skull_dir;
+            } else {
+                s.skull_x += s.skull_dir;
+            }
         }
         let c = controls(a);
         if c.horizontal != 0 {
@@ -232,10 +228,10 @@ impl Room {
         match s.mode {
             Mode::Dying(left) => {
                 if left <= 1 {
-                    let (skull_x, skull_dir) = (s.skull_x, s.skull_dir);
+                    // Respawn: everything but the inventory, the doors and the lives starts over
+                    // (the skull too, as in the real game).
                     let kept = (s.has_key, s.key_taken, s.doors_open, s.lives, s.steps);
                     *s = RoomState::initial();
-                    (s.skull_x, s.skull_dir) = (skull_x, skull_dir);
                     (s.has_key, s.key_taken, s.doors_open, s.lives, s.steps) = kept;
                 } else {
                     s.mode = Mode::Dying(left - 1);
@@ -276,74 +272,99 @@ impl Room {
     }
 
     fn stand(s: &mut RoomState, c: Controls) {
+        let drift = platform_at(s.x, s.y).map_or(0.0, |p| p.drift);
         if c.fire {
-            s.vx = f64::from(c.horizontal) * JUMP_VX;
-            s.apex = s.y;
-            s.mode = Mode::Airborne(0);
+            s.x += drift / 2.0; // leaving the belt mid-step (measured)
+            Self::take_off(s, f64::from(c.horizontal));
+            Self::fly(s, 0);
             return;
         }
         if c.vertical != 0 {
             if let Some(l) = ladder_at(s.x, s.y, c.vertical > 0) {
                 s.x = l.x;
                 s.mode = Mode::Climbing(LADDERS.iter().position(|m| m == l).unwrap_or(0));
-                return Self::climb(s, c, l);
+                let mount = if c.vertical > 0 { MOUNT_UP } else { MOUNT_DOWN };
+                return Self::move_on_ladder(s, f64::from(c.vertical) * mount, l);
             }
         }
-        s.x += f64::from(c.horizontal) * WALK;
-        if let Some(p) = platform_at(s.x, s.y) {
-            s.x += p.drift;
-        }
-        s.x = s.x.clamp(0.0, 152.0);
-        if platform_at(s.x, s.y).is_none() {
-            s.vx = 0.0;
-            s.apex = s.y;
-            s.mode = Mode::Airborne(FALL_START);
+        let Some(p) = platform_at(s.x, s.y) else { return Self::start_falling(s) };
+        let x = (s.x + f64::from(c.horizontal) * WALK + drift).clamp(0.0, 152.0);
+        if x < p.x0 || x > p.x1 {
+            // Off the edge: the agent stops at it and drops straight down.
+            s.x = x.clamp(p.x0, p.x1);
+            Self::start_falling(s);
+            Self::fly(s, JUMP_DY.len() + 1);
+        } else {
+            s.x = x;
         }
     }
 
+    fn take_off(s: &mut RoomState, dir: f64) {
+        s.flight_dir = dir;
+        s.mode = Mode::Airborne(0);
+    }
+
+    /// A fall with no jump before it (off an edge, off the rope): straight down, 8 per step.
+    fn start_falling(s: &mut RoomState) {
+        s.flight_dir = 0.0;
+        s.fall_start = s.y;
+        s.mode = Mode::Airborne(JUMP_DY.len() + 1);
+    }
+
     fn climb(s: &mut RoomState, c: Controls, l: &Ladder) {
-        s.y = (s.y + f64::from(c.vertical) * CLIMB).clamp(l.bottom, l.top);
-        if (s.y == l.top || s.y == l.bottom) && c.vertical != 0 {
+        Self::move_on_ladder(s, f64::from(c.vertical) * CLIMB, l);
+    }
+
+    fn move_on_ladder(s: &mut RoomState, dy: f64, l: &Ladder) {
+        s.y = (s.y + dy).clamp(l.bottom, l.top);
+        // Measured: going down, a climb that ends within 3 of the bottom steps off; going up,
+        // only reaching the top does.
+        let done = if dy > 0.0 { s.y >= l.top } else { dy < 0.0 && s.y - l.bottom <= LADDER_END_SNAP };
+        if done {
+            s.y = if dy > 0.0 { l.top } else { l.bottom };
             s.mode = Mode::Standing;
+            // Stepping onto the belt mid-step: half a step of its drift (measured).
+            s.x += platform_at(s.x, s.y).map_or(0.0, |p| p.drift / 2.0);
         }
     }
 
     fn hang(s: &mut RoomState, c: Controls) {
         if c.fire && c.horizontal != 0 {
-            s.vx = f64::from(c.horizontal) * JUMP_VX;
-            s.apex = s.y;
             s.rope_cooldown = ROPE_COOLDOWN;
-            s.mode = Mode::Airborne(0);
+            Self::take_off(s, f64::from(c.horizontal));
+            Self::fly(s, 0);
         } else if c.vertical < 0 && s.y <= ROPE_BOTTOM {
-            s.vx = 0.0;
-            s.apex = s.y;
             s.rope_cooldown = ROPE_COOLDOWN;
-            s.mode = Mode::Airborne(FALL_START);
+            Self::start_falling(s);
+            Self::fly(s, JUMP_DY.len() + 1);
         } else {
             s.y = (s.y + f64::from(c.vertical) * ROPE_CLIMB).clamp(ROPE_BOTTOM, ROPE_TOP);
         }
     }
 
-    /// One step of flight; true when the landing killed.
+    /// Step `i` of a flight; true when the landing killed.
     fn fly(s: &mut RoomState, i: usize) -> bool {
-        let dy = JUMP_DY.get(i).copied().unwrap_or(-TERMINAL_FALL);
-        let (old_y, new_x, new_y) = (s.y, (s.x + s.vx).clamp(0.0, 152.0), s.y + dy);
-        s.apex = s.apex.max(new_y);
-        if s.rope_cooldown == 0
-            && (new_x - ROPE_X).abs() <= ROPE_CATCH
-            && (ROPE_BOTTOM..=ROPE_TOP).contains(&new_y)
-        {
-            (s.x, s.y, s.mode) = (ROPE_X, new_y, Mode::Rope);
+        let (dy, vx) = match (JUMP_DY.get(i), JUMP_VX.get(i)) {
+            (Some(&dy), Some(&vx)) => (dy, vx),
+            _ => (-FALL_DY[(i - JUMP_DY.len()).min(1)], FALL_VX[(i - JUMP_DY.len()).min(1)]),
+        };
+        if s.rope_cooldown == 0 && (s.x - ROPE_X).abs() <= ROPE_CATCH && (ROPE_BOTTOM..=ROPE_TOP).contains(&s.y) {
+            // Caught halfway through the step's drop (measured: within 3 of the real game).
+            (s.x, s.y, s.mode) = (ROPE_X, (s.y + dy / 2.0).clamp(ROPE_BOTTOM, ROPE_CATCH_TOP), Mode::Rope);
             return false;
         }
+        if i == JUMP_DY.len() {
+            s.fall_start = s.y; // the arc is over: free fall from here
+        }
+        let (old_y, new_x, new_y) = (s.y, (s.x + s.flight_dir * vx).clamp(0.0, 152.0), s.y + dy);
         if dy < 0.0 {
             let landing = PLATFORMS
                 .iter()
-                .filter(|p| p.y <= old_y && p.y >= new_y && new_x >= p.x0 && new_x <= p.x1)
+                .filter(|p| p.y < old_y && p.y >= new_y && new_x >= p.x0 && new_x <= p.x1)
                 .max_by(|a, b| a.y.total_cmp(&b.y));
             if let Some(p) = landing {
                 (s.x, s.y, s.mode) = (new_x, p.y, Mode::Standing);
-                return s.apex - p.y > FATAL_FALL;
+                return i >= JUMP_DY.len() && s.fall_start - p.y > FATAL_FALL;
             }
         }
         (s.x, s.y, s.mode) = (new_x, new_y, Mode::Airborne(i + 1));
@@ -365,11 +386,7 @@ impl Room {
             } else {
                 // Push the agent back out on the side it came from.
                 let centre = 0.5 * (door.x0 + door.x1);
-                s.x = if s.x < centre {
-                    door.x0 - AGENT_HALF_WIDTH - 0.5
-                } else {
-                    door.x1 + AGENT_HALF_WIDTH + 0.5
-                };
+                s.x = if s.x < centre { door.x0 - AGENT_HALF_WIDTH - 0.5 } else { door.x1 + AGENT_HALF_WIDTH + 0.5 };
             }
         }
         reward
@@ -417,10 +434,7 @@ impl Env for Room {
     }
 
     fn step(&mut self, action: &Action) -> Result<Step, InvalidAction> {
-        let invalid = || InvalidAction {
-            action: action.clone(),
-            space: self.action_space(),
-        };
+        let invalid = || InvalidAction { action: action.clone(), space: self.action_space() };
         let Action::Discrete(a) = action else {
             return Err(invalid());
         };

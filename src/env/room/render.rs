@@ -34,104 +34,38 @@ pub fn frame_y(y: f64) -> f64 {
 /// Draws the room's fixed parts and its objects in `state`, at `scale` pixels per frame pixel.
 fn draw_room(c: &mut Canvas, state: &RoomState, scale: f64) {
     let r = |c: &mut Canvas, x0: f64, y0: f64, x1: f64, y1: f64, col: Rgb| {
-        c.rect(
-            x0 * scale,
-            y0 * scale,
-            (x1 + 1.0) * scale - 1.0,
-            (y1 + 1.0) * scale - 1.0,
-            col,
-        )
+        c.rect(x0 * scale, y0 * scale, (x1 + 1.0) * scale - 1.0, (y1 + 1.0) * scale - 1.0, col)
     };
     r(c, 0.0, 47.0, 159.0, 49.0, FLOOR); // ceiling
     for p in &PLATFORMS {
         let colour = if p.drift != 0.0 { CONVEYOR } else { FLOOR };
-        r(
-            c,
-            frame_x(p.x0) - 3.0,
-            frame_y(p.y),
-            frame_x(p.x1) + 3.0,
-            frame_y(p.y) + 2.0,
-            colour,
-        );
+        r(c, frame_x(p.x0) - 3.0, frame_y(p.y), frame_x(p.x1) + 3.0, frame_y(p.y) + 2.0, colour);
     }
     for l in &LADDERS {
         for rung in (frame_y(l.top) as i64 + 3..frame_y(l.bottom) as i64).step_by(4) {
-            r(
-                c,
-                frame_x(l.x) - 6.0,
-                rung as f64,
-                frame_x(l.x) + 6.0,
-                rung as f64,
-                LADDER,
-            );
+            r(c, frame_x(l.x) - 6.0, rung as f64, frame_x(l.x) + 6.0, rung as f64, LADDER);
         }
-        r(
-            c,
-            frame_x(l.x) - 6.0,
-            frame_y(l.top) + 3.0,
-            frame_x(l.x) - 5.0,
-            frame_y(l.bottom) - 1.0,
-            LADDER,
-        );
-        r(
-            c,
-            frame_x(l.x) + 5.0,
-            frame_y(l.top) + 3.0,
-            frame_x(l.x) + 6.0,
-            frame_y(l.bottom) - 1.0,
-            LADDER,
-        );
+        r(c, frame_x(l.x) - 6.0, frame_y(l.top) + 3.0, frame_x(l.x) - 5.0, frame_y(l.bottom) - 1.0, LADDER);
+        r(c, frame_x(l.x) + 5.0, frame_y(l.top) + 3.0, frame_x(l.x) + 6.0, frame_y(l.bottom) - 1.0, LADDER);
     }
-    r(
-        c,
-        frame_x(ROPE_X),
-        frame_y(ROPE_TOP + AGENT_HEIGHT),
-        frame_x(ROPE_X),
-        frame_y(ROPE_BOTTOM),
-        ROPE,
-    );
+    r(c, frame_x(ROPE_X), frame_y(ROPE_TOP + AGENT_HEIGHT), frame_x(ROPE_X), frame_y(ROPE_BOTTOM), ROPE);
     for (d, door) in DOORS.iter().enumerate() {
         if !state.doors_open[d] {
-            r(
-                c,
-                frame_x(door.x0),
-                frame_y(door.y1),
-                frame_x(door.x1),
-                frame_y(door.y0),
-                DOOR,
-            );
+            r(c, frame_x(door.x0), frame_y(door.y1), frame_x(door.x1), frame_y(door.y0), DOOR);
         }
     }
     if !state.key_taken {
-        r(
-            c,
-            frame_x(KEY.x0),
-            frame_y(KEY.y1),
-            frame_x(KEY.x1),
-            frame_y(KEY.y0),
-            KEY_COLOUR,
-        );
+        r(c, frame_x(KEY.x0), frame_y(KEY.y1), frame_x(KEY.x1), frame_y(KEY.y0), KEY_COLOUR);
     }
     let skull = state.skull_x;
-    r(
-        c,
-        frame_x(skull - 4.0),
-        frame_y(BOTTOM_FLOOR + 11.0),
-        frame_x(skull + 4.0),
-        frame_y(BOTTOM_FLOOR) - 1.0,
-        SKULL,
-    );
+    r(c, frame_x(skull - 4.0), frame_y(BOTTOM_FLOOR + 11.0), frame_x(skull + 4.0), frame_y(BOTTOM_FLOOR) - 1.0, SKULL);
 }
 
 /// The current state as the real game's 160 x 210 frame would show it (schematically).
 pub fn frame(state: &RoomState) -> Frame {
     let mut c = Canvas::new(WIDTH, HEIGHT, [0, 0, 0]);
     draw_room(&mut c, state, 1.0);
-    let colour = if matches!(state.mode, Mode::Dying(_)) {
-        [90, 90, 90]
-    } else {
-        AGENT
-    };
+    let colour = if matches!(state.mode, Mode::Dying(_)) { [90, 90, 90] } else { AGENT };
     c.rect(
         frame_x(state.x - AGENT_HALF_WIDTH),
         frame_y(state.y + AGENT_HEIGHT),
@@ -143,14 +77,8 @@ pub fn frame(state: &RoomState) -> Frame {
 }
 
 /// Colours of successive trajectories.
-const PALETTE: [Rgb; 6] = [
-    [80, 160, 255],
-    [90, 220, 120],
-    [240, 140, 40],
-    [200, 90, 230],
-    [60, 220, 220],
-    [230, 230, 90],
-];
+const PALETTE: [Rgb; 6] =
+    [[80, 160, 255], [90, 220, 120], [240, 140, 40], [200, 90, 230], [60, 220, 220], [230, 230, 90]];
 
 /// The room at its start, `scale` times the frame size, with each trajectory (RAM (x, y) of the
 /// feet, one point per step) as a line and each subgoal (RAM (x, y)) as a red dot.
@@ -159,20 +87,10 @@ pub fn trajectories(paths: &[Vec<(f64, f64)>], subgoals: &[(f64, f64)], scale: u
     let mut c = Canvas::new(WIDTH * scale, HEIGHT * scale, [0, 0, 0]);
     draw_room(&mut c, &super::RoomState::initial(), s);
     // Draw the agent's centre (feet + half its height) so paths follow the sprite.
-    let point = |(x, y): (f64, f64)| {
-        (
-            (frame_x(x) + 0.5) * s,
-            (frame_y(y + AGENT_HEIGHT / 2.0) + 0.5) * s,
-        )
-    };
+    let point = |(x, y): (f64, f64)| ((frame_x(x) + 0.5) * s, (frame_y(y + AGENT_HEIGHT / 2.0) + 0.5) * s);
     for (i, path) in paths.iter().enumerate() {
         for pair in path.windows(2) {
-            c.line(
-                point(pair[0]),
-                point(pair[1]),
-                s * 0.5,
-                PALETTE[i % PALETTE.len()],
-            );
+            c.line(point(pair[0]), point(pair[1]), s * 0.5, PALETTE[i % PALETTE.len()]);
         }
     }
     for &g in subgoals {

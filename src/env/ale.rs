@@ -1,0 +1,204 @@
+//! `ale:montezuma_revenge`: the real game through the Arcade Learning Environment (cargo
+//! feature `ale`), with the same [`Env`] interface and features read from RAM.
+//!
+//! One step is 4 emulator frames (action repeat 4, rewards summed); sticky actions are off
+//! (`repeat_action_probability` 0) so a replay is deterministic. Features, from RAM: `x` =
+//! ram[42], `y` = ram[43], `has_key` = a key bit of the inventory ram[65] (bits 1-4), `lives` =
+//! ram[58], `skull_x` = ram[47], `dying` = ram[55] != 0, `room` = ram[3], `facing` = ram[52].
+//! The episode ends at game over or, with `end_on_door`, when a door opens (a +300 reward); it
+//! is truncated after `max_steps`.
+
+use std::ffi::CString;
+use std::path::{Path, PathBuf};
+
+use super::{Action, ActionSpace, Env, Frame, InvalidAction, Step};
+use crate::env::room::actions::ATARI_ACTIONS;
+use crate::error::{Error, Result};
+
+/// Feature names of the real game, in order.
+pub const FEATURES: [&str; 8] = ["x", "y", "has_key", "lives", "skull_x", "dying", "room", "facing"];
+
+/// Emulator frames per agent step.
+pub const ACTION_REPEAT: usize = 4;
+
+/// Where the ROM is looked for, in order: the given path, `$HSG_ROM`, the ROM inside an
+/// installed `ale_py` package, and `~/.cache/hsg/roms/` (where `make rom` puts it).
+pub fn find_rom(given: Option<&Path>) -> Result<PathBuf> {
+    if let Some(p) = given {
+        return if p.is_file() { Ok(p.to_path_buf()) } else { Err(Error::unusable(p, "no such ROM file")) };
+    }
+    let mut candidates: Vec<PathBuf> = Vec::new();
+    if let Some(p) = std::env::var_os("HSG_ROM") {
+        candidates.push(p.into());
+    }
+    let python = std::process::Command::new("python3")
+        .args(["-c", "import ale_py, os; print(os.path.dirname(ale_py.__file__))"])
+        .output();
+    if let Ok(out) = python {
+        if out.status.success() {
+            let dir = String::from_utf8_lossy(&out.stdout).trim().to_owned();
+            candidates.push(Path::new(&dir).join("roms").join("montezuma_revenge.bin"));
+        }
+    }
+    if let Some(home) = std::env::var_os("HOME") {
+        candidates.push(Path::new(&home).join(".cache/hsg/roms/montezuma_revenge.bin"));
+    }
+    candidates.into_iter().find(|p| p.is_file()).ok_or_else(|| {
+        Error::Usage(
+            "no Montezuma's Revenge ROM: pass --rom FILE, set HSG_ROM, install ale-py (pip install ale-py), \
+             or run `make rom`"
+                .into(),
+        )
+    })
+}
+
+/// Settings of the real game.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AleConfig {
+    /// End the episode when a door opens.
+    pub end_on_door: bool,
+    /// Truncate after this many agent steps.
+    pub max_steps: usize,
+}
+
+impl Default for AleConfig {
+    fn default() -> Self {
+        AleConfig { end_on_door: true, max_steps: 5_000 }
+    }
+}
+
+/// The real game.
+pub struct Ale {
+    ale: *mut ale_sys::ALEInterface,
+    rom: CString,
+    seed: Option<u64>,
+    config: AleConfig,
+    steps: usize,
+    done: bool,
+    observation: [f64; FEATURES.len()],
+}
+
+impl Ale {
+    /// Loads the ROM at `rom`.
+    pub fn open(rom: &Path, config: AleConfig) -> Result<Self> {
+        let c_rom = CString::new(rom.as_os_str().to_string_lossy().into_owned())
+            .map_err(|_| Error::unusable(rom, "the path contains a NUL byte"))?;
+        // SAFETY: ALE_new has no preconditions; the pointer is owned by `Ale` and freed in Drop.
+        let ale = unsafe { ale_sys::ALE_new() };
+        if ale.is_null() {
+            return Err(Error::Failed("the Arcade Learning Environment could not be created".into()));
+        }
+        let mut env =
+            Ale { ale, rom: c_rom, seed: None, config, steps: 0, done: false, observation: [0.0; FEATURES.len()] };
+        env.reset(0);
+        if env.ram()[3] != 1 && env.ram()[42] == 0 {
+            return Err(Error::unusable(rom, "this ROM does not look like Montezuma's Revenge"));
+        }
+        Ok(env)
+    }
+
+    /// The 128 bytes of the console's RAM.
+    pub fn ram(&self) -> [u8; 128] {
+        let mut ram = [0u8; 128];
+        // SAFETY: the ALE pointer is valid for self's lifetime; the Atari 2600 has 128 bytes of RAM.
+        unsafe { ale_sys::getRAM(self.ale, ram.as_mut_ptr()) };
+        ram
+    }
+
+    fn observe(&mut self) {
+        let r = self.ram();
+        self.observation = [
+            f64::from(r[42]),
+            f64::from(r[43]),
+            if r[65] & 0b0001_1110 != 0 { 1.0 } else { 0.0 },
+            f64::from(r[58]),
+            f64::from(r[47]),
+            if r[55] != 0 { 1.0 } else { 0.0 },
+            f64::from(r[3]),
+            f64::from(r[52]),
+        ];
+    }
+
+    /// Sets ALE's integer setting `random_seed` and float setting `repeat_action_probability`
+    /// (an unknown key or a wrong type would throw a C++ exception and abort).
+    fn configure(&mut self, seed: i32) {
+        let (seed_key, sticky_key) = (c"random_seed", c"repeat_action_probability");
+        // SAFETY: valid pointer; both keys exist in ALE 0.6 with these types.
+        unsafe {
+            ale_sys::setInt(self.ale, seed_key.as_ptr(), seed);
+            ale_sys::setFloat(self.ale, sticky_key.as_ptr(), 0.0);
+        }
+    }
+}
+
+impl Drop for Ale {
+    fn drop(&mut self) {
+        // SAFETY: created by ALE_new and not freed elsewhere.
+        unsafe { ale_sys::ALE_del(self.ale) };
+    }
+}
+
+impl Env for Ale {
+    fn feature_names(&self) -> &'static [&'static str] {
+        &FEATURES
+    }
+
+    fn action_space(&self) -> ActionSpace {
+        ActionSpace::Discrete(ATARI_ACTIONS.to_vec())
+    }
+
+    fn reset(&mut self, seed: u64) {
+        if self.seed != Some(seed) {
+            // ALE reads its settings when a ROM is loaded.
+            self.configure((seed % i32::MAX as u64) as i32);
+            // SAFETY: valid pointer; the ROM path is a NUL-terminated string owned by self.
+            unsafe { ale_sys::loadROM(self.ale, self.rom.as_ptr()) };
+            self.seed = Some(seed);
+        }
+        // SAFETY: valid pointer with a ROM loaded.
+        unsafe { ale_sys::reset_game(self.ale) };
+        self.steps = 0;
+        self.done = false;
+        self.observe();
+    }
+
+    fn step(&mut self, action: &Action) -> std::result::Result<Step, InvalidAction> {
+        let invalid = || InvalidAction { action: action.clone(), space: self.action_space() };
+        let &Action::Discrete(a) = action else { return Err(invalid()) };
+        if a >= ATARI_ACTIONS.len() {
+            return Err(invalid());
+        }
+        if self.done {
+            return Ok(Step { reward: 0.0, terminated: true, truncated: false });
+        }
+        let mut step = Step { reward: 0.0, terminated: false, truncated: false };
+        for _ in 0..ACTION_REPEAT {
+            // SAFETY: valid pointer with a ROM loaded; `a` is a legal action number.
+            step.reward += f64::from(unsafe { ale_sys::act(self.ale, a as i32) });
+            // SAFETY: as above.
+            if unsafe { ale_sys::game_over(self.ale) } {
+                step.terminated = true;
+                break;
+            }
+        }
+        if self.config.end_on_door && step.reward >= 300.0 {
+            step.terminated = true;
+        }
+        self.steps += 1;
+        step.truncated = !step.terminated && self.steps >= self.config.max_steps;
+        self.done = step.done();
+        self.observe();
+        Ok(step)
+    }
+
+    fn observation(&self) -> &[f64] {
+        &self.observation
+    }
+
+    fn render(&self) -> Frame {
+        let mut rgb = vec![0u8; 160 * 210 * 3];
+        // SAFETY: valid pointer; the buffer holds width * height * 3 bytes of the 160 x 210 screen.
+        unsafe { ale_sys::getScreenRGB(self.ale, rgb.as_mut_ptr()) };
+        Frame { width: 160, height: 210, rgb }
+    }
+}

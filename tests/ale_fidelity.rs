@@ -1,0 +1,68 @@
+//! The built-in room against the real game (cargo feature `ale`, ROM from `make rom`): the same
+//! action scripts give x/y within a few units step by step for the first 60 steps. Run with
+//! `make test-ale`; the table of largest differences is printed.
+#![cfg(feature = "ale")]
+
+use hsg::demo::{read_demonstrations, DemoSource, Demonstration};
+use hsg::env::ale::{find_rom, Ale, AleConfig};
+use hsg::env::room::{Room, RoomConfig};
+use hsg::env::{discrete_actions, replay, Env};
+
+/// Scripts that each exercise one mechanic: (Atari action, repeat).
+const SCRIPTS: [(&str, &[(usize, usize)]); 10] = [
+    ("ladder, then the belt to its fatal end", &[(5, 12), (0, 25)]),
+    ("walk off the start platform, right", &[(3, 15), (0, 10)]),
+    ("walk off the start platform, left", &[(4, 15), (0, 10)]),
+    ("jump in place", &[(1, 1), (0, 12)]),
+    ("jump right from the start onto the rope", &[(11, 1), (0, 14)]),
+    ("down the ladder and straight back up", &[(5, 8), (2, 12), (0, 2)]),
+    ("walk right along the belt", &[(5, 9), (3, 12), (0, 3)]),
+    ("rope, right ledge", &[(5, 8), (3, 6), (11, 1), (0, 8), (2, 3), (11, 1), (0, 8), (3, 3), (5, 13), (0, 2)]),
+    ("rope, down its end to a fatal fall", &[(5, 8), (3, 6), (11, 1), (0, 8), (5, 10), (0, 2)]),
+    ("stand still while the skull rolls", &[(0, 200)]),
+];
+
+fn trajectory(env: &mut dyn Env, actions: &[usize]) -> Demonstration {
+    replay(env, actions, 0, DemoSource { file: "script".into(), episode: None }).unwrap().0
+}
+
+/// Largest |dx| and |dy| over the first `steps` steps both simulators played.
+fn largest_difference(a: &Demonstration, b: &Demonstration, steps: usize) -> (f64, f64, usize) {
+    let (ax, ay, bx, by) = (
+        a.column_index("x").unwrap(),
+        a.column_index("y").unwrap(),
+        b.column_index("x").unwrap(),
+        b.column_index("y").unwrap(),
+    );
+    let n = a.len().min(b.len()).min(steps);
+    let dx = (0..n).map(|t| (a.row(t)[ax] - b.row(t)[bx]).abs()).fold(0.0, f64::max);
+    let dy = (0..n).map(|t| (a.row(t)[ay] - b.row(t)[by]).abs()).fold(0.0, f64::max);
+    (dx, dy, n)
+}
+
+#[test]
+fn the_room_follows_the_real_game_for_sixty_steps() {
+    let rom = find_rom(None).expect("the ROM: run `make rom`");
+    let mut ale = Ale::open(&rom, AleConfig::default()).unwrap();
+    let mut room = Room::new(RoomConfig::default());
+    let mut cases: Vec<(String, Vec<usize>)> = SCRIPTS
+        .iter()
+        .map(|(name, parts)| (name.to_string(), parts.iter().flat_map(|&(a, n)| std::iter::repeat_n(a, n)).collect()))
+        .collect();
+    let mut demos: Vec<_> = std::fs::read_dir("demos/room").unwrap().map(|e| e.unwrap().path()).collect();
+    demos.sort();
+    for path in demos {
+        let demo = read_demonstrations(&path).unwrap().remove(0);
+        cases.push((path.display().to_string(), discrete_actions(&demo).unwrap()));
+    }
+    println!("{:<48} {:>5} {:>8} {:>8}", "script", "steps", "max |dx|", "max |dy|");
+    let mut worst: f64 = 0.0;
+    for (name, actions) in &cases {
+        let (real, ours) = (trajectory(&mut ale, actions), trajectory(&mut room, actions));
+        let (dx, dy, n) = largest_difference(&real, &ours, 60);
+        println!("{name:<48} {n:>5} {dx:>8.1} {dy:>8.1}");
+        assert!(n >= actions.len().min(60), "{name}: one simulator ended early ({n} steps)");
+        worst = worst.max(dx).max(dy);
+    }
+    assert!(worst <= 4.0, "largest difference {worst}");
+}
