@@ -25,7 +25,7 @@ build:
 
 run: build
 	$(HSG) extract demos/room/demo_*.csv --features x,y,has_key -o $(OUT)/room/features
-	$(HSG) segment $(OUT)/room/features/demo_*.csv --factors $(OUT)/room/features/factors.json --copies 10 -o $(OUT)/room/subgoals.json
+	$(HSG) segment $(OUT)/room/features/demo_*.csv --factors $(OUT)/room/features/factors.json -o $(OUT)/room/subgoals.json
 	$(HSG) render --env room demos/room/demo_*.csv --subgoals $(OUT)/room/subgoals.json -o $(OUT)/room/room.png
 	@echo "room: subgoals in $(OUT)/room/subgoals.json, picture in $(OUT)/room/room.png (features, factors.json in $(OUT)/room/features/)"
 

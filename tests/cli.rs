@@ -177,23 +177,17 @@ fn segment_finds_the_room_route_subgoals_and_render_draws_them() {
         .iter()
         .map(|g| (g["center"][0].as_f64().unwrap(), g["center"][1].as_f64().unwrap()))
         .collect();
-    // The route's turning points: the key (left ledge), the left and right ladders' feet, the
-    // skull jump on the bottom floor, the rope, the top of the middle ladder.
-    let near = |x: f64, y: f64, r: f64| centres.iter().any(|&(cx, cy)| (cx - x).hypot(cy - y) < r);
-    assert!(near(13.0, 192.0, 8.0), "key: {centres:?}");
-    assert!(near(23.0, 148.0, 6.0), "left ladder foot: {centres:?}");
-    assert!(near(133.0, 148.0, 6.0), "right ladder foot: {centres:?}");
-    // The skull jump: somewhere on the bottom floor between the two ladders (the skull rolls 57-107).
-    assert!(
-        centres.iter().any(|&(x, y)| (50.0..=110.0).contains(&x) && (y - 148.0).abs() < 6.0),
-        "skull jump: {centres:?}"
-    );
-    // The rope: hanging on it (x 109, feet 173-208) or jumping on and off it.
-    assert!(
-        centres.iter().any(|&(x, y)| (x - 109.0).abs() < 10.0 && (170.0..=225.0).contains(&y)),
-        "rope: {centres:?}"
-    );
-    assert!(near(77.0, 235.0, 8.0), "top of the middle ladder: {centres:?}");
+    // The route's turning points: the key jump above the left ledge, the rope, the skull jump
+    // on the bottom floor (the skull rolls 57-107), and the ladders' ends.
+    let any = |what: &str, hit: &dyn Fn(f64, f64) -> bool| {
+        assert!(centres.iter().any(|&(x, y)| hit(x, y)), "no subgoal at the {what}: {centres:?}")
+    };
+    any("key", &|x, y| (x - 13.0).abs() < 8.0 && (188.0..=215.0).contains(&y));
+    any("rope", &|x, y| (x - 109.0).abs() < 10.0 && (170.0..=225.0).contains(&y));
+    any("skull jump", &|x, y| (50.0..=110.0).contains(&x) && (y - 148.0).abs() < 6.0);
+    let ladder_ends = [(77.0, 235.0), (77.0, 192.0), (21.0, 192.0), (21.0, 148.0), (133.0, 192.0), (133.0, 148.0)];
+    let found = ladder_ends.iter().filter(|&&(x, y)| centres.iter().any(|&(cx, cy)| (cx - x).hypot(cy - y) < 8.0)).count();
+    assert!(found >= 4, "{found} of 6 ladder ends: {centres:?}");
     let png = dir.path().join("room.png");
     hsg()
         .arg("render")

@@ -42,9 +42,10 @@ fn geometry_matches_the_notes() {
     assert_eq!((r.state().x, r.state().y), (77.0, 235.0));
     assert_eq!(r.observation()[..2], [77.0, 235.0]);
     // Ladders: middle x 77 from the start platform to the conveyor; left and right ladders at
-    // x 23 and 133 from the ledges (192) to the bottom floor (148).
+    // x 21 (measured in the real game; frame x 20-31) and 133 from the ledges (192) to the
+    // bottom floor (148).
     assert_eq!((LADDERS[0].x, LADDERS[0].bottom, LADDERS[0].top), (77.0, 192.0, 235.0));
-    assert_eq!((LADDERS[1].x, LADDERS[1].bottom, LADDERS[1].top), (23.0, 148.0, 192.0));
+    assert_eq!((LADDERS[1].x, LADDERS[1].bottom, LADDERS[1].top), (21.0, 148.0, 192.0));
     assert_eq!((LADDERS[2].x, LADDERS[2].bottom, LADDERS[2].top), (133.0, 148.0, 192.0));
     // Rope at x 109 (frame 112); feet from 173 (its lower end, measured in the real game) up.
     assert_eq!((ROPE_X, ROPE_BOTTOM, ROPE_TOP), (109.0, 173.0, 208.0));

@@ -63,7 +63,7 @@ impl Expert {
             Leg::ClimbTo { action: DOWN, y: MIDDLE_FLOOR },
             Leg::WalkTo { x: 89.0 + rng.gen_range(0.0..2.0), tolerance: 1.0 },
             Leg::Jump { action: RIGHTFIRE },
-            Leg::RopeTo { y: rng.gen_range(186.0..204.0) },
+            Leg::RopeTo { y: rng.gen_range(190.0..199.0) },
             pause(&mut rng),
             Leg::Jump { action: RIGHTFIRE },
             Leg::WalkTo { x: LADDERS[2].x, tolerance: 2.0 },
@@ -87,7 +87,7 @@ impl Expert {
             Leg::ClimbTo { action: UP, y: MIDDLE_FLOOR },
             Leg::WalkTo { x: 124.0 + rng.gen_range(0.0..2.0), tolerance: 1.0 },
             Leg::Jump { action: LEFTFIRE },
-            Leg::RopeTo { y: rng.gen_range(192.0..204.0) },
+            Leg::RopeTo { y: rng.gen_range(190.0..199.0) },
             Leg::Jump { action: LEFTFIRE },
             Leg::WalkTo { x: LADDERS[0].x, tolerance: 2.0 },
             Leg::ClimbTo { action: UP, y: TOP_FLOOR },
@@ -196,15 +196,15 @@ impl Expert {
         }
         // Distance to the skull along the walking direction (positive: ahead).
         let ahead = (s.skull_x - s.x) * dir;
-        let approaching = s.skull_dir * dir < 0.0;
         let passed = ahead < -SKULL_HALF_WIDTH;
         if passed {
             return Some(if dir > 0.0 { RIGHT } else { LEFT });
         }
         // Room for the skull to keep rolling toward us through the jump.
         let room_to_roll = if s.skull_dir > 0.0 { SKULL_RANGE.1 - s.skull_x } else { s.skull_x - SKULL_RANGE.0 };
+        // A skull about to turn at its range's end counts as rolling away: no jump over it then.
+        let approaching = s.skull_dir * dir < 0.0 && room_to_roll >= 8.0;
         if approaching
-            && room_to_roll >= 8.0
             && ahead <= self.skull_trigger + 0.5
             && ahead >= (self.skull_trigger - 5.0).max(7.5)
         {

@@ -88,7 +88,7 @@ pub const PLATFORMS: [Platform; 7] = [
 /// The three ladders.
 pub const LADDERS: [Ladder; 3] = [
     Ladder { name: "middle ladder", x: 77.0, bottom: MIDDLE_FLOOR, top: TOP_FLOOR },
-    Ladder { name: "left ladder", x: 23.0, bottom: BOTTOM_FLOOR, top: MIDDLE_FLOOR },
+    Ladder { name: "left ladder", x: 21.0, bottom: BOTTOM_FLOOR, top: MIDDLE_FLOOR },
     Ladder { name: "right ladder", x: 133.0, bottom: BOTTOM_FLOOR, top: MIDDLE_FLOOR },
 ];
 
