@@ -1,22 +1,26 @@
 //! `room`: the first room of Montezuma's Revenge as a deterministic platformer, in the real
 //! game's RAM coordinates (see [`geometry`]).
 //!
-//! Rules, per agent step (one step is 4 frames of the real game, ALE's usual action repeat):
-//! - **Walking** moves 3 per step; the conveyor carries a standing agent 2 per step to the left.
-//!   Walking off a platform starts a fall.
-//! - **Jumping** (FIRE, or RIGHTFIRE/LEFTFIRE for a directional jump): the feet rise
-//!   6, 5, 4, 2 (17 in 4 steps) and fall 3, 6, 8, then 8 per step until they land; a directional
-//!   jump moves 2.5 sideways per step (17.5 over a jump to the same height).
-//! - **Falls kill**: landing more than [`FATAL_FALL`] (32) below the highest point of the flight.
-//!   A jump on flat ground drops 17; walking off the start platform drops 43 (fatal, as in the
-//!   real game); the conveyor's left end drops 44 to the bottom floor (fatal).
-//! - **Ladders**: UP or DOWN within 4 of a ladder's x snaps onto it; climbing moves 4.5 per step.
-//! - **Rope**: a jumping or falling agent within 4 of the rope catches it; UP/DOWN move 3 along
+//! Rules, per agent step (one step is 4 frames of the real game, ALE's usual action repeat),
+//! each measured against the real game by replaying the same actions (tests/ale_fidelity.rs):
+//! - **Walking** moves 4 per step; the conveyor carries a standing agent 2 per step to the left.
+//!   Walking off a platform stops the agent at its edge and drops it straight down.
+//! - **Jumping** (FIRE, or RIGHTFIRE/LEFTFIRE for a directional jump): the feet move
+//!   +9, +7, +1, -4, -10 over the arc, 3, 4, 4, 4, 4 sideways; after the arc the agent falls
+//!   freely, 9 then 8 per step (1 then 2 sideways).
+//! - **Falls kill**: landing after a free fall of more than [`FATAL_FALL`] (20). A jump on flat
+//!   ground falls 3 after its arc; walking off the start platform falls 43 (fatal, as in the
+//!   real game); so do the conveyor's left end (44) and letting go of the rope's end (25).
+//! - **Ladders**: UP or DOWN within 3 of a ladder's x snaps onto it; climbing moves 4 per step
+//!   after a first step of 12 (down) or 9 (up).
+//! - **Rope**: a jumping or falling agent within 5 of the rope catches it; UP/DOWN move 4 along
 //!   it; RIGHTFIRE/LEFTFIRE jump off; DOWN at its lower end lets go.
-//! - **Skull**: rolls 1 per step back and forth on the bottom floor; touching it kills.
+//! - **Skull**: rolls 1 per step between its range's ends on the bottom floor, standing still for
+//!   the step it turns; it freezes while the agent dies and starts over at the respawn; touching
+//!   it kills.
 //! - **Key** (+100): touched by jumping from the left ledge. **Doors** (+300): walls on the top
 //!   floor; touching one with the key opens it (and uses the key up).
-//! - **Lives**: 5 spare lives. Death freezes the agent for 15 steps, then it respawns at the
+//! - **Lives**: 5 spare lives. Death freezes the agent for 13 steps, then it respawns at the
 //!   start with one life fewer; dying with no spare life ends the episode (`terminated`).
 //! - The episode also ends when a door opens (`end_on_door`, default on, as in the seed paper),
 //!   and is `truncated` after `max_steps` steps.
