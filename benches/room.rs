@@ -44,6 +44,30 @@ fn bench_room(c: &mut Criterion) {
             total
         })
     });
+    #[cfg(feature = "ale")]
+    {
+        // The real game, same random actions (action repeat 4): the figure the room is
+        // compared with. Needs the ROM (`make rom`).
+        use hsg::env::{Action, Env};
+        let rom = hsg::env::ale::find_rom(None).expect("the ROM: run `make rom`");
+        let mut ale = hsg::env::ale::Ale::open(&rom, hsg::env::ale::AleConfig::default()).unwrap();
+        let short = &actions[..2_000];
+        group.throughput(Throughput::Elements(short.len() as u64));
+        group.sample_size(10);
+        group.bench_function("ale_random_steps", |b| {
+            b.iter(|| {
+                let mut total = 0.0;
+                for &a in short {
+                    let step = ale.step(&Action::Discrete(a)).unwrap();
+                    total += step.reward;
+                    if step.done() {
+                        ale.reset(0);
+                    }
+                }
+                total
+            })
+        });
+    }
     group.finish();
 }
 

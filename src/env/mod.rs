@@ -84,12 +84,23 @@ pub struct Frame {
 
 /// Why an action was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("action {action:?} is not in the action space {space:?}")]
+#[error("{}", describe_invalid(.action, .space))]
 pub struct InvalidAction {
     /// The action.
     pub action: Action,
     /// The space it is not in.
     pub space: ActionSpace,
+}
+
+fn describe_invalid(action: &Action, space: &ActionSpace) -> String {
+    match space {
+        ActionSpace::Discrete(names) => {
+            format!("action {action} is not one of the {} actions 0..={}", names.len(), names.len().saturating_sub(1))
+        }
+        ActionSpace::Continuous { dim, low, high } => {
+            format!("action {action} is not {dim} values in [{low}, {high}]")
+        }
+    }
 }
 
 /// A simulator.
