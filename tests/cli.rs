@@ -16,14 +16,19 @@ fn hsg() -> Command {
     Command::cargo_bin("hsg").unwrap()
 }
 
-fn shipped_demos() -> Vec<String> {
-    let mut files: Vec<String> = std::fs::read_dir("demos/waypoints")
+/// The CSV files of a shipped demo folder, sorted.
+fn csv_files(dir: &str) -> Vec<String> {
+    let mut files: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path().display().to_string())
         .filter(|p| p.ends_with(".csv"))
         .collect();
     files.sort();
     files
+}
+
+fn shipped_demos() -> Vec<String> {
+    csv_files("demos/waypoints")
 }
 
 #[test]
@@ -134,13 +139,7 @@ fn help_explains_each_stage() {
 }
 
 fn room_demos() -> Vec<String> {
-    let mut files: Vec<String> = std::fs::read_dir("demos/room")
-        .unwrap()
-        .map(|e| e.unwrap().path().display().to_string())
-        .filter(|p| p.ends_with(".csv"))
-        .collect();
-    files.sort();
-    files
+    csv_files("demos/room")
 }
 
 #[test]
@@ -186,7 +185,8 @@ fn segment_finds_the_room_route_subgoals_and_render_draws_them() {
     any("rope", &|x, y| (x - 109.0).abs() < 10.0 && (170.0..=225.0).contains(&y));
     any("skull jump", &|x, y| (50.0..=110.0).contains(&x) && (y - 148.0).abs() < 6.0);
     let ladder_ends = [(77.0, 235.0), (77.0, 192.0), (21.0, 192.0), (21.0, 148.0), (133.0, 192.0), (133.0, 148.0)];
-    let found = ladder_ends.iter().filter(|&&(x, y)| centres.iter().any(|&(cx, cy)| (cx - x).hypot(cy - y) < 8.0)).count();
+    let found =
+        ladder_ends.iter().filter(|&&(x, y)| centres.iter().any(|&(cx, cy)| (cx - x).hypot(cy - y) < 8.0)).count();
     assert!(found >= 4, "{found} of 6 ladder ends: {centres:?}");
     let png = dir.path().join("room.png");
     hsg()

@@ -1,20 +1,12 @@
 //! The `room` simulator: geometry, rules, fidelity to the real game (RAM coordinates), the
 //! expert, random play, determinism.
 
+use hsg::env::room::actions::{DOWN, FIRE, LEFT, LEFTFIRE, NOOP, RIGHT, RIGHTFIRE, UP};
 use hsg::env::room::geometry::*;
 use hsg::env::room::{expert, Mode, Room, RoomConfig, RoomState, DEATH_STEPS, FATAL_FALL};
 use hsg::env::{Action, Env};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-const NOOP: usize = 0;
-const FIRE: usize = 1;
-const UP: usize = 2;
-const RIGHT: usize = 3;
-const LEFT: usize = 4;
-const DOWN: usize = 5;
-const RIGHTFIRE: usize = 11;
-const LEFTFIRE: usize = 12;
 
 fn room() -> Room {
     Room::new(RoomConfig::default())
@@ -31,9 +23,6 @@ fn press_until(room: &mut Room, a: usize, limit: usize, done: impl Fn(&hsg::env:
     panic!("not reached after {limit} presses of {a}: {:?}", room.state());
 }
 
-fn lost_a_life(room: &Room) -> bool {
-    room.state().lives < 5 || matches!(room.state().mode, Mode::Dying(_))
-}
 
 #[test]
 fn geometry_matches_the_notes() {
@@ -270,5 +259,4 @@ fn the_minimal_action_set_maps_to_atari_actions_and_rejects_others() {
     assert!(r.step(&Action::Continuous(vec![0.0])).is_err());
     r.step(&Action::Discrete(5)).unwrap(); // DOWN
     assert_eq!(r.state().mode, Mode::Climbing(0));
-    let _ = (FIRE, LEFTFIRE, UP);
 }

@@ -22,6 +22,23 @@ pub const ATARI_ACTIONS: [&str; 18] = [
     "DOWNLEFTFIRE",
 ];
 
+/// Atari action numbers, by name.
+pub const NOOP: usize = 0;
+/// Jump.
+pub const FIRE: usize = 1;
+/// Climb up.
+pub const UP: usize = 2;
+/// Walk right.
+pub const RIGHT: usize = 3;
+/// Walk left.
+pub const LEFT: usize = 4;
+/// Climb down.
+pub const DOWN: usize = 5;
+/// Jump to the right.
+pub const RIGHTFIRE: usize = 11;
+/// Jump to the left.
+pub const LEFTFIRE: usize = 12;
+
 /// The 8-action subset (index into [`ATARI_ACTIONS`]): NOOP, FIRE, UP, RIGHT, LEFT, DOWN,
 /// RIGHTFIRE, LEFTFIRE: enough for the human route (directional jumps included).
 pub const MINIMAL_ACTIONS: [usize; 8] = [0, 1, 2, 3, 4, 5, 11, 12];

@@ -9,18 +9,9 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::actions::{DOWN, FIRE, LEFT, LEFTFIRE, NOOP, RIGHT, RIGHTFIRE, UP};
 use super::geometry::*;
 use super::{Mode, Room, RoomState, ROPE_CLIMB, WALK};
-
-/// Atari action numbers the expert uses.
-const NOOP: usize = 0;
-const FIRE: usize = 1;
-const UP: usize = 2;
-const RIGHT: usize = 3;
-const LEFT: usize = 4;
-const DOWN: usize = 5;
-const RIGHTFIRE: usize = 11;
-const LEFTFIRE: usize = 12;
 
 /// One leg of the route.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -204,10 +195,7 @@ impl Expert {
         let room_to_roll = if s.skull_dir > 0.0 { SKULL_RANGE.1 - s.skull_x } else { s.skull_x - SKULL_RANGE.0 };
         // A skull about to turn at its range's end counts as rolling away: no jump over it then.
         let approaching = s.skull_dir * dir < 0.0 && room_to_roll >= 8.0;
-        if approaching
-            && ahead <= self.skull_trigger + 0.5
-            && ahead >= (self.skull_trigger - 5.0).max(7.5)
-        {
+        if approaching && ahead <= self.skull_trigger + 0.5 && ahead >= (self.skull_trigger - 5.0).max(7.5) {
             return Some(if dir > 0.0 { RIGHTFIRE } else { LEFTFIRE });
         }
         // Close in while the skull rolls away or is far; keep a safe distance otherwise.
