@@ -1,7 +1,7 @@
 //! The `room` simulator: geometry, rules, fidelity to the real game (RAM coordinates), the
 //! expert, random play, determinism.
 
-use hsg::env::room::actions::{DOWN, FIRE, LEFT, LEFTFIRE, NOOP, RIGHT, RIGHTFIRE, UP};
+use hsg::env::room::actions::{DOWN, LEFT, NOOP, RIGHT, RIGHTFIRE, UP};
 use hsg::env::room::geometry::*;
 use hsg::env::room::{expert, Mode, Room, RoomConfig, RoomState, DEATH_STEPS, FATAL_FALL};
 use hsg::env::{Action, Env};
