@@ -40,6 +40,14 @@ pub enum Command {
     /// (the paper's cross-factor step). Output: each subgoal's centre, radius, support and mean
     /// time, and each demo's transitions (time, factor, subgoal id).
     Segment(SegmentArgs),
+    /// Build the abstract MDP (amdp.json) of a subgoals.json over a simulator.
+    ///
+    /// Abstract states: per factor, the subgoal last reached (or the factor's start). One option
+    /// per subgoal: it may start wherever its subgoal does not hold, ends within --threshold of
+    /// the subgoal's centre, and is rewarded by --distance-scale times the distance gained per
+    /// step plus --bonus on arrival. Also each demo's option sequence and the binding of the
+    /// simulator's observation to the factors' features.
+    Build(BuildArgs),
     /// Write demonstrations from a built-in generator or scripted expert.
     ///
     /// `--env room`: the scripted expert plays Montezuma's first room along the human route
@@ -176,6 +184,33 @@ pub enum SimEnv {
     /// The real game through the Arcade Learning Environment (hsg built with `--features ale`).
     #[value(name = "ale:montezuma_revenge")]
     AleMontezumaRevenge,
+}
+
+/// `hsg build`.
+#[derive(Debug, Args)]
+pub struct BuildArgs {
+    /// The subgoals.json written by `hsg segment`.
+    #[arg(value_name = "SUBGOALS")]
+    pub subgoals: PathBuf,
+    /// The simulator the options will act in.
+    #[arg(long, value_enum)]
+    pub env: SimEnv,
+    /// Largest reach threshold of an option (at most half the distance to the nearest other
+    /// subgoal of its factor or to the factor's start).
+    #[arg(long, default_value_t = 6.0)]
+    pub threshold: f64,
+    /// Intrinsic reward per unit of distance gained toward the subgoal.
+    #[arg(long, default_value_t = 0.1)]
+    pub distance_scale: f64,
+    /// Intrinsic reward on reaching the subgoal.
+    #[arg(long, default_value_t = 10.0)]
+    pub bonus: f64,
+    /// The Montezuma's Revenge ROM (ale:montezuma_revenge).
+    #[arg(long, value_name = "FILE")]
+    pub rom: Option<PathBuf>,
+    /// Output amdp.json.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
 }
 
 /// `hsg replay`.

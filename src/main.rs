@@ -15,7 +15,10 @@ use hsg::progress::Progress;
 use hsg::tsc::{self, TscParams};
 use hsg::Error;
 
-use cli::{Cli, Command, DemoEnv, DemosArgs, ExtractArgs, FactorArgs, RenderArgs, ReplayArgs, SegmentArgs, SimEnv};
+use clap::ValueEnum;
+use cli::{
+    BuildArgs, Cli, Command, DemoEnv, DemosArgs, ExtractArgs, FactorArgs, RenderArgs, ReplayArgs, SegmentArgs, SimEnv,
+};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -23,6 +26,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Extract(args) => extract(args, cli.quiet),
         Command::Segment(args) => segment(args, cli.quiet, &reporter),
+        Command::Build(args) => build(args, cli.quiet),
         Command::Demos(args) => demos(args, cli.quiet),
         Command::Replay(args) => replay(args, cli.quiet),
         Command::Render(args) => render(args, cli.quiet),
@@ -186,6 +190,27 @@ fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
     };
     if !quiet {
         println!("{written} demonstrations -> {}", args.output.display());
+    }
+    Ok(())
+}
+
+fn build(args: BuildArgs, quiet: bool) -> Result<(), Error> {
+    let subgoals = tsc::SubgoalsFile::read(&args.subgoals)?;
+    let mut sim = simulator(args.env, args.rom.as_deref())?;
+    let name = args.env.to_possible_value().map_or_else(|| "room".to_owned(), |v| v.get_name().to_owned());
+    let params =
+        hsg::amdp::BuildParams { threshold: args.threshold, distance_scale: args.distance_scale, bonus: args.bonus };
+    let amdp = hsg::amdp::build(&subgoals, &args.subgoals, sim.as_mut(), &name, &params)?;
+    amdp.write(&args.output)?;
+    if !quiet {
+        println!(
+            "{} factors, {} abstract states, {} options, {} demo option sequences -> {}",
+            amdp.factors.len(),
+            amdp.n_states(),
+            amdp.options.len(),
+            amdp.demo_options.len(),
+            args.output.display()
+        );
     }
     Ok(())
 }

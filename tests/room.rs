@@ -23,7 +23,6 @@ fn press_until(room: &mut Room, a: usize, limit: usize, done: impl Fn(&hsg::env:
     panic!("not reached after {limit} presses of {a}: {:?}", room.state());
 }
 
-
 #[test]
 fn geometry_matches_the_notes() {
     // Start platform, in RAM coordinates.

@@ -1,0 +1,137 @@
+//! `hsg build`: subgoals.json + a simulator -> amdp.json.
+
+use std::path::Path;
+
+use super::{AbstractFactor, AbstractMdp, AbstractState, EnvBinding, IntrinsicReward, SubgoalOption, AMDP_VERSION};
+use crate::env::Env;
+use crate::error::{Error, Result};
+use crate::tsc::SubgoalsFile;
+
+/// Parameters of `build`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildParams {
+    /// Largest reach threshold of an option (the paper: 6 in Montezuma, 0.5 for the ant).
+    /// Each option's threshold is at most half the distance from its subgoal to the nearest
+    /// other subgoal of its factor or to the factor's start value, so that a binary flag's
+    /// subgoal (1) is not "reached" at its start (0).
+    pub threshold: f64,
+    /// Intrinsic reward per unit of distance gained toward the target.
+    pub distance_scale: f64,
+    /// Intrinsic reward on reaching the target.
+    pub bonus: f64,
+}
+
+impl BuildParams {
+    /// The defaults for a simulator: threshold 6 (the paper's for Montezuma), 0.1 per unit of
+    /// distance gained, 10 on reaching the subgoal.
+    pub fn for_env(_env: &str) -> Self {
+        BuildParams { threshold: 6.0, distance_scale: 0.1, bonus: 10.0 }
+    }
+
+    fn check(&self) -> Result<()> {
+        if !(self.threshold.is_finite() && self.threshold > 0.0) {
+            return Err(Error::parameter("--threshold", format!("must be > 0, got {}", self.threshold)));
+        }
+        if !self.distance_scale.is_finite() || !self.bonus.is_finite() {
+            return Err(Error::parameter("--distance-scale/--bonus", "must be finite numbers"));
+        }
+        Ok(())
+    }
+}
+
+/// Builds the abstract MDP of `subgoals` (read from `path`, for messages) over `env` (named
+/// `env_name`), starting from the observation after `env.reset(0)`.
+pub fn build(
+    subgoals: &SubgoalsFile,
+    path: &Path,
+    env: &mut dyn Env,
+    env_name: &str,
+    params: &BuildParams,
+) -> Result<AbstractMdp> {
+    params.check()?;
+    let names = env.feature_names();
+    env.reset(0);
+    let start_obs = env.observation().to_vec();
+    let mut factors = Vec::new();
+    let mut indices = Vec::new();
+    for (f, factor) in subgoals.factors.iter().enumerate() {
+        let idx = factor
+            .features
+            .iter()
+            .enumerate()
+            .map(|(j, feat)| {
+                names.iter().position(|n| n == feat).ok_or_else(|| {
+                    Error::malformed(
+                        path,
+                        format!("factors[{f}].features[{j}]"),
+                        format!("the {env_name} simulator has no feature \"{feat}\"; it has: {}", names.join(", ")),
+                    )
+                })
+            })
+            .collect::<Result<Vec<usize>>>()?;
+        indices.push(idx);
+        factors.push(AbstractFactor {
+            name: factor.name.clone(),
+            features: factor.features.clone(),
+            subgoals: factor.subgoals.iter().map(|s| s.id.clone()).collect(),
+        });
+    }
+    let mut options = Vec::new();
+    for (f, factor) in subgoals.factors.iter().enumerate() {
+        let start: Vec<f64> = indices[f].iter().map(|&i| start_obs[i]).collect();
+        for (k, s) in factor.subgoals.iter().enumerate() {
+            let dist = |a: &[f64]| a.iter().zip(&s.center).map(|(x, c)| (x - c).powi(2)).sum::<f64>().sqrt();
+            let mut nearest = factor
+                .subgoals
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != k)
+                .map(|(_, o)| dist(&o.center))
+                .fold(f64::INFINITY, f64::min);
+            let to_start = dist(&start);
+            if to_start > 1e-9 {
+                nearest = nearest.min(to_start);
+            }
+            if nearest <= 1e-9 {
+                return Err(Error::malformed(
+                    path,
+                    format!("factors[{f}].subgoals[{k}]"),
+                    format!("subgoal {} coincides with another subgoal", s.id),
+                ));
+            }
+            options.push(SubgoalOption {
+                id: s.id.clone(),
+                factor: f,
+                subgoal: k,
+                target: s.center.clone(),
+                threshold: params.threshold.min(nearest / 2.0),
+                reward: IntrinsicReward { scale: params.distance_scale, bonus: params.bonus },
+            });
+        }
+    }
+    let demo_options = subgoals
+        .demos
+        .iter()
+        .map(|d| {
+            let mut seq: Vec<String> = Vec::new();
+            for t in &d.transitions {
+                if seq.last() != Some(&t.subgoal) {
+                    seq.push(t.subgoal.clone());
+                }
+            }
+            seq
+        })
+        .collect();
+    let mut amdp = AbstractMdp {
+        version: AMDP_VERSION,
+        binding: EnvBinding { env: env_name.to_owned(), observation_index: indices },
+        factors,
+        start: AbstractState(vec![None; subgoals.factors.len()]),
+        options,
+        demo_options,
+    };
+    amdp.start = amdp.next_state(&amdp.start, &start_obs);
+    amdp.validate()
+        .map_err(|(field, message)| Error::Failed(format!("built an invalid abstract MDP ({field}: {message})")))?;
+    Ok(amdp)
+}

@@ -1,0 +1,242 @@
+//! The abstract MDP (amdp.json): subgoals found by `segment` turned into abstract states and
+//! options over a simulator's observation.
+//!
+//! - An **abstract state** holds, per factor, the subgoal of that factor the agent last reached
+//!   (or none: the factor's start). The abstract state space is the product of the factors'
+//!   subgoals plus each factor's start.
+//! - One **option** per subgoal: it may start in every abstract state where its subgoal does not
+//!   already hold, and ends when the factor's features come within `threshold` of the subgoal's
+//!   centre. Its intrinsic reward is potential-based: `scale` times the reduction in distance to
+//!   the centre per step, plus `bonus` on reaching it.
+//! - Each demonstration's **option sequence** (the subgoals it reached, in order) drives policy
+//!   reuse and the fixed meta-controller.
+//! - The **binding** names the simulator and, per factor feature, the index of the observation
+//!   value it reads.
+
+mod build;
+
+pub use build::{build, BuildParams};
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::io::{read_json, write_json};
+
+/// The version of amdp.json this build reads and writes.
+pub const AMDP_VERSION: u32 = 1;
+
+/// The content of amdp.json.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AbstractMdp {
+    /// File format version, [`AMDP_VERSION`].
+    pub version: u32,
+    /// The simulator and where each feature is in its observation.
+    pub binding: EnvBinding,
+    /// Factors and their subgoals.
+    pub factors: Vec<AbstractFactor>,
+    /// The abstract state an episode starts in.
+    pub start: AbstractState,
+    /// One option per subgoal.
+    pub options: Vec<SubgoalOption>,
+    /// Per demonstration, the options it ran, in order (ids into `options`).
+    pub demo_options: Vec<Vec<String>>,
+}
+
+/// The simulator an abstract MDP is built for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvBinding {
+    /// Simulator name (`room`).
+    pub env: String,
+    /// Per factor, per feature: its index in the simulator's observation.
+    pub observation_index: Vec<Vec<usize>>,
+}
+
+/// A factor of the abstract MDP.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AbstractFactor {
+    /// Factor name.
+    pub name: String,
+    /// Its features (observation names).
+    pub features: Vec<String>,
+    /// Subgoal ids of this factor, in the order of subgoals.json.
+    pub subgoals: Vec<String>,
+}
+
+/// Per factor, the index (into that factor's `subgoals`) of the subgoal last reached; `None`
+/// is the factor's start.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct AbstractState(pub Vec<Option<usize>>);
+
+/// How an option rewards its policy.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntrinsicReward {
+    /// Reward per unit of distance to the target gained in a step.
+    pub scale: f64,
+    /// Reward on reaching the target.
+    pub bonus: f64,
+}
+
+/// The option that reaches one subgoal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SubgoalOption {
+    /// The subgoal id (`factor/K`), also the option's id.
+    pub id: String,
+    /// Index of its factor.
+    pub factor: usize,
+    /// Index of its subgoal within the factor.
+    pub subgoal: usize,
+    /// The subgoal's centre, in the factor's features.
+    pub target: Vec<f64>,
+    /// Reached when the distance to `target` is below this.
+    pub threshold: f64,
+    /// Its intrinsic reward.
+    pub reward: IntrinsicReward,
+}
+
+impl SubgoalOption {
+    /// Distance from the observation's factor features to the target.
+    pub fn distance(&self, amdp: &AbstractMdp, observation: &[f64]) -> f64 {
+        amdp.binding.observation_index[self.factor]
+            .iter()
+            .zip(&self.target)
+            .map(|(&i, c)| (observation[i] - c).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// True when the observation is within the threshold of the target.
+    pub fn reached(&self, amdp: &AbstractMdp, observation: &[f64]) -> bool {
+        self.distance(amdp, observation) < self.threshold
+    }
+
+    /// The intrinsic reward of a step from `before` to `after`.
+    pub fn intrinsic_reward(&self, amdp: &AbstractMdp, before: &[f64], after: &[f64]) -> f64 {
+        let gained = self.distance(amdp, before) - self.distance(amdp, after);
+        self.reward.scale * gained + if self.reached(amdp, after) { self.reward.bonus } else { 0.0 }
+    }
+}
+
+impl AbstractMdp {
+    /// The option with id `id`.
+    pub fn option(&self, id: &str) -> Option<&SubgoalOption> {
+        self.options.iter().find(|o| o.id == id)
+    }
+
+    /// True when `option` may start in `state`: its subgoal does not already hold.
+    pub fn can_start(&self, state: &AbstractState, option: &SubgoalOption) -> bool {
+        state.0[option.factor] != Some(option.subgoal)
+    }
+
+    /// The abstract state after observing `observation` in `state`: each factor moves to the
+    /// nearest of its subgoals the observation is within the threshold of, if any.
+    pub fn next_state(&self, state: &AbstractState, observation: &[f64]) -> AbstractState {
+        let mut next = state.clone();
+        for (f, _) in self.factors.iter().enumerate() {
+            let nearest = self
+                .options
+                .iter()
+                .filter(|o| o.factor == f)
+                .map(|o| (o.distance(self, observation), o))
+                .filter(|(d, o)| *d < o.threshold)
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((_, o)) = nearest {
+                next.0[f] = Some(o.subgoal);
+            }
+        }
+        next
+    }
+
+    /// Number of abstract states: the product over factors of (subgoals + 1).
+    pub fn n_states(&self) -> usize {
+        self.factors.iter().map(|f| f.subgoals.len() + 1).product()
+    }
+
+    /// Reads and validates amdp.json.
+    pub fn read(path: &Path) -> Result<Self> {
+        let amdp: AbstractMdp = read_json(path)?;
+        amdp.validate().map_err(|(field, message)| Error::malformed(path, field, message))?;
+        Ok(amdp)
+    }
+
+    /// Writes amdp.json atomically.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        write_json(path, self)
+    }
+
+    /// Checks that every part refers to parts that exist; the error names the field.
+    pub fn validate(&self) -> std::result::Result<(), (String, String)> {
+        let fail = |field: String, message: String| Err((field, message));
+        if self.version != AMDP_VERSION {
+            return fail(
+                "version".into(),
+                format!("version {} is not supported; this hsg reads version {AMDP_VERSION}", self.version),
+            );
+        }
+        if self.binding.observation_index.len() != self.factors.len() {
+            return fail(
+                "binding.observation_index".into(),
+                format!("{} entries for {} factors", self.binding.observation_index.len(), self.factors.len()),
+            );
+        }
+        for (f, factor) in self.factors.iter().enumerate() {
+            if self.binding.observation_index[f].len() != factor.features.len() {
+                return fail(
+                    format!("binding.observation_index[{f}]"),
+                    format!("expected {} indices, one per feature of factor {}", factor.features.len(), factor.name),
+                );
+            }
+        }
+        if self.start.0.len() != self.factors.len() {
+            return fail("start".into(), format!("expected {} values, one per factor", self.factors.len()));
+        }
+        for (f, s) in self.start.0.iter().enumerate() {
+            if let Some(k) = s {
+                if *k >= self.factors[f].subgoals.len() {
+                    return fail(
+                        format!("start[{f}]"),
+                        format!("factor {} has {} subgoals", self.factors[f].name, self.factors[f].subgoals.len()),
+                    );
+                }
+            }
+        }
+        for (i, o) in self.options.iter().enumerate() {
+            let Some(factor) = self.factors.get(o.factor) else {
+                return fail(format!("options[{i}].factor"), format!("there are {} factors", self.factors.len()));
+            };
+            if factor.subgoals.get(o.subgoal) != Some(&o.id) {
+                return fail(
+                    format!("options[{i}].subgoal"),
+                    format!("subgoal {} of factor {} is not {}", o.subgoal, factor.name, o.id),
+                );
+            }
+            if o.target.len() != factor.features.len() || o.target.iter().any(|v| !v.is_finite()) {
+                return fail(
+                    format!("options[{i}].target"),
+                    format!("expected {} finite values", factor.features.len()),
+                );
+            }
+            if !(o.threshold.is_finite() && o.threshold > 0.0) {
+                return fail(format!("options[{i}].threshold"), format!("must be > 0, got {}", o.threshold));
+            }
+            if !(o.reward.scale.is_finite() && o.reward.bonus.is_finite()) {
+                return fail(format!("options[{i}].reward"), "expected finite numbers".into());
+            }
+        }
+        for (d, seq) in self.demo_options.iter().enumerate() {
+            for (k, id) in seq.iter().enumerate() {
+                if self.option(id).is_none() {
+                    return fail(format!("demo_options[{d}][{k}]"), format!("no option \"{id}\""));
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,113 @@
+//! The abstract MDP: building it from the shipped room demos, its state and option semantics
+//! with exact values, and validation of amdp.json.
+
+use std::path::Path;
+
+use hsg::amdp::{build, AbstractMdp, AbstractState, BuildParams};
+use hsg::demo::read_all;
+use hsg::env::room::{Room, RoomConfig};
+use hsg::features::{identify_factors, FactorParams, FeatureSet};
+use hsg::progress::Silent;
+use hsg::tsc::{segment, TscParams};
+
+fn room_amdp() -> AbstractMdp {
+    let mut files: Vec<_> = std::fs::read_dir("demos/room").unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    let demos = read_all(&files).unwrap();
+    let set = FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
+    let factors = identify_factors(&set, &FactorParams::default()).unwrap();
+    let subgoals = segment(&set, &factors, &TscParams::default(), &Silent).unwrap();
+    let mut room = Room::new(RoomConfig::default());
+    build(&subgoals, Path::new("subgoals.json"), &mut room, "room", &BuildParams::for_env("room")).unwrap()
+}
+
+#[test]
+fn the_room_demos_give_one_option_per_subgoal_and_the_demos_option_sequences() {
+    let amdp = room_amdp();
+    assert_eq!(amdp.binding.env, "room");
+    assert_eq!(amdp.binding.observation_index, vec![vec![0, 1], vec![2]]);
+    let n_subgoals: usize = amdp.factors.iter().map(|f| f.subgoals.len()).sum();
+    assert_eq!(amdp.options.len(), n_subgoals);
+    assert_eq!(amdp.n_states(), amdp.factors.iter().map(|f| f.subgoals.len() + 1).product::<usize>());
+    // The key flag's option: reached at 1, not at the start's 0.
+    let key = amdp.option("has_key/0").unwrap();
+    assert_eq!(key.threshold, 0.5);
+    assert_eq!(amdp.start.0[1], None);
+    // Every demo takes the key, and does so after reaching the position subgoal by the key.
+    for seq in &amdp.demo_options {
+        let k = seq.iter().position(|id| id == "has_key/0").expect("every demo takes the key");
+        let before = amdp.option(&seq[k - 1]).unwrap();
+        assert!(before.target[0] < 30.0 && before.target[1] > 185.0, "{seq:?}");
+    }
+    // The start platform's subgoal (top of the middle ladder) holds at the start.
+    let start_option = amdp.options.iter().find(|o| o.factor == 0 && Some(o.subgoal) == amdp.start.0[0]);
+    assert!(start_option.is_some_and(|o| (o.target[0] - 77.0).abs() < 6.0 && (o.target[1] - 235.0).abs() < 6.0));
+}
+
+/// A hand-made abstract MDP: position subgoals at (0, 0) and (10, 0), a flag subgoal at 1.
+fn small() -> AbstractMdp {
+    serde_json::from_str(
+        r#"{"version": 1,
+            "binding": {"env": "room", "observation_index": [[0, 1], [2]]},
+            "factors": [{"name": "p", "features": ["x", "y"], "subgoals": ["p/0", "p/1"]},
+                        {"name": "k", "features": ["has_key"], "subgoals": ["k/0"]}],
+            "start": [null, null],
+            "options": [
+              {"id": "p/0", "factor": 0, "subgoal": 0, "target": [0.0, 0.0], "threshold": 2.0, "reward": {"scale": 0.5, "bonus": 10.0}},
+              {"id": "p/1", "factor": 0, "subgoal": 1, "target": [10.0, 0.0], "threshold": 2.0, "reward": {"scale": 0.5, "bonus": 10.0}},
+              {"id": "k/0", "factor": 1, "subgoal": 0, "target": [1.0], "threshold": 0.5, "reward": {"scale": 0.5, "bonus": 10.0}}],
+            "demo_options": [["p/0", "k/0", "p/1"]]}"#,
+    )
+    .unwrap()
+}
+
+#[test]
+fn states_initiation_and_intrinsic_reward_have_exact_values() {
+    let amdp = small();
+    amdp.validate().unwrap();
+    assert_eq!(amdp.n_states(), 6);
+    let start = amdp.start.clone();
+    // Near p/1 (distance 1.5 < 2) with the flag still 0.
+    let s = amdp.next_state(&start, &[8.5, 0.0, 0.0]);
+    assert_eq!(s, AbstractState(vec![Some(1), None]));
+    // Far from every subgoal: the state keeps what it had.
+    assert_eq!(amdp.next_state(&s, &[5.0, 5.0, 0.0]), s);
+    // The flag set: the key factor holds k/0.
+    assert_eq!(amdp.next_state(&s, &[5.0, 5.0, 1.0]), AbstractState(vec![Some(1), Some(0)]));
+    // Initiation: every state where the option's subgoal does not hold.
+    let (p1, k0) = (amdp.option("p/1").unwrap(), amdp.option("k/0").unwrap());
+    assert!(!amdp.can_start(&s, p1));
+    assert!(amdp.can_start(&s, k0));
+    assert!(amdp.can_start(&start, p1));
+    // Intrinsic reward: 0.5 per unit gained, +10 on arrival.
+    assert_eq!(p1.intrinsic_reward(&amdp, &[4.0, 0.0, 0.0], &[6.0, 0.0, 0.0]), 1.0);
+    assert_eq!(p1.intrinsic_reward(&amdp, &[6.0, 0.0, 0.0], &[4.0, 0.0, 0.0]), -1.0);
+    assert_eq!(p1.intrinsic_reward(&amdp, &[7.0, 0.0, 0.0], &[9.0, 0.0, 0.0]), 11.0);
+    assert_eq!(k0.intrinsic_reward(&amdp, &[0.0, 0.0, 0.0], &[0.0, 0.0, 1.0]), 10.5);
+}
+
+#[test]
+fn an_amdp_json_that_does_not_fit_names_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |amdp: &serde_json::Value| {
+        let p = dir.path().join("amdp.json");
+        std::fs::write(&p, amdp.to_string()).unwrap();
+        AbstractMdp::read(&p).unwrap_err().to_string()
+    };
+    let good = serde_json::to_value(small()).unwrap();
+    let mut v = good.clone();
+    v["demo_options"][0][1] = "k/9".into();
+    assert!(write(&v).ends_with("amdp.json:demo_options[0][1]: no option \"k/9\""));
+    let mut v = good.clone();
+    v["options"][1]["threshold"] = (-1.0).into();
+    assert!(write(&v).contains("options[1].threshold: must be > 0"));
+    let mut v = good.clone();
+    v["version"] = 7.into();
+    assert!(write(&v).contains("version: version 7 is not supported"));
+    let mut v = good.clone();
+    v["start"] = serde_json::json!([5, null]);
+    assert!(write(&v).contains("start[0]: factor p has 2 subgoals"));
+    let mut v = good;
+    v["options"][0]["extra"] = 1.into();
+    assert!(write(&v).contains("unknown field `extra`"));
+}
