@@ -5,6 +5,7 @@
 //! Every stage the `hsg` binary runs is callable from here.
 #![warn(missing_docs)]
 
+pub mod agent;
 pub mod amdp;
 pub mod demo;
 pub mod env;

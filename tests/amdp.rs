@@ -111,3 +111,28 @@ fn an_amdp_json_that_does_not_fit_names_the_field() {
     v["options"][0]["extra"] = 1.into();
     assert!(write(&v).contains("unknown field `extra`"));
 }
+
+#[test]
+fn demo_choices_and_the_fixed_controller_follow_the_demonstrations() {
+    use hsg::agent::meta::{DemoChoices, FixedController};
+    let amdp = small();
+    let all: Vec<usize> = (0..amdp.options.len()).collect();
+    let choices = DemoChoices::from_amdp(&amdp);
+    // The demo went p/0, then k/0, then p/1.
+    assert_eq!(choices.most_common(&amdp.start, &all), Some(0));
+    assert_eq!(choices.most_common(&AbstractState(vec![Some(0), None]), &all), Some(2));
+    assert_eq!(choices.most_common(&AbstractState(vec![Some(0), Some(0)]), &all), Some(1));
+    assert_eq!(choices.most_common(&AbstractState(vec![Some(1), None]), &all), None, "never seen");
+    assert_eq!(choices.most_common(&amdp.start, &[1, 2]), None, "the demo's choice is not allowed");
+    let mut fixed = FixedController::from_amdp(&amdp);
+    assert_eq!(fixed.current(), Some(0));
+    fixed.finished(false);
+    assert_eq!(fixed.current(), Some(0), "a failed option is tried again");
+    fixed.finished(true);
+    fixed.finished(true);
+    assert_eq!(fixed.current(), Some(1));
+    fixed.finished(true);
+    assert_eq!(fixed.current(), None);
+    fixed.restart();
+    assert_eq!(fixed.current(), Some(0));
+}

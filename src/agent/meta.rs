@@ -1,0 +1,347 @@
+//! Meta-controllers: which option to run from an abstract state.
+//!
+//! - [`QTable`]: tabular Q-learning over (abstract state, option) with the SMDP update over the
+//!   option's duration, epsilon-greedy among the options that may start (paper: epsilon 0.1,
+//!   learning rate 0.2, gamma 0.99).
+//! - [`PolicyReuse`]: with a probability decayed linearly from 0.9 to 0, copy the option the
+//!   demonstrations chose in this abstract state (probabilistic policy reuse).
+//! - [`FixedController`]: follow the demonstrations' option sequence, no learning.
+
+use std::collections::{BTreeMap, HashMap};
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::amdp::{AbstractMdp, AbstractState};
+
+/// Hyperparameters of the tabular meta-controller (the paper's defaults).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetaParams {
+    /// Probability of a random option.
+    pub epsilon: f64,
+    /// Q-learning step size.
+    pub learning_rate: f64,
+    /// Discount per primitive step.
+    pub gamma: f64,
+}
+
+impl Default for MetaParams {
+    fn default() -> Self {
+        MetaParams { epsilon: 0.1, learning_rate: 0.2, gamma: 0.99 }
+    }
+}
+
+/// Q-values of (abstract state, option); unseen pairs are 0.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct QTable {
+    n_options: usize,
+    values: HashMap<AbstractState, Vec<f64>>,
+}
+
+/// One finished option, as the meta-controller learns from it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptionOutcome<'a> {
+    /// Where the option started.
+    pub state: &'a AbstractState,
+    /// The option (index into the abstract MDP's options).
+    pub option: usize,
+    /// Extrinsic reward discounted within the option: sum over its steps of gamma^i r_i.
+    pub discounted_reward: f64,
+    /// Primitive steps the option ran.
+    pub duration: u32,
+    /// Where it ended.
+    pub next_state: &'a AbstractState,
+    /// The episode ended with it.
+    pub terminal: bool,
+    /// Options that may start in `next_state`.
+    pub next_allowed: &'a [usize],
+}
+
+impl QTable {
+    /// An empty table over `n_options` options.
+    pub fn new(n_options: usize) -> Self {
+        QTable { n_options, values: HashMap::new() }
+    }
+
+    /// Q(state, option).
+    pub fn value(&self, state: &AbstractState, option: usize) -> f64 {
+        self.values.get(state).map_or(0.0, |v| v[option])
+    }
+
+    /// The SMDP Q-learning update: Q(s, o) += lr (R + gamma^k max_o' Q(s', o') - Q(s, o)), with
+    /// the bootstrap left out at the end of an episode. Returns the TD error.
+    pub fn update(&mut self, params: &MetaParams, outcome: &OptionOutcome<'_>) -> f64 {
+        let bootstrap = if outcome.terminal || outcome.next_allowed.is_empty() {
+            0.0
+        } else {
+            let best = outcome
+                .next_allowed
+                .iter()
+                .map(|&o| self.value(outcome.next_state, o))
+                .fold(f64::NEG_INFINITY, f64::max);
+            params.gamma.powi(outcome.duration as i32) * best
+        };
+        let n = self.n_options;
+        let q = &mut self.values.entry(outcome.state.clone()).or_insert_with(|| vec![0.0; n])[outcome.option];
+        let td = outcome.discounted_reward + bootstrap - *q;
+        *q += params.learning_rate * td;
+        td
+    }
+
+    /// The best option among `allowed` (ties: the lowest index); `None` if none is allowed.
+    pub fn greedy(&self, state: &AbstractState, allowed: &[usize]) -> Option<usize> {
+        allowed.iter().copied().reduce(|best, o| if self.value(state, o) > self.value(state, best) { o } else { best })
+    }
+
+    /// Epsilon-greedy among `allowed`.
+    pub fn choose(
+        &self,
+        params: &MetaParams,
+        state: &AbstractState,
+        allowed: &[usize],
+        rng: &mut impl Rng,
+    ) -> Option<usize> {
+        if allowed.is_empty() {
+            return None;
+        }
+        if rng.gen::<f64>() < params.epsilon {
+            return Some(allowed[rng.gen_range(0..allowed.len())]);
+        }
+        self.greedy(state, allowed)
+    }
+
+    /// Number of abstract states with a learned value.
+    pub fn n_visited(&self) -> usize {
+        self.values.len()
+    }
+}
+
+/// Which option the demonstrations chose in each abstract state, with counts.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DemoChoices {
+    choices: HashMap<AbstractState, BTreeMap<usize, u32>>,
+}
+
+impl DemoChoices {
+    /// Replays every demonstration's option sequence through the abstract states from the start.
+    pub fn from_amdp(amdp: &AbstractMdp) -> Self {
+        let mut choices: HashMap<AbstractState, BTreeMap<usize, u32>> = HashMap::new();
+        for seq in &amdp.demo_options {
+            let mut state = amdp.start.clone();
+            for id in seq {
+                let Some(o) = amdp.options.iter().position(|o| &o.id == id) else { continue };
+                *choices.entry(state.clone()).or_default().entry(o).or_default() += 1;
+                state.0[amdp.options[o].factor] = Some(amdp.options[o].subgoal);
+            }
+        }
+        DemoChoices { choices }
+    }
+
+    /// The option the demonstrations chose most often in `state` among `allowed` (ties: the
+    /// lowest index).
+    pub fn most_common(&self, state: &AbstractState, allowed: &[usize]) -> Option<usize> {
+        let counts = self.choices.get(state)?;
+        allowed
+            .iter()
+            .filter_map(|o| counts.get(o).map(|&c| (c, *o)))
+            .max_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)))
+            .map(|(_, o)| o)
+    }
+}
+
+/// Probabilistic policy reuse: copy the demonstrations' choice with probability decaying
+/// linearly from `start` to 0 over `decay_steps` primitive steps (paper: 0.9 over 5M steps).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PolicyReuse {
+    /// Probability at step 0.
+    pub start: f64,
+    /// Steps until the probability reaches 0.
+    pub decay_steps: u64,
+}
+
+impl Default for PolicyReuse {
+    fn default() -> Self {
+        PolicyReuse { start: 0.9, decay_steps: 5_000_000 }
+    }
+}
+
+impl PolicyReuse {
+    /// The reuse probability after `step` primitive steps.
+    pub fn probability(&self, step: u64) -> f64 {
+        if self.decay_steps == 0 {
+            return 0.0;
+        }
+        self.start * (1.0 - step as f64 / self.decay_steps as f64).max(0.0)
+    }
+
+    /// The demonstrations' choice with the reuse probability, else the Q-table's epsilon-greedy one.
+    #[allow(clippy::too_many_arguments)]
+    pub fn choose(
+        &self,
+        step: u64,
+        demos: &DemoChoices,
+        table: &QTable,
+        params: &MetaParams,
+        state: &AbstractState,
+        allowed: &[usize],
+        rng: &mut impl Rng,
+    ) -> Option<usize> {
+        if rng.gen::<f64>() < self.probability(step) {
+            if let Some(o) = demos.most_common(state, allowed) {
+                return Some(o);
+            }
+        }
+        table.choose(params, state, allowed, rng)
+    }
+}
+
+/// Follows one demonstration option sequence: the next option after the last one reached;
+/// an option that failed is tried again.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixedController {
+    sequence: Vec<usize>,
+    next: usize,
+}
+
+impl FixedController {
+    /// Follows the most common of the demonstrations' option sequences (ties: the first).
+    pub fn from_amdp(amdp: &AbstractMdp) -> Self {
+        let mut counts: Vec<(&Vec<String>, usize)> = Vec::new();
+        for seq in &amdp.demo_options {
+            match counts.iter_mut().find(|(s, _)| *s == seq) {
+                Some((_, c)) => *c += 1,
+                None => counts.push((seq, 1)),
+            }
+        }
+        let best = counts.iter().max_by(|a, b| a.1.cmp(&b.1).then(std::cmp::Ordering::Greater)).map(|(s, _)| *s);
+        let sequence = best
+            .map(|s| s.iter().filter_map(|id| amdp.options.iter().position(|o| &o.id == id)).collect())
+            .unwrap_or_default();
+        FixedController { sequence, next: 0 }
+    }
+
+    /// The option to run now (`None` once the sequence is done).
+    pub fn current(&self) -> Option<usize> {
+        self.sequence.get(self.next).copied()
+    }
+
+    /// Records how the current option ended.
+    pub fn finished(&mut self, reached: bool) {
+        if reached {
+            self.next += 1;
+        }
+    }
+
+    /// Starts the sequence over (a new episode).
+    pub fn restart(&mut self) {
+        self.next = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    fn state(v: &[Option<usize>]) -> AbstractState {
+        AbstractState(v.to_vec())
+    }
+
+    #[test]
+    fn smdp_update_discounts_over_the_options_duration() {
+        let params = MetaParams::default();
+        let mut q = QTable::new(3);
+        let (s, s2) = (state(&[None]), state(&[Some(0)]));
+        // Seed Q(s2, 1) = 10 and Q(s2, 2) = 20 by direct terminal updates: 0.2 * 50 = 10, 0.2 * 100 = 20.
+        for (o, r) in [(1, 50.0), (2, 100.0)] {
+            q.update(
+                &params,
+                &OptionOutcome {
+                    state: &s2,
+                    option: o,
+                    discounted_reward: r,
+                    duration: 1,
+                    next_state: &s2,
+                    terminal: true,
+                    next_allowed: &[],
+                },
+            );
+        }
+        assert_eq!((q.value(&s2, 1), q.value(&s2, 2)), (10.0, 20.0));
+        // From s, option 0 ran 10 steps collecting a discounted 5; only option 1 may start in s2.
+        let td = q.update(
+            &params,
+            &OptionOutcome {
+                state: &s,
+                option: 0,
+                discounted_reward: 5.0,
+                duration: 10,
+                next_state: &s2,
+                terminal: false,
+                next_allowed: &[1],
+            },
+        );
+        let expected_target = 5.0 + 0.99f64.powi(10) * 10.0;
+        assert!((td - expected_target).abs() < 1e-12);
+        assert!((q.value(&s, 0) - 0.2 * expected_target).abs() < 1e-12);
+        // With option 2 allowed too, the bootstrap takes the larger value.
+        let before = q.value(&s, 0);
+        q.update(
+            &params,
+            &OptionOutcome {
+                state: &s,
+                option: 0,
+                discounted_reward: 5.0,
+                duration: 10,
+                next_state: &s2,
+                terminal: false,
+                next_allowed: &[1, 2],
+            },
+        );
+        let target = 5.0 + 0.99f64.powi(10) * 20.0;
+        assert!((q.value(&s, 0) - (before + 0.2 * (target - before))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn greedy_and_epsilon_choices() {
+        let params = MetaParams { epsilon: 0.0, ..MetaParams::default() };
+        let mut q = QTable::new(3);
+        let s = state(&[None]);
+        assert_eq!(q.greedy(&s, &[2, 1]), Some(2), "all zero: the first allowed");
+        q.update(
+            &params,
+            &OptionOutcome {
+                state: &s,
+                option: 1,
+                discounted_reward: 1.0,
+                duration: 1,
+                next_state: &s,
+                terminal: true,
+                next_allowed: &[],
+            },
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        assert_eq!(q.choose(&params, &s, &[0, 1, 2], &mut rng), Some(1));
+        assert_eq!(q.choose(&params, &s, &[0, 2], &mut rng), Some(0), "only allowed options");
+        assert_eq!(q.choose(&params, &s, &[], &mut rng), None);
+        // epsilon 1: uniform among the allowed.
+        let all_random = MetaParams { epsilon: 1.0, ..MetaParams::default() };
+        let picks: std::collections::BTreeSet<_> =
+            (0..200).map(|_| q.choose(&all_random, &s, &[0, 2], &mut rng).unwrap()).collect();
+        assert_eq!(picks.into_iter().collect::<Vec<_>>(), [0, 2]);
+    }
+
+    #[test]
+    fn policy_reuse_decays_linearly_from_point_nine_to_zero() {
+        let reuse = PolicyReuse { start: 0.9, decay_steps: 1000 };
+        assert_eq!(reuse.probability(0), 0.9);
+        assert!((reuse.probability(250) - 0.675).abs() < 1e-12);
+        assert!((reuse.probability(500) - 0.45).abs() < 1e-12);
+        assert_eq!(reuse.probability(1000), 0.0);
+        assert_eq!(reuse.probability(5000), 0.0);
+        assert_eq!(PolicyReuse::default().probability(2_500_000), 0.45);
+    }
+}

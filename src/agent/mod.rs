@@ -1,0 +1,5 @@
+//! Learners: the meta-controllers over abstract states ([`meta`]) and the option learners'
+//! replay memory with the paper's experience sharing ([`replay`]).
+
+pub mod meta;
+pub mod replay;

@@ -1,0 +1,166 @@
+//! Replay memory of the option learners, with the paper's experience sharing: when the agent
+//! reaches another option's subgoal, the steps since the last subgoal reached (of any option)
+//! are added to that option's buffer too, with that option's intrinsic rewards.
+
+use std::collections::VecDeque;
+
+/// One step as an option learns from it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experience {
+    /// Observation before the action.
+    pub observation: Vec<f64>,
+    /// The primitive action.
+    pub action: usize,
+    /// The option's intrinsic reward.
+    pub reward: f64,
+    /// Observation after the action.
+    pub next_observation: Vec<f64>,
+    /// The option ended here (its subgoal reached, or the episode over).
+    pub done: bool,
+}
+
+/// A fixed-capacity ring buffer; the oldest experience goes first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayBuffer {
+    capacity: usize,
+    items: VecDeque<Experience>,
+}
+
+impl ReplayBuffer {
+    /// An empty buffer of `capacity` (the paper: 200,000 per option).
+    pub fn new(capacity: usize) -> Self {
+        ReplayBuffer { capacity: capacity.max(1), items: VecDeque::with_capacity(capacity.min(1 << 16)) }
+    }
+
+    /// Adds one experience, dropping the oldest when full.
+    pub fn push(&mut self, e: Experience) {
+        if self.items.len() == self.capacity {
+            self.items.pop_front();
+        }
+        self.items.push_back(e);
+    }
+
+    /// Number of experiences held.
+    pub fn len(&self) -> usize {
+        self.items.len()
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+
+    /// Experience `i`, oldest first.
+    pub fn get(&self, i: usize) -> Option<&Experience> {
+        self.items.get(i)
+    }
+}
+
+/// A raw step, before an option's reward is attached.
+#[derive(Debug, Clone, PartialEq)]
+struct RawStep {
+    observation: Vec<f64>,
+    action: usize,
+    next_observation: Vec<f64>,
+}
+
+/// The steps since the last subgoal was reached, for sharing.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SharedSegment {
+    steps: Vec<RawStep>,
+}
+
+impl SharedSegment {
+    /// Records a step.
+    pub fn record(&mut self, observation: &[f64], action: usize, next_observation: &[f64]) {
+        self.steps.push(RawStep {
+            observation: observation.to_vec(),
+            action,
+            next_observation: next_observation.to_vec(),
+        });
+    }
+
+    /// Steps recorded.
+    pub fn len(&self) -> usize {
+        self.steps.len()
+    }
+
+    /// True when nothing is recorded.
+    pub fn is_empty(&self) -> bool {
+        self.steps.is_empty()
+    }
+
+    /// The last step reached the subgoals of `reached` (option indices): every one of them but
+    /// `running` (which has these steps already) gets the segment, rewarded by
+    /// `reward(option, before, after)` and done on the last step. Then the segment starts over.
+    pub fn share(
+        &mut self,
+        reached: &[usize],
+        running: usize,
+        buffers: &mut [ReplayBuffer],
+        reward: impl Fn(usize, &[f64], &[f64]) -> f64,
+    ) {
+        let n = self.steps.len();
+        for &o in reached.iter().filter(|&&o| o != running) {
+            for (i, s) in self.steps.iter().enumerate() {
+                buffers[o].push(Experience {
+                    observation: s.observation.clone(),
+                    action: s.action,
+                    reward: reward(o, &s.observation, &s.next_observation),
+                    next_observation: s.next_observation.clone(),
+                    done: i + 1 == n,
+                });
+            }
+        }
+        self.steps.clear();
+    }
+
+    /// Forgets the recorded steps (a subgoal of no other option was reached, or a new episode).
+    pub fn clear(&mut self) {
+        self.steps.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn experience(i: usize) -> Experience {
+        Experience {
+            observation: vec![i as f64],
+            action: i,
+            reward: 0.0,
+            next_observation: vec![i as f64 + 1.0],
+            done: false,
+        }
+    }
+
+    #[test]
+    fn the_ring_buffer_drops_the_oldest() {
+        let mut b = ReplayBuffer::new(3);
+        for i in 0..5 {
+            b.push(experience(i));
+        }
+        assert_eq!(b.len(), 3);
+        assert_eq!(b.get(0).unwrap().action, 2);
+        assert_eq!(b.get(2).unwrap().action, 4);
+    }
+
+    #[test]
+    fn sharing_relabels_the_segment_for_every_other_reached_option() {
+        let mut buffers = vec![ReplayBuffer::new(10), ReplayBuffer::new(10), ReplayBuffer::new(10)];
+        let mut seg = SharedSegment::default();
+        for t in 0..3 {
+            seg.record(&[t as f64], t, &[t as f64 + 1.0]);
+        }
+        // Running option 0; the last step reached the subgoals of options 0 and 2. Option 2's
+        // reward: 10 x option + the gain in x.
+        seg.share(&[0, 2], 0, &mut buffers, |o, before, after| 10.0 * o as f64 + after[0] - before[0]);
+        assert!(buffers[0].is_empty(), "the running option has the steps already");
+        assert!(buffers[1].is_empty(), "option 1 was not reached");
+        let shared: Vec<(usize, f64, bool)> =
+            (0..3).map(|i| buffers[2].get(i).unwrap()).map(|e| (e.action, e.reward, e.done)).collect();
+        assert_eq!(shared, [(0, 21.0, false), (1, 21.0, false), (2, 21.0, true)]);
+        assert!(seg.is_empty(), "the segment starts over");
+    }
+}
