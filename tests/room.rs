@@ -225,6 +225,7 @@ fn a_hundred_random_episodes_of_a_thousand_steps_score_nothing() {
             }
         }
         assert_eq!(total, 0.0, "episode {episode}");
+        assert!(r.observation_space().contains(r.observation()), "{:?}", r.observation());
     }
 }
 

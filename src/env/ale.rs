@@ -4,19 +4,20 @@
 //! One step is 4 emulator frames (action repeat 4, rewards summed); sticky actions are off
 //! (`repeat_action_probability` 0) so a replay is deterministic. Features, from RAM: `x` =
 //! ram[42], `y` = ram[43], `has_key` = a key bit of the inventory ram[65] (bits 1-4), `lives` =
-//! ram[58], `skull_x` = ram[47], `dying` = ram[55] != 0, `room` = ram[3], `facing` = ram[52].
+//! ram[58], `skull_x` = ram[47], `skull_y` = ram[46], `dying` = ram[55] != 0, `room` = ram[3],
+//! `facing` = ram[52].
 //! The episode ends at game over or, with `end_on_door`, when a door opens (a +300 reward); it
 //! is truncated after `max_steps`.
 
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
 
-use super::{Action, ActionSpace, Env, Frame, InvalidAction, Step};
+use super::{Action, ActionSpace, Env, Frame, InvalidAction, ObservationSpace, Step};
 use crate::env::room::actions::ATARI_ACTIONS;
 use crate::error::{Error, Result};
 
 /// Feature names of the real game, in order.
-pub const FEATURES: [&str; 8] = ["x", "y", "has_key", "lives", "skull_x", "dying", "room", "facing"];
+pub const FEATURES: [&str; 9] = ["x", "y", "has_key", "lives", "skull_x", "skull_y", "dying", "room", "facing"];
 
 /// Emulator frames per agent step.
 pub const ACTION_REPEAT: usize = 4;
@@ -113,6 +114,7 @@ impl Ale {
             if r[65] & 0b0001_1110 != 0 { 1.0 } else { 0.0 },
             f64::from(r[58]),
             f64::from(r[47]),
+            f64::from(r[46]),
             if r[55] != 0 { 1.0 } else { 0.0 },
             f64::from(r[3]),
             f64::from(r[52]),
@@ -145,6 +147,12 @@ impl Env for Ale {
 
     fn action_space(&self) -> ActionSpace {
         ActionSpace::Discrete(ATARI_ACTIONS.to_vec())
+    }
+
+    fn observation_space(&self) -> ObservationSpace {
+        let mut high = vec![255.0; FEATURES.len()];
+        (high[2], high[6]) = (1.0, 1.0); // has_key, dying
+        ObservationSpace { names: &FEATURES, low: vec![0.0; FEATURES.len()], high }
     }
 
     fn reset(&mut self, seed: u64) {

@@ -53,6 +53,25 @@ impl ActionSpace {
     }
 }
 
+/// The range of each observation feature (Gymnasium's `Box`), in feature order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObservationSpace {
+    /// Feature names.
+    pub names: &'static [&'static str],
+    /// Lowest value of each feature.
+    pub low: Vec<f64>,
+    /// Highest value of each feature.
+    pub high: Vec<f64>,
+}
+
+impl ObservationSpace {
+    /// True when every value of `observation` lies in its feature's range.
+    pub fn contains(&self, observation: &[f64]) -> bool {
+        observation.len() == self.names.len()
+            && observation.iter().zip(self.low.iter().zip(&self.high)).all(|(v, (lo, hi))| lo <= v && v <= hi)
+    }
+}
+
 /// What one step did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Step {
@@ -107,6 +126,8 @@ fn describe_invalid(action: &Action, space: &ActionSpace) -> String {
 pub trait Env {
     /// Names of the observation features, in order.
     fn feature_names(&self) -> &'static [&'static str];
+    /// The range of each observation feature.
+    fn observation_space(&self) -> ObservationSpace;
     /// The valid actions.
     fn action_space(&self) -> ActionSpace;
     /// Starts a new episode; `seed` fixes every random choice of the episode.

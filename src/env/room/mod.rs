@@ -36,7 +36,7 @@ use serde::{Deserialize, Serialize};
 
 use self::actions::{controls, ActionSet, Controls};
 use self::geometry::*;
-use super::{Action, ActionSpace, Env, Frame, InvalidAction, Step};
+use super::{Action, ActionSpace, Env, Frame, InvalidAction, ObservationSpace, Step};
 
 /// Walking speed, per step.
 pub const WALK: f64 = 4.0;
@@ -419,6 +419,14 @@ impl Room {
 impl Env for Room {
     fn feature_names(&self) -> &'static [&'static str] {
         &FEATURES
+    }
+
+    fn observation_space(&self) -> ObservationSpace {
+        let skull = (SKULL_RANGE.0 - SKULL_RAM_OFFSET, SKULL_RANGE.1 - SKULL_RAM_OFFSET);
+        // x, y, has_key, lives, skull_x, five flags, facing, two doors.
+        let low = [0.0, 0.0, 0.0, 0.0, skull.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0];
+        let high = [152.0, TOP_FLOOR + 30.0, 1.0, 5.0, skull.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+        ObservationSpace { names: &FEATURES, low: low.to_vec(), high: high.to_vec() }
     }
 
     fn action_space(&self) -> ActionSpace {
