@@ -7,7 +7,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::Parser;
+use clap::{Parser, ValueEnum};
 use hsg::demo::{self, waypoints, Demonstration};
 use hsg::env::{self, room, Env};
 use hsg::features::{identify_factors, Factor, FactorParams, FactorSet, FeatureSet};
@@ -15,7 +15,6 @@ use hsg::progress::Progress;
 use hsg::tsc::{self, TscParams};
 use hsg::Error;
 
-use clap::ValueEnum;
 use cli::{
     BuildArgs, Cli, Command, DemoEnv, DemosArgs, ExtractArgs, FactorArgs, RenderArgs, ReplayArgs, SegmentArgs, SimEnv,
 };
