@@ -102,6 +102,11 @@ pub struct DpGmmParams {
     pub init: Init,
     /// Seed of the initialisation.
     pub seed: u64,
+    /// When set, a component whose responsibilities sum to less than this is dead from then on:
+    /// its responsibility is 0 instead of computed. `None` (the default) keeps sklearn's exact
+    /// updates; TSC uses 1e-3 of a point, which changes no responsibility by more than that and
+    /// saves most of the E-step once the Dirichlet process has emptied the spare components.
+    pub prune_below: Option<f64>,
 }
 
 impl Default for DpGmmParams {
@@ -116,6 +121,7 @@ impl Default for DpGmmParams {
             degrees_of_freedom_prior: None,
             init: Init::KMeans,
             seed: 0,
+            prune_below: None,
         }
     }
 }
@@ -205,14 +211,14 @@ impl DpGmmParams {
             resp[i * k + l] = 1.0;
         }
         let mut model = DpGmm::empty(k, d, prior);
-        model.m_step(points, &resp, self.reg_covar)?;
+        model.m_step(points, &resp, self.reg_covar, self.prune_below)?;
 
         let total_weight = points.total_weight();
         let mut lower_bound = f64::NEG_INFINITY;
         for iter in 1..=self.max_iter {
             let prev = lower_bound;
             let entropy = model.e_step(points, &mut resp);
-            model.m_step(points, &resp, self.reg_covar)?;
+            model.m_step(points, &resp, self.reg_covar, self.prune_below)?;
             lower_bound = model.elbo(entropy);
             model.n_iter = iter;
             model.lower_bound = lower_bound;
@@ -257,6 +263,8 @@ pub struct DpGmm {
     covariances: Vec<f64>,
     /// Upper-triangular U_k with U_k U_k^T = covariance_k^-1, `k x d x d` (sklearn's layout).
     precision_cholesky: Vec<f64>,
+    /// Components still computed (see [`DpGmmParams::prune_below`]).
+    alive: Vec<bool>,
     /// The upper triangle of each U_k, column by column (`k x d(d+1)/2`).
     packed_precision: Vec<f64>,
     /// mu_k^T U_k (`k x d`).
@@ -279,6 +287,7 @@ impl DpGmm {
             degrees_of_freedom: vec![0.0; k],
             covariances: vec![0.0; k * d * d],
             precision_cholesky: vec![0.0; k * d * d],
+            alive: vec![true; k],
             packed_precision: Vec::new(),
             precision_offset: Vec::new(),
             lower_bound: f64::NEG_INFINITY,
@@ -396,6 +405,10 @@ impl DpGmm {
         let x: &[f64; D] = x.try_into().expect("point of dimension D");
         let packed = D * (D + 1) / 2;
         for (c, o) in out.iter_mut().enumerate() {
+            if !self.alive[c] {
+                *o = f64::NEG_INFINITY;
+                continue;
+            }
             let columns = &self.packed_precision[c * packed..(c + 1) * packed];
             let offsets: &[f64; D] = self.precision_offset[c * D..(c + 1) * D].try_into().expect("D offsets");
             let mut maha = 0.0;
@@ -416,6 +429,10 @@ impl DpGmm {
         let d = self.d;
         let packed = d * (d + 1) / 2;
         for (c, o) in out.iter_mut().enumerate() {
+            if !self.alive[c] {
+                *o = f64::NEG_INFINITY;
+                continue;
+            }
             // ||(x - mu)^T U||^2 with y_j = U[..=j, j] . x[..=j] - (mu^T U)_j.
             let columns = &self.packed_precision[c * packed..(c + 1) * packed];
             let offsets = &self.precision_offset[c * d..(c + 1) * d];
@@ -462,9 +479,13 @@ impl DpGmm {
                 let (mut sum, mut weighted_gap) = (0.0, 0.0);
                 for v in r.iter_mut() {
                     let gap = *v - max;
-                    *v = if gap > -NEGLIGIBLE { gap.exp() } else { 0.0 };
-                    sum += *v;
-                    weighted_gap += *v * gap;
+                    if gap > -NEGLIGIBLE {
+                        *v = gap.exp();
+                        sum += *v;
+                        weighted_gap += *v * gap;
+                    } else {
+                        *v = 0.0;
+                    }
                 }
                 r.iter_mut().for_each(|v| *v /= sum);
                 // sum_k r_k ln r_k with ln r_k = gap_k - ln(sum) and sum_k r_k = 1.
@@ -477,7 +498,13 @@ impl DpGmm {
     }
 
     /// M-step: the posterior given responsibilities `resp` (`n x k`).
-    fn m_step(&mut self, points: &Points, resp: &[f64], reg_covar: f64) -> Result<(), DpGmmError> {
+    fn m_step(
+        &mut self,
+        points: &Points,
+        resp: &[f64],
+        reg_covar: f64,
+        prune_below: Option<f64>,
+    ) -> Result<(), DpGmmError> {
         let (k, d) = (self.k, self.d);
         // One pass: weighted counts, and first and second moments about each component's
         // previous mean (close to the new one, so the second moments lose no precision).
@@ -505,6 +532,9 @@ impl DpGmm {
             let a = &acc[c * width..(c + 1) * width];
             let n_raw = a[0];
             nk[c] = n_raw + 10.0 * f64::EPSILON;
+            if prune_below.is_some_and(|m| n_raw < m) {
+                self.alive[c] = false;
+            }
             let delta: Vec<f64> = (0..d).map(|j| a[1 + j] / nk[c]).collect();
             for j in 0..d {
                 xk[c * d + j] = self.means[c * d + j] + delta[j];

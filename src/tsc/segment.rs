@@ -139,6 +139,7 @@ impl TscParams {
             max_iter: self.max_iter,
             reg_covar: self.reg_covar,
             seed,
+            prune_below: Some(1e-3),
             ..DpGmmParams::default()
         }
     }
