@@ -5,6 +5,7 @@
 #   make bench   criterion benchmarks, and hsg against sklearn-based TSC on the same files
 #   make rom     fetch Montezuma's Revenge's ROM from the ale-py wheel into ~/.cache/hsg/roms/
 #   make test-ale  build with feature `ale` (the real game) and compare it with the built-in room
+#   make test-torch  build with feature `torch` (DQN options, hsg train) and run the learning test
 #
 # The cargo target directory and the Python environment (benchmarks and fixtures only) are
 # cached outside the clone, so a fresh clone on a machine that built before starts warm.
@@ -16,7 +17,7 @@ VENV             := $(CACHE)/venv
 PYTHON           := $(VENV)/bin/python
 OUT              ?= out
 
-.PHONY: all build run run-waypoints test bench fixtures rom build-ale test-ale clean
+.PHONY: all build run run-waypoints test bench fixtures rom build-ale test-ale build-torch test-torch clean
 
 all: build
 
@@ -67,6 +68,17 @@ $(ROM):
 	cp $(CACHE)/roms/wheel/unzipped/ale_py/roms/montezuma_revenge.bin $@
 	rm -rf $(CACHE)/roms/wheel
 	echo "3347a6dd59049b15a38394aa2dafa585  $@" | md5sum -c
+
+# libtorch for tch (feature `torch`): CPU libraries out of PyPI's torch 2.11.0 wheel.
+LIBTORCH_DIR := $(CACHE)/libtorch-2.11.0
+$(LIBTORCH_DIR)/.complete:
+	scripts/get-libtorch.sh $(LIBTORCH_DIR)
+
+build-torch: $(LIBTORCH_DIR)/.complete
+	LIBTORCH=$(LIBTORCH_DIR) cargo build --release --locked --features torch
+
+test-torch: build-torch
+	LIBTORCH=$(LIBTORCH_DIR) cargo test --release --locked --features torch --test train
 
 build-ale: $(VENV)/.cmake
 	PATH="$(VENV)/bin:$$PATH" cargo build --release --locked --features ale

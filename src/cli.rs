@@ -48,6 +48,10 @@ pub enum Command {
     /// step plus --bonus on arrival. Also each demo's option sequence and the binding of the
     /// simulator's observation to the factors' features.
     Build(BuildArgs),
+    /// Train a meta-controller and one DQN per option against the simulator (Algorithm 1), or
+    /// the flat DQN baseline (meta = "flat"); writes config.toml, metrics.csv and
+    /// options/*.safetensors into the config's run_dir. Needs hsg built with `--features torch`.
+    Train(TrainArgs),
     /// Write demonstrations from a built-in generator or scripted expert.
     ///
     /// `--env room`: the scripted expert plays Montezuma's first room along the human route
@@ -211,6 +215,14 @@ pub struct BuildArgs {
     /// Output amdp.json.
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
+}
+
+/// `hsg train`.
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// The run's TOML config (see configs/room.toml).
+    #[arg(long, value_name = "FILE")]
+    pub config: PathBuf,
 }
 
 /// `hsg replay`.

@@ -14,6 +14,8 @@ pub mod features;
 pub mod io;
 pub mod progress;
 pub mod report;
+#[cfg(feature = "torch")]
+pub mod train;
 pub mod tsc;
 
 pub use error::{Error, Result};

@@ -17,6 +17,7 @@ use hsg::Error;
 
 use cli::{
     BuildArgs, Cli, Command, DemoEnv, DemosArgs, ExtractArgs, FactorArgs, RenderArgs, ReplayArgs, SegmentArgs, SimEnv,
+    TrainArgs,
 };
 
 fn main() -> ExitCode {
@@ -26,6 +27,7 @@ fn main() -> ExitCode {
         Command::Extract(args) => extract(args, cli.quiet),
         Command::Segment(args) => segment(args, cli.quiet, &reporter),
         Command::Build(args) => build(args, cli.quiet),
+        Command::Train(args) => train(args, cli.quiet),
         Command::Demos(args) => demos(args, cli.quiet),
         Command::Replay(args) => replay(args, cli.quiet),
         Command::Render(args) => render(args, cli.quiet),
@@ -212,6 +214,44 @@ fn build(args: BuildArgs, quiet: bool) -> Result<(), Error> {
         );
     }
     Ok(())
+}
+
+#[cfg(feature = "torch")]
+fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
+    struct Lines {
+        quiet: bool,
+    }
+    impl hsg::train::TrainProgress for Lines {
+        fn episode(&self, r: &hsg::train::EpisodeRecord) {
+            if !self.quiet && (r.episode % 20 == 0 || r.success) {
+                eprintln!(
+                    "step {:>9}  episode {:>6}  return {:>5}  length {:>5}  subgoals {:>3}",
+                    r.step, r.episode, r.ret, r.length, r.subgoals_reached
+                );
+            }
+        }
+    }
+    let config = hsg::train::TrainConfig::read(&args.config)?;
+    let text =
+        std::fs::read_to_string(&args.config).map_err(|source| Error::Read { path: args.config.clone(), source })?;
+    let records = hsg::train::train(&config, &text, &Lines { quiet })?;
+    if !quiet {
+        let last: Vec<_> = records.iter().rev().take(20).collect();
+        let mean = last.iter().map(|r| r.ret).sum::<f64>() / last.len().max(1) as f64;
+        println!(
+            "{} episodes, mean return of the last {}: {mean:.1} -> {}",
+            records.len(),
+            last.len(),
+            config.run_dir.display()
+        );
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "torch"))]
+fn train(args: TrainArgs, _quiet: bool) -> Result<(), Error> {
+    let _ = args.config;
+    Err(Error::Usage("hsg train needs hsg built with the `torch` feature (make build-torch)".into()))
 }
 
 fn simulator(env: SimEnv, rom: Option<&Path>) -> Result<Box<dyn Env>, Error> {

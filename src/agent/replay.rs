@@ -100,16 +100,31 @@ impl SharedSegment {
         buffers: &mut [ReplayBuffer],
         reward: impl Fn(usize, &[f64], &[f64]) -> f64,
     ) {
+        let others: Vec<usize> = reached.iter().copied().filter(|&o| o != running).collect();
+        self.share_with(&others, |o, e| buffers[o].push(e), reward);
+    }
+
+    /// Like [`share`](Self::share), handing each option's experiences to `sink` (for learners
+    /// that keep their own buffer); `to` lists the options that get the segment.
+    pub fn share_with(
+        &mut self,
+        to: &[usize],
+        mut sink: impl FnMut(usize, Experience),
+        reward: impl Fn(usize, &[f64], &[f64]) -> f64,
+    ) {
         let n = self.steps.len();
-        for &o in reached.iter().filter(|&&o| o != running) {
+        for &o in to {
             for (i, s) in self.steps.iter().enumerate() {
-                buffers[o].push(Experience {
-                    observation: s.observation.clone(),
-                    action: s.action,
-                    reward: reward(o, &s.observation, &s.next_observation),
-                    next_observation: s.next_observation.clone(),
-                    done: i + 1 == n,
-                });
+                sink(
+                    o,
+                    Experience {
+                        observation: s.observation.clone(),
+                        action: s.action,
+                        reward: reward(o, &s.observation, &s.next_observation),
+                        next_observation: s.next_observation.clone(),
+                        done: i + 1 == n,
+                    },
+                );
             }
         }
         self.steps.clear();

@@ -1,0 +1,204 @@
+//! DQN, one per option (cargo feature `torch`): an MLP on the simulator's feature observation,
+//! its own replay buffer and target network; Huber loss, gradient-norm clipping, optional
+//! double DQN. Defaults are the paper's (OpenAI baselines with lr 1e-3, target update 10,000,
+//! replay 200,000, epsilon 1 -> 0.1 over 75,000 of the option's own steps, gamma 0.99).
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use tch::nn::{self, Module, OptimizerConfig};
+use tch::{Device, Kind, Reduction, Tensor};
+
+use super::replay::{Experience, ReplayBuffer};
+use crate::env::ObservationSpace;
+
+/// Hyperparameters of one DQN.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DqnParams {
+    /// Widths of the hidden layers.
+    pub hidden: Vec<i64>,
+    /// Adam learning rate.
+    pub learning_rate: f64,
+    /// Discount.
+    pub gamma: f64,
+    /// Minibatch size.
+    pub batch_size: usize,
+    /// Replay capacity.
+    pub buffer_size: usize,
+    /// Own steps before learning starts.
+    pub learning_starts: u64,
+    /// Own steps between gradient steps.
+    pub train_freq: u64,
+    /// Own steps between target network updates.
+    pub target_update: u64,
+    /// Exploration at the start.
+    pub epsilon_start: f64,
+    /// Exploration at the end of the schedule.
+    pub epsilon_end: f64,
+    /// Own steps of the linear exploration schedule.
+    pub epsilon_steps: u64,
+    /// Largest L2 norm of the gradient.
+    pub max_grad_norm: f64,
+    /// Double DQN targets.
+    pub double: bool,
+}
+
+impl Default for DqnParams {
+    fn default() -> Self {
+        DqnParams {
+            hidden: vec![64, 64],
+            learning_rate: 1e-3,
+            gamma: 0.99,
+            batch_size: 32,
+            buffer_size: 200_000,
+            learning_starts: 1_000,
+            train_freq: 4,
+            target_update: 10_000,
+            epsilon_start: 1.0,
+            epsilon_end: 0.1,
+            epsilon_steps: 75_000,
+            max_grad_norm: 10.0,
+            double: false,
+        }
+    }
+}
+
+impl DqnParams {
+    /// Exploration after `steps` of the learner's own steps.
+    pub fn epsilon(&self, steps: u64) -> f64 {
+        let f = (steps as f64 / self.epsilon_steps.max(1) as f64).min(1.0);
+        self.epsilon_start + f * (self.epsilon_end - self.epsilon_start)
+    }
+}
+
+/// A DQN learner.
+pub struct Dqn {
+    params: DqnParams,
+    n_actions: usize,
+    low: Vec<f64>,
+    span: Vec<f64>,
+    vs: nn::VarStore,
+    q: nn::Sequential,
+    target_vs: nn::VarStore,
+    target: nn::Sequential,
+    optimizer: nn::Optimizer,
+    buffer: ReplayBuffer,
+    steps: u64,
+}
+
+fn mlp(p: &nn::Path, inputs: i64, hidden: &[i64], outputs: i64) -> nn::Sequential {
+    let mut net = nn::seq();
+    let mut width = inputs;
+    for (i, &h) in hidden.iter().enumerate() {
+        net = net.add(nn::linear(p / format!("l{i}"), width, h, Default::default())).add_fn(|x| x.relu());
+        width = h;
+    }
+    net.add(nn::linear(p / "out", width, outputs, Default::default()))
+}
+
+impl Dqn {
+    /// A fresh learner over `space` with `n_actions` actions.
+    pub fn new(params: DqnParams, space: &ObservationSpace, n_actions: usize) -> Result<Self, tch::TchError> {
+        let inputs = space.names.len() as i64;
+        let vs = nn::VarStore::new(Device::Cpu);
+        let q = mlp(&vs.root(), inputs, &params.hidden, n_actions as i64);
+        let mut target_vs = nn::VarStore::new(Device::Cpu);
+        let target = mlp(&target_vs.root(), inputs, &params.hidden, n_actions as i64);
+        target_vs.copy(&vs)?;
+        let optimizer = nn::Adam::default().build(&vs, params.learning_rate)?;
+        let span = space.low.iter().zip(&space.high).map(|(l, h)| (h - l).max(1e-9)).collect();
+        Ok(Dqn {
+            buffer: ReplayBuffer::new(params.buffer_size),
+            params,
+            n_actions,
+            low: space.low.clone(),
+            span,
+            vs,
+            q,
+            target_vs,
+            target,
+            optimizer,
+            steps: 0,
+        })
+    }
+
+    /// Observations scaled to [-1, 1] by the observation space's ranges, as a batch.
+    fn input(&self, observations: &[&[f64]]) -> Tensor {
+        let d = self.low.len();
+        let flat: Vec<f32> = observations
+            .iter()
+            .flat_map(|o| o.iter().enumerate().map(|(i, v)| (2.0 * (v - self.low[i]) / self.span[i] - 1.0) as f32))
+            .collect();
+        Tensor::from_slice(&flat).view([observations.len() as i64, d as i64])
+    }
+
+    /// The greedy action.
+    pub fn greedy(&self, observation: &[f64]) -> usize {
+        tch::no_grad(|| self.q.forward(&self.input(&[observation])).argmax(1, false).int64_value(&[0]) as usize)
+    }
+
+    /// Epsilon-greedy with the learner's own schedule.
+    pub fn act(&self, observation: &[f64], rng: &mut impl Rng) -> usize {
+        if rng.gen::<f64>() < self.params.epsilon(self.steps) {
+            rng.gen_range(0..self.n_actions)
+        } else {
+            self.greedy(observation)
+        }
+    }
+
+    /// Stores an experience of the learner's own and learns on schedule.
+    pub fn observe(&mut self, experience: Experience, rng: &mut impl Rng) {
+        self.buffer.push(experience);
+        self.steps += 1;
+        if self.steps >= self.params.learning_starts && self.steps % self.params.train_freq == 0 {
+            self.learn(rng);
+        }
+        if self.steps % self.params.target_update == 0 {
+            // Copying between two stores of the same layout cannot fail.
+            let _ = self.target_vs.copy(&self.vs);
+        }
+    }
+
+    /// Stores an experience shared by another option (no step of this learner's schedule).
+    pub fn share(&mut self, experience: Experience) {
+        self.buffer.push(experience);
+    }
+
+    /// One gradient step on a minibatch.
+    fn learn(&mut self, rng: &mut impl Rng) {
+        let n = self.buffer.len();
+        if n < self.params.batch_size {
+            return;
+        }
+        let batch: Vec<&Experience> =
+            (0..self.params.batch_size).filter_map(|_| self.buffer.get(rng.gen_range(0..n))).collect();
+        let obs = self.input(&batch.iter().map(|e| e.observation.as_slice()).collect::<Vec<_>>());
+        let next = self.input(&batch.iter().map(|e| e.next_observation.as_slice()).collect::<Vec<_>>());
+        let actions = Tensor::from_slice(&batch.iter().map(|e| e.action as i64).collect::<Vec<_>>()).unsqueeze(1);
+        let rewards = Tensor::from_slice(&batch.iter().map(|e| e.reward as f32).collect::<Vec<_>>());
+        let not_done = Tensor::from_slice(&batch.iter().map(|e| if e.done { 0f32 } else { 1f32 }).collect::<Vec<_>>());
+        let target = tch::no_grad(|| {
+            let next_target = self.target.forward(&next);
+            let next_value = if self.params.double {
+                let best = self.q.forward(&next).argmax(1, true);
+                next_target.gather(1, &best, false).squeeze_dim(1)
+            } else {
+                next_target.max_dim(1, false).0
+            };
+            rewards + not_done * next_value * self.params.gamma
+        });
+        let q = self.q.forward(&obs).gather(1, &actions, false).squeeze_dim(1);
+        let loss = q.huber_loss(&target.to_kind(Kind::Float), Reduction::Mean, 1.0);
+        self.optimizer.backward_step_clip_norm(&loss, self.params.max_grad_norm);
+    }
+
+    /// The learner's own steps so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Saves the online network (safetensors when the path ends in `.safetensors`).
+    pub fn save(&self, path: &std::path::Path) -> Result<(), tch::TchError> {
+        self.vs.save(path)
+    }
+}

@@ -1,0 +1,73 @@
+//! Hierarchical training on the room (cargo feature `torch`; `make test-torch`): a short run
+//! reaches a return a random policy never reaches, and bad configs name the file and key.
+#![cfg(feature = "torch")]
+
+use std::path::Path;
+
+use hsg::amdp::{build, BuildParams};
+use hsg::demo::read_all;
+use hsg::env::room::{Room, RoomConfig};
+use hsg::features::{identify_factors, FactorParams, FeatureSet};
+use hsg::progress::Silent;
+use hsg::train::{train, TrainConfig, TrainProgress};
+use hsg::tsc::{segment, TscParams};
+
+struct Quiet;
+impl TrainProgress for Quiet {}
+
+fn room_amdp(dir: &Path) -> std::path::PathBuf {
+    let mut files: Vec<_> = std::fs::read_dir("demos/room").unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    let demos = read_all(&files).unwrap();
+    let set = FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
+    let factors = identify_factors(&set, &FactorParams::default()).unwrap();
+    let subgoals = segment(&set, &factors, &TscParams::default(), &Silent).unwrap();
+    let amdp = build(
+        &subgoals,
+        Path::new("subgoals.json"),
+        &mut Room::new(RoomConfig::default()),
+        "room",
+        &BuildParams::for_env("room"),
+    )
+    .unwrap();
+    let path = dir.join("amdp.json");
+    amdp.write(&path).unwrap();
+    path
+}
+
+#[test]
+fn options_following_the_demos_collect_the_key_within_sixty_thousand_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let amdp = room_amdp(dir.path());
+    let text = format!(
+        "env = \"room\"\namdp = {amdp:?}\nmeta = \"fixed\"\nsteps = 60_000\nseed = 1\nrun_dir = {:?}\noption_timeout = 300\n\
+         [dqn]\nlearning_starts = 500\ntarget_update = 1000\nepsilon_steps = 5000\nbuffer_size = 50000\n",
+        dir.path().join("run")
+    );
+    let config_path = dir.path().join("c.toml");
+    std::fs::write(&config_path, &text).unwrap();
+    let config = TrainConfig::read(&config_path).unwrap();
+    let records = train(&config, &text, &Quiet).unwrap();
+    let best = records.iter().map(|r| r.ret).fold(0.0, f64::max);
+    // A random policy scores 0 in 100 episodes of 1000 steps (tests/room.rs); the key is +100.
+    assert!(best >= 100.0, "best return {best} over {} episodes", records.len());
+    assert!(dir.path().join("run/metrics.csv").exists());
+    assert!(dir.path().join("run/options/has_key_0.safetensors").exists());
+}
+
+#[test]
+fn a_config_with_an_unknown_key_or_a_wrong_type_names_file_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |text: &str| {
+        let p = dir.path().join("bad.toml");
+        std::fs::write(&p, text).unwrap();
+        TrainConfig::read(&p).unwrap_err().to_string()
+    };
+    let base = "env = \"room\"\nmeta = \"flat\"\nsteps = 10\nseed = 0\nrun_dir = \"r\"\n";
+    let e = write(&format!("{base}learning_rat = 0.1\n"));
+    assert!(e.contains("bad.toml:line 6") && e.contains("unknown field `learning_rat`"), "{e}");
+    let e = write(&base.replace("steps = 10", "steps = \"ten\""));
+    assert!(e.contains("bad.toml:line 3") && e.contains("invalid type"), "{e}");
+    let e = write(&base.replace("meta = \"flat\"", "meta = \"q_learning\""));
+    assert!(e.contains("bad.toml:amdp"), "{e}");
+}
