@@ -52,6 +52,10 @@ pub enum Command {
     /// the flat DQN baseline (meta = "flat"); writes config.toml, metrics.csv and
     /// options/*.safetensors into the config's run_dir. Needs hsg built with `--features torch`.
     Train(TrainArgs),
+    /// Evaluate a trained run: greedy (small-epsilon) episodes; writes RUN/eval.json with
+    /// mean_return, stderr_return, success_rate, mean_length and how often each subgoal was
+    /// reached. Needs hsg built with `--features torch`.
+    Eval(EvalArgs),
     /// Write demonstrations from a built-in generator or scripted expert.
     ///
     /// `--env room`: the scripted expert plays Montezuma's first room along the human route
@@ -223,6 +227,26 @@ pub struct TrainArgs {
     /// The run's TOML config (see configs/room.toml).
     #[arg(long, value_name = "FILE")]
     pub config: PathBuf,
+}
+
+/// `hsg eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The run directory `hsg train` wrote.
+    #[arg(value_name = "RUN")]
+    pub run: PathBuf,
+    /// Episodes to play.
+    #[arg(long, default_value_t = 100)]
+    pub episodes: usize,
+    /// Seed of the episodes.
+    #[arg(long, default_value_t = 12345)]
+    pub seed: u64,
+    /// Exploration of the options' policies.
+    #[arg(long, default_value_t = 0.01)]
+    pub epsilon: f64,
+    /// Print eval.json on stdout too.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `hsg replay`.

@@ -16,8 +16,8 @@ use hsg::tsc::{self, TscParams};
 use hsg::Error;
 
 use cli::{
-    BuildArgs, Cli, Command, DemoEnv, DemosArgs, ExtractArgs, FactorArgs, RenderArgs, ReplayArgs, SegmentArgs, SimEnv,
-    TrainArgs,
+    BuildArgs, Cli, Command, DemoEnv, DemosArgs, EvalArgs, ExtractArgs, FactorArgs, RenderArgs, ReplayArgs,
+    SegmentArgs, SimEnv, TrainArgs,
 };
 
 fn main() -> ExitCode {
@@ -28,6 +28,7 @@ fn main() -> ExitCode {
         Command::Segment(args) => segment(args, cli.quiet, &reporter),
         Command::Build(args) => build(args, cli.quiet),
         Command::Train(args) => train(args, cli.quiet),
+        Command::Eval(args) => eval(args, cli.quiet),
         Command::Demos(args) => demos(args, cli.quiet),
         Command::Replay(args) => replay(args, cli.quiet),
         Command::Render(args) => render(args, cli.quiet),
@@ -246,6 +247,32 @@ fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
         );
     }
     Ok(())
+}
+
+#[cfg(feature = "torch")]
+fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
+    let evaluation = hsg::train::evaluate(&args.run, args.episodes, args.seed, args.epsilon)?;
+    let path = args.run.join("eval.json");
+    hsg::io::write_json(&path, &evaluation)?;
+    if args.json {
+        print!("{}", hsg::io::to_json(&evaluation));
+    } else if !quiet {
+        println!(
+            "{} episodes: mean return {:.1} +- {:.1}, success {:.0}% -> {}",
+            evaluation.episodes,
+            evaluation.mean_return,
+            evaluation.stderr_return,
+            100.0 * evaluation.success_rate,
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "torch"))]
+fn eval(args: EvalArgs, _quiet: bool) -> Result<(), Error> {
+    let _ = args.run;
+    Err(Error::Usage("hsg eval needs hsg built with the `torch` feature (make build-torch)".into()))
 }
 
 #[cfg(not(feature = "torch"))]

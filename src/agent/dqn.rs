@@ -197,6 +197,21 @@ impl Dqn {
         self.steps
     }
 
+    /// Loads the online (and target) network saved by [`save`](Self::save).
+    pub fn load(&mut self, path: &std::path::Path) -> Result<(), tch::TchError> {
+        self.vs.load(path)?;
+        self.target_vs.copy(&self.vs)
+    }
+
+    /// Epsilon-greedy with a fixed epsilon (evaluation).
+    pub fn act_with(&self, observation: &[f64], epsilon: f64, rng: &mut impl Rng) -> usize {
+        if rng.gen::<f64>() < epsilon {
+            rng.gen_range(0..self.n_actions)
+        } else {
+            self.greedy(observation)
+        }
+    }
+
     /// Saves the online network (safetensors when the path ends in `.safetensors`).
     pub fn save(&self, path: &std::path::Path) -> Result<(), tch::TchError> {
         self.vs.save(path)

@@ -115,6 +115,29 @@ impl QTable {
     pub fn n_visited(&self) -> usize {
         self.values.len()
     }
+
+    /// The table as a list sorted by state (JSON objects need string keys; meta.json uses this).
+    pub fn to_entries(&self) -> Vec<QEntry> {
+        let mut entries: Vec<QEntry> =
+            self.values.iter().map(|(s, v)| QEntry { state: s.clone(), values: v.clone() }).collect();
+        entries.sort_by(|a, b| a.state.0.cmp(&b.state.0));
+        entries
+    }
+
+    /// The table back from [`to_entries`](Self::to_entries).
+    pub fn from_entries(n_options: usize, entries: Vec<QEntry>) -> Self {
+        QTable { n_options, values: entries.into_iter().map(|e| (e.state, e.values)).collect() }
+    }
+}
+
+/// One abstract state's Q-values, as meta.json stores them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QEntry {
+    /// The abstract state.
+    pub state: AbstractState,
+    /// One value per option.
+    pub values: Vec<f64>,
 }
 
 /// Which option the demonstrations chose in each abstract state, with counts.

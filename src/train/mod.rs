@@ -9,6 +9,10 @@
 //! buffer too (experience sharing); the meta-controller then learns from the option's
 //! discounted extrinsic reward over its duration (SMDP Q-learning).
 
+mod eval;
+
+pub use eval::{evaluate, Evaluation};
+
 use std::path::{Path, PathBuf};
 
 use rand::SeedableRng;
@@ -283,6 +287,7 @@ pub fn train(config: &TrainConfig, config_text: &str, progress: &dyn TrainProgre
                 episode += 1;
             }
             write_run(config, config_text, &records)?;
+            crate::io::write_json(&config.run_dir.join("meta.json"), &table.to_entries())?;
             for (o, dqn) in options.iter().enumerate() {
                 let id = amdp.options[o].id.replace('/', "_");
                 save(dqn, &config.run_dir.join("options").join(format!("{id}.safetensors")))?;

@@ -1,0 +1,141 @@
+//! `hsg eval`: greedy (small-epsilon) episodes of a trained run, summarised in eval.json.
+
+use std::path::Path;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::{MetaKind, TrainConfig};
+use crate::agent::dqn::Dqn;
+use crate::agent::meta::{FixedController, QEntry, QTable};
+use crate::amdp::AbstractMdp;
+use crate::env::room::Room;
+use crate::env::{Action, ActionSpace, Env};
+use crate::error::{Error, Result};
+use crate::io::read_json;
+
+/// What eval.json holds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// Episodes played.
+    pub episodes: usize,
+    /// Mean extrinsic return.
+    pub mean_return: f64,
+    /// Standard error of the mean return.
+    pub stderr_return: f64,
+    /// Fraction of episodes that opened a door.
+    pub success_rate: f64,
+    /// Mean episode length.
+    pub mean_length: f64,
+    /// Per subgoal id, the fraction of episodes that reached it.
+    pub subgoal_reached: std::collections::BTreeMap<String, f64>,
+}
+
+/// Plays `episodes` episodes of the run in `run_dir` with option epsilon `epsilon`.
+pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, epsilon: f64) -> Result<Evaluation> {
+    let config = TrainConfig::read(&run_dir.join("config.toml"))?;
+    let mut env = Room::new(config.room.clone());
+    let space = env.observation_space();
+    let ActionSpace::Discrete(names) = env.action_space() else { unreachable!("the room is discrete") };
+    let fresh =
+        || Dqn::new(config.dqn.clone(), &space, names.len()).map_err(|e| Error::Failed(format!("libtorch: {e}")));
+    let load = |dqn: &mut Dqn, path: &Path| {
+        dqn.load(path).map_err(|e| Error::unusable(path, format!("cannot load the network: {e}")))
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut returns = Vec::with_capacity(episodes);
+    let (mut successes, mut lengths) = (0usize, 0usize);
+    let mut reached: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
+    if config.meta == MetaKind::Flat {
+        let mut dqn = fresh()?;
+        load(&mut dqn, &run_dir.join("options/flat.safetensors"))?;
+        for e in 0..episodes {
+            env.reset(seed.wrapping_add(e as u64));
+            let (mut ret, mut len) = (0.0, 0);
+            loop {
+                let a = dqn.act_with(env.observation(), epsilon, &mut rng);
+                let s = env.step(&Action::Discrete(a)).map_err(|e| Error::Failed(e.to_string()))?;
+                ret += s.reward;
+                len += 1;
+                if s.done() {
+                    successes += usize::from(ret >= 300.0);
+                    break;
+                }
+            }
+            returns.push(ret);
+            lengths += len;
+        }
+    } else {
+        let amdp_path = config.amdp.clone().ok_or_else(|| Error::Usage("the run has no amdp".into()))?;
+        let amdp = AbstractMdp::read(&amdp_path)?;
+        let mut options = Vec::new();
+        for o in &amdp.options {
+            let mut dqn = fresh()?;
+            load(&mut dqn, &run_dir.join("options").join(format!("{}.safetensors", o.id.replace('/', "_"))))?;
+            options.push(dqn);
+        }
+        let table = match config.meta {
+            MetaKind::Fixed => QTable::new(amdp.options.len()),
+            _ => QTable::from_entries(amdp.options.len(), read_json::<Vec<QEntry>>(&run_dir.join("meta.json"))?),
+        };
+        let mut fixed = FixedController::from_amdp(&amdp);
+        for e in 0..episodes {
+            env.reset(seed.wrapping_add(e as u64));
+            fixed.restart();
+            let mut state = amdp.next_state(&amdp.start, env.observation());
+            let (mut ret, mut len, mut over) = (0.0, 0usize, false);
+            let mut seen = std::collections::BTreeSet::new();
+            while !over {
+                let allowed: Vec<usize> =
+                    (0..amdp.options.len()).filter(|&o| amdp.can_start(&state, &amdp.options[o])).collect();
+                let choice = match config.meta {
+                    MetaKind::Fixed => {
+                        fixed.current().filter(|o| allowed.contains(o)).or_else(|| allowed.first().copied())
+                    }
+                    _ => table.greedy(&state, &allowed),
+                };
+                let Some(o) = choice else { break };
+                let mut k = 0;
+                let done_option = loop {
+                    let a = options[o].act_with(env.observation(), epsilon, &mut rng);
+                    let s = env.step(&Action::Discrete(a)).map_err(|e| Error::Failed(e.to_string()))?;
+                    ret += s.reward;
+                    len += 1;
+                    k += 1;
+                    state = amdp.next_state(&state, env.observation());
+                    for p in &amdp.options {
+                        if p.reached(&amdp, env.observation()) {
+                            seen.insert(p.id.clone());
+                        }
+                    }
+                    if s.done() {
+                        over = true;
+                    }
+                    let hit = amdp.options[o].reached(&amdp, env.observation());
+                    if hit || s.done() || k >= config.option_timeout {
+                        break hit;
+                    }
+                };
+                fixed.finished(done_option);
+            }
+            successes += usize::from(ret >= 300.0);
+            returns.push(ret);
+            lengths += len;
+            for id in seen {
+                *reached.entry(id).or_insert(0usize) += 1;
+            }
+        }
+    }
+    let n = returns.len().max(1) as f64;
+    let mean = returns.iter().sum::<f64>() / n;
+    let var = returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    Ok(Evaluation {
+        episodes: returns.len(),
+        mean_return: mean,
+        stderr_return: (var / n).sqrt(),
+        success_rate: successes as f64 / n,
+        mean_length: lengths as f64 / n,
+        subgoal_reached: reached.into_iter().map(|(id, c)| (id, c as f64 / n)).collect(),
+    })
+}
