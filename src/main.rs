@@ -219,23 +219,59 @@ fn build(args: BuildArgs, quiet: bool) -> Result<(), Error> {
 
 #[cfg(feature = "torch")]
 fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
-    struct Lines {
+    use std::cell::RefCell;
+    use std::collections::VecDeque;
+    use std::time::Instant;
+    /// A progress bar on a terminal; otherwise a line every tenth of the budget.
+    struct Report {
+        bar: Option<indicatif::ProgressBar>,
         quiet: bool,
+        total: u64,
+        started: Instant,
+        recent: RefCell<VecDeque<f64>>,
+        next_line: RefCell<u64>,
     }
-    impl hsg::train::TrainProgress for Lines {
+    impl hsg::train::TrainProgress for Report {
         fn episode(&self, r: &hsg::train::EpisodeRecord) {
-            if !self.quiet && (r.episode % 20 == 0 || r.success) {
-                eprintln!(
-                    "step {:>9}  episode {:>6}  return {:>5}  length {:>5}  subgoals {:>3}",
-                    r.step, r.episode, r.ret, r.length, r.subgoals_reached
-                );
+            let mut recent = self.recent.borrow_mut();
+            recent.push_back(r.ret);
+            if recent.len() > 20 {
+                recent.pop_front();
+            }
+            let mean = recent.iter().sum::<f64>() / recent.len() as f64;
+            let rate = r.step as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+            let line = format!("episode {}  recent return {mean:.1}  {rate:.0} steps/s", r.episode);
+            if let Some(bar) = &self.bar {
+                bar.set_position(r.step);
+                bar.set_message(line);
+            } else if !self.quiet && r.step >= *self.next_line.borrow() {
+                eprintln!("step {}/{}  {line}", r.step, self.total);
+                *self.next_line.borrow_mut() += self.total / 10;
             }
         }
     }
     let config = hsg::train::TrainConfig::read(&args.config)?;
     let text =
         std::fs::read_to_string(&args.config).map_err(|source| Error::Read { path: args.config.clone(), source })?;
-    let records = hsg::train::train(&config, &text, &Lines { quiet })?;
+    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(config.steps);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {msg}").expect("a valid template"),
+        );
+        bar
+    });
+    let report = Report {
+        bar,
+        quiet,
+        total: config.steps,
+        started: Instant::now(),
+        recent: Default::default(),
+        next_line: RefCell::new(0),
+    };
+    let records = hsg::train::train(&config, &text, &report)?;
+    if let Some(bar) = &report.bar {
+        bar.finish_and_clear();
+    }
     if !quiet {
         let last: Vec<_> = records.iter().rev().take(20).collect();
         let mean = last.iter().map(|r| r.ret).sum::<f64>() / last.len().max(1) as f64;
