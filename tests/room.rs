@@ -260,3 +260,16 @@ fn the_minimal_action_set_maps_to_atari_actions_and_rejects_others() {
     r.step(&Action::Discrete(5)).unwrap(); // DOWN
     assert_eq!(r.state().mode, Mode::Climbing(0));
 }
+
+#[test]
+fn end_on_life_loss_ends_the_episode_at_the_first_death() {
+    let mut r = Room::new(RoomConfig { end_on_life_loss: true, ..RoomConfig::default() });
+    let mut ended = false;
+    for _ in 0..30 {
+        if r.step_atari(RIGHT).terminated {
+            ended = true;
+            break;
+        }
+    }
+    assert!(ended && r.state().lives == 5, "the walk off the start platform ends the episode");
+}

@@ -23,7 +23,8 @@
 //! - **Lives**: 5 spare lives. Death freezes the agent for 13 steps, then it respawns at the
 //!   start with one life fewer; dying with no spare life ends the episode (`terminated`).
 //! - The episode also ends when a door opens (`end_on_door`, default on, as in the seed paper),
-//!   and is `truncated` after `max_steps` steps.
+//!   at the first lost life with `end_on_life_loss` (the usual DQN training wrapper), and is
+//!   `truncated` after `max_steps` steps.
 
 pub mod actions;
 pub mod expert;
@@ -99,11 +100,13 @@ pub struct RoomConfig {
     pub actions: ActionSet,
     /// Up to this many NOOP steps (drawn from the reset seed) before the agent acts.
     pub noop_max: usize,
+    /// End the episode at the first lost life (the usual DQN training wrapper; off by default).
+    pub end_on_life_loss: bool,
 }
 
 impl Default for RoomConfig {
     fn default() -> Self {
-        RoomConfig { end_on_door: true, max_steps: 5_000, actions: ActionSet::Full, noop_max: 0 }
+        RoomConfig { end_on_door: true, max_steps: 5_000, actions: ActionSet::Full, noop_max: 0, end_on_life_loss: false }
     }
 }
 
@@ -260,7 +263,7 @@ impl Room {
             }
         }
         if died {
-            if s.lives == 0 {
+            if s.lives == 0 || self.config.end_on_life_loss {
                 step.terminated = true;
             } else {
                 s.lives -= 1;
