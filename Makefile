@@ -1,6 +1,6 @@
 # hsg: build, run the main job, test, benchmark.
 #
-#   make run     build, then segment the shipped room demos (demos/room) and draw them into out/
+#   make run     build, then segment the shipped room demos (demos/room), draw them, build the abstract MDP (out/room/)
 #   make test    every test: unit, integration, CLI (cli-tests/)
 #   make bench   criterion benchmarks, and hsg against sklearn-based TSC on the same files
 #   make rom     fetch Montezuma's Revenge's ROM from the ale-py wheel into ~/.cache/hsg/roms/
@@ -28,7 +28,8 @@ run: build
 	$(HSG) extract demos/room/demo_*.csv --features x,y,has_key -o $(OUT)/room/features
 	$(HSG) segment $(OUT)/room/features/demo_*.csv --factors $(OUT)/room/features/factors.json -o $(OUT)/room/subgoals.json
 	$(HSG) render --env room demos/room/demo_*.csv --subgoals $(OUT)/room/subgoals.json -o $(OUT)/room/room.png
-	@echo "room: subgoals in $(OUT)/room/subgoals.json, picture in $(OUT)/room/room.png (features, factors.json in $(OUT)/room/features/)"
+	$(HSG) build $(OUT)/room/subgoals.json --env room -o $(OUT)/room/amdp.json
+	@echo "room: subgoals in $(OUT)/room/subgoals.json, picture in $(OUT)/room/room.png, abstract MDP in $(OUT)/room/amdp.json"
 
 run-waypoints: build
 	$(HSG) extract demos/waypoints/demo_*.csv --features x,y,has_key -o $(OUT)/waypoints/features
