@@ -7,10 +7,13 @@ use clap::{Args, Parser, Subcommand};
 /// hsg: hierarchical reinforcement learning from demonstrations.
 ///
 /// A few demonstrations go in; Transition State Clustering finds the subgoals hidden in them.
-/// Every stage reads files and writes files, so stages chain in shell scripts:
+/// Every stage reads files and writes files, so stages chain in shell scripts, for example:
 ///
-///   hsg extract demos/*.csv --features x,y,has_key -o features/
-///   hsg segment features/*.csv --factors features/factors.json -o subgoals.json
+///     hsg extract demos/room/*.csv --features x,y,has_key -o features/
+///
+///     hsg segment features/*.csv --factors features/factors.json -o subgoals.json
+///
+///     hsg build subgoals.json --env room -o amdp.json
 #[derive(Debug, Parser)]
 #[command(name = "hsg", version, propagate_version = true)]
 pub struct Cli {
@@ -48,13 +51,17 @@ pub enum Command {
     /// step plus --bonus on arrival. Also each demo's option sequence and the binding of the
     /// simulator's observation to the factors' features.
     Build(BuildArgs),
-    /// Train a meta-controller and one DQN per option against the simulator (Algorithm 1), or
-    /// the flat DQN baseline (meta = "flat"); writes config.toml, metrics.csv and
-    /// options/*.safetensors into the config's run_dir. Needs hsg built with `--features torch`.
+    /// Train a meta-controller and one DQN per option (Algorithm 1), or a flat DQN.
+    ///
+    /// The TOML config names the simulator, the amdp.json, the meta-controller (q_learning,
+    /// policy_reuse, fixed, or flat for the baseline), the step budget, the seed and the run_dir,
+    /// which gets config.toml, metrics.csv, meta.json and options/*.safetensors. Needs hsg built
+    /// with `--features torch` (make build-torch).
     Train(TrainArgs),
-    /// Evaluate a trained run: greedy (small-epsilon) episodes; writes RUN/eval.json with
-    /// mean_return, stderr_return, success_rate, mean_length and how often each subgoal was
-    /// reached. Needs hsg built with `--features torch`.
+    /// Evaluate a trained run with greedy (small-epsilon) episodes.
+    ///
+    /// Writes RUN/eval.json with mean_return, stderr_return, success_rate, mean_length and how
+    /// often each subgoal was reached. Needs hsg built with `--features torch`.
     Eval(EvalArgs),
     /// Write demonstrations from a built-in generator or scripted expert.
     ///
@@ -65,11 +72,15 @@ pub enum Command {
     /// `has_key` that flips at the second; writes demo_NN.csv (columns t, x, y, has_key) and
     /// truth.json (each demo's true switch times and waypoints).
     Demos(DemosArgs),
-    /// Replay the `action` column of a demonstration CSV in a simulator and write the
-    /// trajectory it produces (t, the simulator's features before each action, action, reward).
+    /// Replay a demonstration's actions in a simulator and write the trajectory.
+    ///
+    /// Reads the `action` column of a CSV; writes t, the simulator's features before each
+    /// action, the action and the reward of every step.
     Replay(ReplayArgs),
-    /// Draw a simulator: a PNG of the room with demonstration trajectories and subgoals, or the
-    /// frames of an episode replayed from an `action` column.
+    /// Draw a simulator: the room with trajectories and subgoals, or an episode's frames.
+    ///
+    /// With DEMOS (and --subgoals): one PNG of the room with each demo's x/y path and the
+    /// position subgoals. With --actions: the episode those actions play, as PNG frames.
     Render(RenderArgs),
 }
 
