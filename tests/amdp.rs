@@ -1,25 +1,10 @@
 //! The abstract MDP: building it from the shipped room demos, its state and option semantics
 //! with exact values, and validation of amdp.json.
 
-use std::path::Path;
+mod common;
 
-use hsg::amdp::{build, AbstractMdp, AbstractState, BuildParams};
-use hsg::demo::read_all;
-use hsg::env::room::{Room, RoomConfig};
-use hsg::features::{identify_factors, FactorParams, FeatureSet};
-use hsg::progress::Silent;
-use hsg::tsc::{segment, TscParams};
-
-fn room_amdp() -> AbstractMdp {
-    let mut files: Vec<_> = std::fs::read_dir("demos/room").unwrap().map(|e| e.unwrap().path()).collect();
-    files.sort();
-    let demos = read_all(&files).unwrap();
-    let set = FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
-    let factors = identify_factors(&set, &FactorParams::default()).unwrap();
-    let subgoals = segment(&set, &factors, &TscParams::default(), &Silent).unwrap();
-    let mut room = Room::new(RoomConfig::default());
-    build(&subgoals, Path::new("subgoals.json"), &mut room, "room", &BuildParams::for_env("room")).unwrap()
-}
+use common::room_amdp;
+use hsg::amdp::{AbstractMdp, AbstractState};
 
 #[test]
 fn the_room_demos_give_one_option_per_subgoal_and_the_demos_option_sequences() {

@@ -4,34 +4,16 @@
 
 use std::path::Path;
 
-use hsg::amdp::{build, BuildParams};
-use hsg::demo::read_all;
-use hsg::env::room::{Room, RoomConfig};
-use hsg::features::{identify_factors, FactorParams, FeatureSet};
-use hsg::progress::Silent;
+mod common;
+
 use hsg::train::{train, TrainConfig, TrainProgress};
-use hsg::tsc::{segment, TscParams};
 
 struct Quiet;
 impl TrainProgress for Quiet {}
 
 fn room_amdp(dir: &Path) -> std::path::PathBuf {
-    let mut files: Vec<_> = std::fs::read_dir("demos/room").unwrap().map(|e| e.unwrap().path()).collect();
-    files.sort();
-    let demos = read_all(&files).unwrap();
-    let set = FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
-    let factors = identify_factors(&set, &FactorParams::default()).unwrap();
-    let subgoals = segment(&set, &factors, &TscParams::default(), &Silent).unwrap();
-    let amdp = build(
-        &subgoals,
-        Path::new("subgoals.json"),
-        &mut Room::new(RoomConfig::default()),
-        "room",
-        &BuildParams::for_env("room"),
-    )
-    .unwrap();
     let path = dir.join("amdp.json");
-    amdp.write(&path).unwrap();
+    common::room_amdp().write(&path).unwrap();
     path
 }
 

@@ -106,7 +106,13 @@ pub struct RoomConfig {
 
 impl Default for RoomConfig {
     fn default() -> Self {
-        RoomConfig { end_on_door: true, max_steps: 5_000, actions: ActionSet::Full, noop_max: 0, end_on_life_loss: false }
+        RoomConfig {
+            end_on_door: true,
+            max_steps: 5_000,
+            actions: ActionSet::Full,
+            noop_max: 0,
+            end_on_life_loss: false,
+        }
     }
 }
 
