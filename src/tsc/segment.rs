@@ -340,9 +340,15 @@ fn with_cross_factor(
     others: &[TransitionTime],
 ) -> Vec<TransitionTime> {
     let mut out = Vec::with_capacity(own.len() + others.len());
-    for demo in 0..set.demos.len() {
-        let mut times: Vec<(usize, bool)> = own.iter().filter(|x| x.demo == demo).map(|x| (x.t, true)).collect();
-        times.extend(others.iter().filter(|x| x.demo == demo).map(|x| (x.t, false)));
+    // Bucket by demo once (filtering all transitions per demo would be quadratic in demos).
+    let mut per_demo: Vec<Vec<(usize, bool)>> = vec![Vec::new(); set.demos.len()];
+    for x in own {
+        per_demo[x.demo].push((x.t, true));
+    }
+    for x in others {
+        per_demo[x.demo].push((x.t, false));
+    }
+    for (demo, mut times) in per_demo.into_iter().enumerate() {
         times.sort();
         times.dedup_by_key(|(t, _)| *t);
         let mut last = state(set, cols, demo, 0);
@@ -415,14 +421,12 @@ fn cluster_transitions(
             if support(&group) < params.rho {
                 continue;
             }
-            for demo in 0..n_demos {
-                let mut ts: Vec<usize> =
-                    group.iter().filter(|&&i| transitions[i].demo == demo).map(|&i| transitions[i].t).collect();
-                if ts.is_empty() {
-                    continue;
-                }
-                ts.sort_unstable();
-                visits.push((demo, ts[(ts.len() - 1) / 2]));
+            // Per demo, the (lower) median time of its transitions in the group.
+            let mut times: Vec<(usize, usize)> =
+                group.iter().map(|&i| (transitions[i].demo, transitions[i].t)).collect();
+            times.sort_unstable();
+            for run in times.chunk_by(|a, b| a.0 == b.0) {
+                visits.push((run[0].0, run[(run.len() - 1) / 2].1));
             }
             survivors.extend(group);
         }
