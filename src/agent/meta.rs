@@ -273,6 +273,19 @@ mod tests {
         AbstractState(v.to_vec())
     }
 
+    /// An option outcome: (state, option, discounted reward, duration, next state, terminal, next allowed).
+    fn outcome<'a>(
+        state: &'a AbstractState,
+        option: usize,
+        discounted_reward: f64,
+        duration: u32,
+        next_state: &'a AbstractState,
+        terminal: bool,
+        next_allowed: &'a [usize],
+    ) -> OptionOutcome<'a> {
+        OptionOutcome { state, option, discounted_reward, duration, next_state, terminal, next_allowed }
+    }
+
     #[test]
     fn smdp_update_discounts_over_the_options_duration() {
         let params = MetaParams::default();
@@ -280,50 +293,17 @@ mod tests {
         let (s, s2) = (state(&[None]), state(&[Some(0)]));
         // Seed Q(s2, 1) = 10 and Q(s2, 2) = 20 by direct terminal updates: 0.2 * 50 = 10, 0.2 * 100 = 20.
         for (o, r) in [(1, 50.0), (2, 100.0)] {
-            q.update(
-                &params,
-                &OptionOutcome {
-                    state: &s2,
-                    option: o,
-                    discounted_reward: r,
-                    duration: 1,
-                    next_state: &s2,
-                    terminal: true,
-                    next_allowed: &[],
-                },
-            );
+            q.update(&params, &outcome(&s2, o, r, 1, &s2, true, &[]));
         }
         assert_eq!((q.value(&s2, 1), q.value(&s2, 2)), (10.0, 20.0));
         // From s, option 0 ran 10 steps collecting a discounted 5; only option 1 may start in s2.
-        let td = q.update(
-            &params,
-            &OptionOutcome {
-                state: &s,
-                option: 0,
-                discounted_reward: 5.0,
-                duration: 10,
-                next_state: &s2,
-                terminal: false,
-                next_allowed: &[1],
-            },
-        );
+        let td = q.update(&params, &outcome(&s, 0, 5.0, 10, &s2, false, &[1]));
         let expected_target = 5.0 + 0.99f64.powi(10) * 10.0;
         assert!((td - expected_target).abs() < 1e-12);
         assert!((q.value(&s, 0) - 0.2 * expected_target).abs() < 1e-12);
         // With option 2 allowed too, the bootstrap takes the larger value.
         let before = q.value(&s, 0);
-        q.update(
-            &params,
-            &OptionOutcome {
-                state: &s,
-                option: 0,
-                discounted_reward: 5.0,
-                duration: 10,
-                next_state: &s2,
-                terminal: false,
-                next_allowed: &[1, 2],
-            },
-        );
+        q.update(&params, &outcome(&s, 0, 5.0, 10, &s2, false, &[1, 2]));
         let target = 5.0 + 0.99f64.powi(10) * 20.0;
         assert!((q.value(&s, 0) - (before + 0.2 * (target - before))).abs() < 1e-12);
     }
@@ -334,18 +314,7 @@ mod tests {
         let mut q = QTable::new(3);
         let s = state(&[None]);
         assert_eq!(q.greedy(&s, &[2, 1]), Some(2), "all zero: the first allowed");
-        q.update(
-            &params,
-            &OptionOutcome {
-                state: &s,
-                option: 1,
-                discounted_reward: 1.0,
-                duration: 1,
-                next_state: &s,
-                terminal: true,
-                next_allowed: &[],
-            },
-        );
+        q.update(&params, &outcome(&s, 1, 1.0, 1, &s, true, &[]));
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         assert_eq!(q.choose(&params, &s, &[0, 1, 2], &mut rng), Some(1));
         assert_eq!(q.choose(&params, &s, &[0, 2], &mut rng), Some(0), "only allowed options");
