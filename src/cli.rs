@@ -158,6 +158,9 @@ pub struct SegmentArgs {
     /// Do not propagate one factor's switch times to the other factors.
     #[arg(long)]
     pub no_cross_factor: bool,
+    /// Do not make the demonstrations' final states (where the task is done) subgoals.
+    #[arg(long)]
+    pub no_goals: bool,
     /// Print the subgoals as JSON on stdout as well.
     #[arg(long)]
     pub json: bool,

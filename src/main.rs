@@ -123,6 +123,7 @@ fn segment(args: SegmentArgs, quiet: bool, progress: &dyn Progress) -> Result<()
         time_components: args.time_components,
         reg_covar: args.reg_covar,
         cross_factor: !args.no_cross_factor,
+        goals: !args.no_goals,
         tol: args.tol,
         max_iter: args.max_iter,
         ..TscParams::default()

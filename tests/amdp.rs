@@ -29,6 +29,26 @@ fn the_room_demos_give_one_option_per_subgoal_and_the_demos_option_sequences() {
     assert!(start_option.is_some_and(|o| (o.target[0] - 77.0).abs() < 6.0 && (o.target[1] - 235.0).abs() < 6.0));
 }
 
+#[test]
+fn each_door_the_demos_open_is_a_goal_subgoal_and_every_demo_ends_at_one() {
+    // Regression: without the demos' final states as subgoals no option led to a door, and the
+    // agent could only open one by chance after its last option.
+    let amdp = room_amdp();
+    let doors = [(25.0, "left"), (125.0, "right")];
+    let mut goal_ids = Vec::new();
+    for (x, side) in doors {
+        let goal = amdp
+            .options
+            .iter()
+            .find(|o| o.factor == 0 && (o.target[0] - x).abs() < 3.0 && (o.target[1] - 235.0).abs() < 3.0)
+            .unwrap_or_else(|| panic!("no subgoal at the {side} door: {:?}", amdp.options));
+        goal_ids.push(goal.id.clone());
+    }
+    for seq in &amdp.demo_options {
+        assert!(goal_ids.contains(seq.last().unwrap()), "{seq:?} does not end at a door");
+    }
+}
+
 /// A hand-made abstract MDP: position subgoals at (0, 0) and (10, 0), a flag subgoal at 1.
 fn small() -> AbstractMdp {
     serde_json::from_str(

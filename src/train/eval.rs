@@ -83,6 +83,7 @@ pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, epsilon: f64) -> Res
         for e in 0..episodes {
             env.reset(seed.wrapping_add(e as u64));
             fixed.restart();
+            let life = super::LifeWatch::new(&env, env.observation());
             let mut state = amdp.next_state(&amdp.start, env.observation());
             let (mut ret, mut len, mut over) = (0.0, 0usize, false);
             let mut seen = std::collections::BTreeSet::new();
@@ -98,12 +99,14 @@ pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, epsilon: f64) -> Res
                 let Some(o) = choice else { break };
                 let mut k = 0;
                 let done_option = loop {
-                    let a = options[o].act_with(env.observation(), epsilon, &mut rng);
+                    let before = env.observation().to_vec();
+                    let a = options[o].act_with(&before, epsilon, &mut rng);
                     let s = env.step(&Action::Discrete(a)).map_err(|e| Error::Failed(e.to_string()))?;
                     ret += s.reward;
                     len += 1;
                     k += 1;
                     state = amdp.next_state(&state, env.observation());
+                    let lost = life.lost(&before, env.observation());
                     for p in &amdp.options {
                         if p.reached(&amdp, env.observation()) {
                             seen.insert(p.id.clone());
@@ -112,8 +115,14 @@ pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, epsilon: f64) -> Res
                     if s.done() {
                         over = true;
                     }
+                    if lost && !s.done() {
+                        let (waited, ended) = life.wait_out(&mut env)?;
+                        len += waited as usize;
+                        over |= ended;
+                        state = life.respawned(&amdp, &state, env.observation());
+                    }
                     let hit = amdp.options[o].reached(&amdp, env.observation());
-                    if hit || s.done() || k >= config.option_timeout {
+                    if hit || lost || s.done() || k >= config.option_timeout {
                         break hit;
                     }
                 };

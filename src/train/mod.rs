@@ -10,6 +10,7 @@
 //! discounted extrinsic reward over its duration (SMDP Q-learning).
 
 mod eval;
+mod life;
 
 pub use eval::{evaluate, Evaluation};
 
@@ -27,6 +28,7 @@ use crate::env::room::{Room, RoomConfig};
 use crate::env::{Action, Env};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
+use life::LifeWatch;
 
 /// Which controller chooses options (or `flat`: one DQN on the extrinsic reward, no options).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -74,10 +76,17 @@ pub struct TrainConfig {
     /// Policy reuse (meta = "policy_reuse").
     #[serde(default)]
     pub policy_reuse: PolicyReuse,
+    /// Subtracted from an option's intrinsic reward when it loses a life (the option then ends).
+    #[serde(default = "default_death_penalty")]
+    pub death_penalty: f64,
 }
 
 fn default_timeout() -> u32 {
     1000
+}
+
+fn default_death_penalty() -> f64 {
+    10.0
 }
 
 impl TrainConfig {
@@ -154,16 +163,19 @@ pub fn train(config: &TrainConfig, config_text: &str, progress: &dyn TrainProgre
             let mut dqn = learner(&config.dqn)?;
             while step < config.steps {
                 env.reset(config.seed.wrapping_add(episode));
+                let life = LifeWatch::new(&env, env.observation());
                 let (mut ret, mut length, mut success) = (0.0, 0u64, false);
                 loop {
                     let obs = env.observation().to_vec();
                     let a = dqn.act(&obs, &mut rng);
                     let s = env.step(&Action::Discrete(a)).map_err(|e| Error::Failed(e.to_string()))?;
                     let next = env.observation().to_vec();
-                    // Rewards clipped to their sign, as baselines' Atari wrapper does.
+                    // Rewards clipped to their sign and a lost life terminal for the learner, as
+                    // baselines' Atari wrappers do.
                     let reward = s.reward.signum();
+                    let done = s.terminated || life.lost(&obs, &next);
                     dqn.observe(
-                        Experience { observation: obs, action: a, reward, next_observation: next, done: s.terminated },
+                        Experience { observation: obs, action: a, reward, next_observation: next, done },
                         &mut rng,
                     );
                     ret += s.reward;
@@ -192,6 +204,7 @@ pub fn train(config: &TrainConfig, config_text: &str, progress: &dyn TrainProgre
                 env.reset(config.seed.wrapping_add(episode));
                 fixed.restart();
                 segment.clear();
+                let life = LifeWatch::new(&env, env.observation());
                 let mut state = amdp.next_state(&amdp.start, env.observation());
                 let (mut ret, mut length, mut success, mut options_run, mut reached_count) =
                     (0.0, 0u64, false, 0u64, 0u64);
@@ -227,14 +240,16 @@ pub fn train(config: &TrainConfig, config_text: &str, progress: &dyn TrainProgre
                         let next = env.observation().to_vec();
                         let option = &amdp.options[o];
                         reached = option.reached(amdp, &next);
-                        let reward = option.intrinsic_reward(amdp, &obs, &next);
+                        let lost = life.lost(&obs, &next);
+                        let penalty = if lost { config.death_penalty } else { 0.0 };
+                        let reward = option.intrinsic_reward(amdp, &obs, &next) - penalty;
                         options[o].observe(
                             Experience {
                                 observation: obs.clone(),
                                 action: a,
                                 reward,
                                 next_observation: next.clone(),
-                                done: reached || s.terminated,
+                                done: reached || s.terminated || lost,
                             },
                             &mut rng,
                         );
@@ -257,7 +272,14 @@ pub fn train(config: &TrainConfig, config_text: &str, progress: &dyn TrainProgre
                         if s.done() {
                             episode_over = true;
                         }
-                        if reached || s.done() || k >= config.option_timeout || step >= config.steps {
+                        if lost && !s.done() {
+                            let (waited, over) = life.wait_out(&mut env)?;
+                            (k, length, step) = (k + waited as u32, length + waited, step + waited);
+                            episode_over |= over;
+                            state = life.respawned(amdp, &state, env.observation());
+                            segment.clear();
+                        }
+                        if reached || lost || s.done() || k >= config.option_timeout || step >= config.steps {
                             break;
                         }
                     }

@@ -65,6 +65,10 @@ pub struct TscParams {
     pub time_mass: f64,
     /// Whether switch times of one factor become transitions of the others.
     pub cross_factor: bool,
+    /// Whether the demonstrations' final states become subgoals too (TSC's "T as a boundary":
+    /// where a demo ends is where the task is done, however few demos end there).
+    #[serde(default = "yes")]
+    pub goals: bool,
     /// Mixture convergence: change of the lower bound per point (times copies).
     pub tol: f64,
     /// Most iterations of each mixture fit.
@@ -86,6 +90,7 @@ impl Default for TscParams {
             mass: 0.95,
             time_mass: 0.9,
             cross_factor: true,
+            goals: true,
             tol: 1e-4,
             max_iter: 200,
             reg_covar: 1e-6,
@@ -144,6 +149,14 @@ impl TscParams {
         }
     }
 }
+
+fn yes() -> bool {
+    true
+}
+
+/// Final states closer than this fraction of a factor's extent (the diagonal of its bounding
+/// box over all demos) are one goal, and a goal that close to a subgoal is that subgoal.
+const GOAL_MERGE_FRACTION: f64 = 0.1;
 
 /// A transition of one factor in one demonstration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -206,7 +219,12 @@ pub fn segment(
     let mut demo_out: Vec<Vec<(usize, usize, String)>> = vec![Vec::new(); set.demos.len()];
     for (fi, factor) in factors.iter().enumerate() {
         progress.stage(&format!("{}: transition states", factor.name));
-        let clusters = cluster_transitions(set, &columns[fi], &all[fi], params, fi)?;
+        let mut clusters = cluster_transitions(set, &columns[fi], &all[fi], params, fi)?;
+        if params.goals {
+            let goals = goal_clusters(set, &columns[fi], &clusters);
+            clusters.extend(goals);
+            clusters.sort_by(|a, b| a.mean_time.total_cmp(&b.mean_time));
+        }
         let mut subgoals = Vec::with_capacity(clusters.len());
         for (k, c) in clusters.into_iter().enumerate() {
             let id = format!("{}/{k}", factor.name);
@@ -448,6 +466,57 @@ fn cluster_transitions(
             .then_with(|| a.center.partial_cmp(&b.center).unwrap_or(std::cmp::Ordering::Equal))
     });
     Ok(clusters)
+}
+
+/// The demonstrations' final states, grouped (single linkage within
+/// [`GOAL_MERGE_FRACTION`] of the factor's extent), less those at one of `subgoals`.
+fn goal_clusters(set: &FeatureSet, cols: &[usize], subgoals: &[Cluster]) -> Vec<Cluster> {
+    let n = set.demos.len();
+    let ends: Vec<Vec<f64>> = (0..n).map(|d| state(set, cols, d, set.demos[d].len - 1)).collect();
+    let (mut low, mut high) = (vec![f64::INFINITY; cols.len()], vec![f64::NEG_INFINITY; cols.len()]);
+    for d in 0..n {
+        for t in 0..set.demos[d].len {
+            for (j, v) in state(set, cols, d, t).into_iter().enumerate() {
+                (low[j], high[j]) = (low[j].min(v), high[j].max(v));
+            }
+        }
+    }
+    let extent = low.iter().zip(&high).map(|(l, h)| (h - l).powi(2)).sum::<f64>().sqrt();
+    let near = |a: &[f64], b: &[f64]| {
+        a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt() <= GOAL_MERGE_FRACTION * extent
+    };
+    // Single linkage: a demo's end joins every group it is near, merging them.
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for d in 0..n {
+        let (joined, mut rest): (Vec<Vec<usize>>, Vec<Vec<usize>>) =
+            groups.into_iter().partition(|g| g.iter().any(|&e| near(&ends[e], &ends[d])));
+        let mut group: Vec<usize> = joined.into_iter().flatten().collect();
+        group.push(d);
+        group.sort_unstable();
+        rest.push(group);
+        groups = rest;
+    }
+    groups.sort();
+    let p = cols.len();
+    groups
+        .into_iter()
+        .filter_map(|g| {
+            let center: Vec<f64> =
+                (0..p).map(|j| g.iter().map(|&d| ends[d][j]).sum::<f64>() / g.len() as f64).collect();
+            if subgoals.iter().any(|s| near(&s.center, &center)) {
+                return None;
+            }
+            let radius = (g
+                .iter()
+                .map(|&d| ends[d].iter().zip(&center).map(|(a, b)| (a - b).powi(2)).sum::<f64>())
+                .sum::<f64>()
+                / g.len() as f64)
+                .sqrt();
+            let visits: Vec<(usize, usize)> = g.iter().map(|&d| (d, set.demos[d].len - 1)).collect();
+            let mean_time = visits.iter().map(|&(_, t)| t as f64).sum::<f64>() / g.len() as f64;
+            Some(Cluster { center, radius, support: g.len() as f64 / n as f64, mean_time, visits })
+        })
+        .collect()
 }
 
 /// Merges time clusters that are one visit at different speeds rather than repeated visits.
