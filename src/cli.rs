@@ -184,6 +184,10 @@ pub struct DemosArgs {
     /// Range of the speed per demo, in units per step (waypoints only; default 1.6,2.4).
     #[arg(long, value_delimiter = ',', value_name = "MIN,MAX")]
     pub speed: Option<Vec<f64>>,
+    /// Write every K-th control step (antmaze only; default 5, keeping the shipped files
+    /// small; 1 writes every step, which `hsg replay` and `hsg render --actions` need).
+    #[arg(long, value_name = "K")]
+    pub every: Option<usize>,
     /// Output folder.
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
@@ -194,6 +198,8 @@ pub struct DemosArgs {
 pub enum DemoEnv {
     /// The scripted expert of the `room` simulator (Montezuma's first room).
     Room,
+    /// The trotting, waypoint-following expert of the `antmaze` simulator.
+    Antmaze,
     /// Switched-linear motion through waypoints, with a binary factor (ground truth included).
     Waypoints,
 }
@@ -203,6 +209,8 @@ pub enum DemoEnv {
 pub enum SimEnv {
     /// Montezuma's Revenge's first room, built in (18 Atari actions).
     Room,
+    /// MuJoCo's ant in a U-shaped maze, on rapier3d (8 continuous actions).
+    Antmaze,
     /// The real game through the Arcade Learning Environment (hsg built with `--features ale`).
     #[value(name = "ale:montezuma_revenge")]
     AleMontezumaRevenge,
@@ -218,15 +226,16 @@ pub struct BuildArgs {
     #[arg(long, value_enum)]
     pub env: SimEnv,
     /// Largest reach threshold of an option (at most half the distance to the nearest other
-    /// subgoal of its factor or to the factor's start).
-    #[arg(long, default_value_t = 6.0)]
-    pub threshold: f64,
-    /// Intrinsic reward per unit of distance gained toward the subgoal.
-    #[arg(long, default_value_t = 0.1)]
-    pub distance_scale: f64,
-    /// Intrinsic reward on reaching the subgoal.
-    #[arg(long, default_value_t = 10.0)]
-    pub bonus: f64,
+    /// subgoal of its factor or to the factor's start) [default: 6 for room, 0.5 for antmaze].
+    #[arg(long)]
+    pub threshold: Option<f64>,
+    /// Intrinsic reward per unit of distance gained toward the subgoal [default: 0.1 for room,
+    /// 1 for antmaze].
+    #[arg(long)]
+    pub distance_scale: Option<f64>,
+    /// Intrinsic reward on reaching the subgoal [default: 10].
+    #[arg(long)]
+    pub bonus: Option<f64>,
     /// The Montezuma's Revenge ROM (ale:montezuma_revenge).
     #[arg(long, value_name = "FILE")]
     pub rom: Option<PathBuf>,
@@ -296,13 +305,19 @@ pub struct RenderArgs {
     /// Draw the subgoals of this subgoals.json (those of factors over `x` and `y`).
     #[arg(long, value_name = "FILE")]
     pub subgoals: Option<PathBuf>,
-    /// Instead, replay the `action` column of this CSV and write its frames into --output (a folder).
+    /// Instead, replay the actions of this CSV (`action`, or `action_0..` for antmaze) and write
+    /// its frames into --output (a folder).
     #[arg(long, value_name = "FILE")]
     pub actions: Option<PathBuf>,
     /// With --actions: write every K-th frame.
     #[arg(long, default_value_t = 1, value_name = "K")]
     pub every: usize,
-    /// Pixels per frame pixel.
+    /// With --actions: the episode's reset seed (antmaze demo i of `hsg demos --seed S` was
+    /// reset with S * 1000 + i).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Pixels per frame pixel (room), or the picture's size in units of 80 x 60 (antmaze frames)
+    /// and pixels per 0.25 m (antmaze maze).
     #[arg(long, default_value_t = 4)]
     pub scale: usize,
     /// The Montezuma's Revenge ROM (ale:montezuma_revenge).

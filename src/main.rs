@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
 use hsg::demo::{self, waypoints, Demonstration};
-use hsg::env::{self, room, Env};
+use hsg::env::{self, antmaze, room, Env};
 use hsg::features::{identify_factors, Factor, FactorParams, FactorSet, FeatureSet};
 use hsg::progress::Progress;
 use hsg::tsc::{self, TscParams};
@@ -150,11 +150,21 @@ fn segment(args: SegmentArgs, quiet: bool, progress: &dyn Progress) -> Result<()
 }
 
 fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
+    if args.every.is_some() && !matches!(args.env, DemoEnv::Antmaze) {
+        return Err(Error::Usage("--every applies to --env antmaze only".into()));
+    }
+    if (args.noise.is_some() || args.speed.is_some()) && !matches!(args.env, DemoEnv::Waypoints) {
+        return Err(Error::Usage("--noise and --speed apply to --env waypoints only".into()));
+    }
     let written = match args.env {
-        DemoEnv::Room => {
-            if args.noise.is_some() || args.speed.is_some() {
-                return Err(Error::Usage("--noise and --speed apply to --env waypoints only".into()));
+        DemoEnv::Antmaze => {
+            let demos = antmaze::expert::demonstrations(args.n, args.seed, args.every.unwrap_or(5))?;
+            for demo in &demos {
+                demo.write(&args.output.join(&demo.source.file), None)?;
             }
+            demos.len()
+        }
+        DemoEnv::Room => {
             let demos = room::expert::demonstrations(args.n, args.seed)?;
             for demo in &demos {
                 demo.write(&args.output.join(&demo.source.file), None)?;
@@ -201,8 +211,12 @@ fn build(args: BuildArgs, quiet: bool) -> Result<(), Error> {
     let subgoals = tsc::SubgoalsFile::read(&args.subgoals)?;
     let mut sim = simulator(args.env, args.rom.as_deref())?;
     let name = args.env.to_possible_value().map_or_else(|| "room".to_owned(), |v| v.get_name().to_owned());
-    let params =
-        hsg::amdp::BuildParams { threshold: args.threshold, distance_scale: args.distance_scale, bonus: args.bonus };
+    let params = hsg::amdp::BuildParams::for_env(&name);
+    let params = hsg::amdp::BuildParams {
+        threshold: args.threshold.unwrap_or(params.threshold),
+        distance_scale: args.distance_scale.unwrap_or(params.distance_scale),
+        bonus: args.bonus.unwrap_or(params.bonus),
+    };
     let amdp = hsg::amdp::build(&subgoals, &args.subgoals, sim.as_mut(), &name, &params)?;
     amdp.write(&args.output)?;
     if !quiet {
@@ -321,6 +335,7 @@ fn train(args: TrainArgs, _quiet: bool) -> Result<(), Error> {
 fn simulator(env: SimEnv, rom: Option<&Path>) -> Result<Box<dyn Env>, Error> {
     match env {
         SimEnv::Room => Ok(Box::new(room::Room::new(room::RoomConfig::default()))),
+        SimEnv::Antmaze => Ok(Box::new(antmaze::AntMaze::new(antmaze::AntMazeConfig::default()))),
         #[cfg(feature = "ale")]
         SimEnv::AleMontezumaRevenge => {
             let rom = env::ale::find_rom(rom)?;
@@ -334,16 +349,16 @@ fn simulator(env: SimEnv, rom: Option<&Path>) -> Result<Box<dyn Env>, Error> {
     }
 }
 
-/// The actions of the first demonstration in `path`.
-fn recorded_actions(path: &Path) -> Result<Vec<usize>, Error> {
+/// The actions of the first demonstration in `path`, for a simulator with actions `space`.
+fn recorded_actions(path: &Path, space: &env::ActionSpace) -> Result<Vec<env::Action>, Error> {
     let demos = demo::read_demonstrations(path)?;
     let first = demos.first().ok_or_else(|| Error::Usage(format!("{}: no demonstration", path.display())))?;
-    env::discrete_actions(first)
+    env::recorded_actions(first, space)
 }
 
 fn replay(args: ReplayArgs, quiet: bool) -> Result<(), Error> {
-    let actions = recorded_actions(&args.actions)?;
     let mut sim = simulator(args.env, args.rom.as_deref())?;
+    let actions = recorded_actions(&args.actions, &sim.action_space())?;
     let source = demo::DemoSource { file: args.actions.clone(), episode: None };
     let (trajectory, left) = env::replay(sim.as_mut(), &actions, args.seed, source)?;
     trajectory.write(&args.output, None)?;
@@ -367,17 +382,20 @@ fn render(args: RenderArgs, quiet: bool) -> Result<(), Error> {
         });
     }
     if let Some(actions) = &args.actions {
-        let actions = recorded_actions(actions)?;
+        if let SimEnv::Antmaze = args.env {
+            return antmaze_frames(&args, actions, quiet);
+        }
         let mut sim = simulator(args.env, args.rom.as_deref())?;
-        sim.reset(0);
+        let actions = recorded_actions(actions, &sim.action_space())?;
+        sim.reset(args.seed);
         let mut written = 0;
-        for (t, &a) in actions.iter().enumerate() {
+        for (t, a) in actions.iter().enumerate() {
             if t % args.every == 0 {
                 let frame = hsg::report::Canvas::from_frame(&sim.render(), args.scale);
                 frame.save_png(&args.output.join(format!("frame_{t:05}.png")))?;
                 written += 1;
             }
-            let step = sim.step(&hsg::env::Action::Discrete(a)).map_err(|e| Error::Usage(e.to_string()))?;
+            let step = sim.step(a).map_err(|e| Error::Usage(e.to_string()))?;
             if step.done() {
                 break;
             }
@@ -401,9 +419,36 @@ fn render(args: RenderArgs, quiet: bool) -> Result<(), Error> {
             subgoals.extend(factor.subgoals.iter().map(|s| (s.center[0], s.center[1])));
         }
     }
-    room::render::trajectories(&paths, &subgoals, args.scale).save_png(&args.output)?;
+    match args.env {
+        SimEnv::Antmaze => antmaze::render::maze_plot(&paths, &subgoals, 4.0 * args.scale as f64),
+        _ => room::render::trajectories(&paths, &subgoals, args.scale),
+    }
+    .save_png(&args.output)?;
     if !quiet {
         println!("{} trajectories, {} subgoals -> {}", paths.len(), subgoals.len(), args.output.display());
+    }
+    Ok(())
+}
+
+/// `hsg render --env antmaze --actions FILE`: the robot's frames as it plays the recorded actions
+/// after `reset(--seed)`.
+fn antmaze_frames(args: &RenderArgs, actions: &Path, quiet: bool) -> Result<(), Error> {
+    let mut sim = antmaze::AntMaze::new(antmaze::AntMazeConfig::default());
+    let actions = recorded_actions(actions, &sim.action_space())?;
+    sim.reset(args.seed);
+    let mut written = 0;
+    for (t, a) in actions.iter().enumerate() {
+        if t % args.every == 0 {
+            let frame = antmaze::render::robot_view(&sim, 80 * args.scale, 60 * args.scale);
+            frame.save_png(&args.output.join(format!("frame_{t:05}.png")))?;
+            written += 1;
+        }
+        if sim.step(a).map_err(|e| Error::Usage(e.to_string()))?.done() {
+            break;
+        }
+    }
+    if !quiet {
+        println!("{written} frames -> {}", args.output.display());
     }
     Ok(())
 }

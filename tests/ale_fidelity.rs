@@ -6,7 +6,7 @@
 use hsg::demo::{read_demonstrations, DemoSource, Demonstration};
 use hsg::env::ale::{find_rom, Ale, AleConfig};
 use hsg::env::room::{Room, RoomConfig};
-use hsg::env::{discrete_actions, replay, Env};
+use hsg::env::{discrete_actions, replay, Action, Env};
 
 /// Scripts that each exercise one mechanic: (Atari action, repeat).
 const SCRIPTS: [(&str, &[(usize, usize)]); 10] = [
@@ -23,7 +23,8 @@ const SCRIPTS: [(&str, &[(usize, usize)]); 10] = [
 ];
 
 fn trajectory(env: &mut dyn Env, actions: &[usize]) -> Demonstration {
-    replay(env, actions, 0, DemoSource { file: "script".into(), episode: None }).unwrap().0
+    let actions: Vec<Action> = actions.iter().map(|&a| Action::Discrete(a)).collect();
+    replay(env, &actions, 0, DemoSource { file: "script".into(), episode: None }).unwrap().0
 }
 
 /// Largest |dx| and |dy| over the first `steps` steps both simulators played.

@@ -22,10 +22,14 @@ pub struct BuildParams {
 }
 
 impl BuildParams {
-    /// The defaults for a simulator: threshold 6 (the paper's for Montezuma), 0.1 per unit of
-    /// distance gained, 10 on reaching the subgoal.
-    pub fn for_env(_env: &str) -> Self {
-        BuildParams { threshold: 6.0, distance_scale: 0.1, bonus: 10.0 }
+    /// The defaults for a simulator, the paper's thresholds: 6 pixels in Montezuma (0.1 per unit
+    /// of distance gained, 10 on reaching the subgoal), 0.5 m for the ant (1 per metre gained,
+    /// 10 on arrival).
+    pub fn for_env(env: &str) -> Self {
+        match env {
+            "antmaze" => BuildParams { threshold: 0.5, distance_scale: 1.0, bonus: 10.0 },
+            _ => BuildParams { threshold: 6.0, distance_scale: 0.1, bonus: 10.0 },
+        }
     }
 
     fn check(&self) -> Result<()> {

@@ -4,14 +4,16 @@
 //! whether the episode `terminated` (the task ended: success, death with no lives left) or was
 //! `truncated` (a step limit). The observation is a vector of named features (`feature_names`),
 //! the same names demonstration CSVs use as columns. Simulators: [`room`] (Montezuma's Revenge's
-//! first room) and, with cargo feature `ale`, `ale` (the real game).
+//! first room), [`antmaze`] (an ant robot in a U-shaped maze, rapier3d physics) and, with cargo
+//! feature `ale`, `ale` (the real game).
 
 #[cfg(feature = "ale")]
 pub mod ale;
+pub mod antmaze;
 mod replay;
 pub mod room;
 
-pub use replay::{discrete_actions, replay};
+pub use replay::{action_columns, discrete_actions, recorded_actions, replay};
 
 use std::fmt;
 

@@ -1,29 +1,35 @@
 //! Replaying recorded actions in a simulator: how a user checks a demonstration, and how two
 //! simulators are compared on the same actions.
 
-use super::{Action, Env};
+use super::{Action, ActionSpace, Env};
 use crate::demo::{DemoSource, Demonstration};
 use crate::error::{Error, Result};
 
 /// The trajectory `env` produces from `actions` after `reset(seed)`: columns `t`, the
-/// simulator's features (the observation *before* each action), `action` and `reward`, one row
-/// per action taken. Replay stops early when the episode ends; the second value is how many
-/// actions were left unplayed.
-pub fn replay(env: &mut dyn Env, actions: &[usize], seed: u64, source: DemoSource) -> Result<(Demonstration, usize)> {
+/// simulator's features (the observation *before* each action), the action (`action`, or
+/// `action_0..` for continuous actions) and `reward`, one row per action taken. Replay stops
+/// early when the episode ends; the second value is how many actions were left unplayed.
+pub fn replay(env: &mut dyn Env, actions: &[Action], seed: u64, source: DemoSource) -> Result<(Demonstration, usize)> {
     env.reset(seed);
     let mut columns = vec!["t".to_owned()];
     columns.extend(env.feature_names().iter().map(|s| s.to_string()));
-    columns.extend(["action".to_owned(), "reward".to_owned()]);
+    columns.extend(action_columns(&env.action_space()));
+    columns.push("reward".to_owned());
     let mut values = Vec::with_capacity(actions.len() * columns.len());
     let mut played = 0;
-    for (t, &a) in actions.iter().enumerate() {
+    let where_ = if columns.iter().any(|c| c == "action") { "column \"action\"" } else { "the action_* columns" };
+    for (t, a) in actions.iter().enumerate() {
         let before = env.observation().to_vec();
         let step = env
-            .step(&Action::Discrete(a))
-            .map_err(|e| Error::malformed(&source.file, format!("line {}, column \"action\"", t + 2), e.to_string()))?;
+            .step(a)
+            .map_err(|e| Error::malformed(&source.file, format!("line {}, {where_}", t + 2), e.to_string()))?;
         values.push(t as f64);
         values.extend(before);
-        values.extend([a as f64, step.reward]);
+        match a {
+            Action::Discrete(i) => values.push(*i as f64),
+            Action::Continuous(v) => values.extend(v),
+        }
+        values.push(step.reward);
         played += 1;
         if step.done() {
             break;
@@ -51,4 +57,40 @@ pub fn discrete_actions(demo: &Demonstration) -> Result<Vec<usize>> {
             Ok(a as usize)
         })
         .collect()
+}
+
+/// The CSV columns of an action: `action`, or `action_0..action_{dim-1}`.
+pub fn action_columns(space: &ActionSpace) -> Vec<String> {
+    match space {
+        ActionSpace::Discrete(_) => vec!["action".to_owned()],
+        ActionSpace::Continuous { dim, .. } => (0..*dim).map(|j| format!("action_{j}")).collect(),
+    }
+}
+
+/// The actions of `demo` for a simulator with action space `space`: the `action` column for a
+/// discrete space, `action_0..` for a continuous one. A demonstration recorded every k-th step
+/// (its `t` column skips) cannot be replayed: the error names the line.
+pub fn recorded_actions(demo: &Demonstration, space: &ActionSpace) -> Result<Vec<Action>> {
+    let ActionSpace::Continuous { dim, .. } = space else {
+        return Ok(discrete_actions(demo)?.into_iter().map(Action::Discrete).collect());
+    };
+    let file = &demo.source.file;
+    let cols = (0..*dim)
+        .map(|j| {
+            demo.column_index(&format!("action_{j}"))
+                .ok_or_else(|| Error::malformed(file, "line 1", format!("no column \"action_{j}\" to replay")))
+        })
+        .collect::<Result<Vec<usize>>>()?;
+    if let Some(tc) = demo.column_index("t") {
+        for t in 1..demo.len() {
+            if demo.row(t)[tc] != demo.row(t - 1)[tc] + 1.0 {
+                return Err(Error::malformed(
+                    file,
+                    format!("line {}, column \"t\"", t + 2),
+                    "rows skip steps (recorded every k-th step); replay needs every step (hsg demos --every 1)",
+                ));
+            }
+        }
+    }
+    Ok((0..demo.len()).map(|t| Action::Continuous(cols.iter().map(|&c| demo.row(t)[c]).collect())).collect())
 }

@@ -9,6 +9,10 @@ use crate::io::write_atomic;
 /// An RGB colour.
 pub type Rgb = [u8; 3];
 
+/// Colours of trajectories, one per demonstration, cycling.
+pub const PALETTE: [Rgb; 6] =
+    [[80, 160, 255], [90, 220, 120], [240, 140, 40], [200, 90, 230], [60, 220, 220], [230, 230, 90]];
+
 /// A `width x height` image, origin top-left.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Canvas {

@@ -2,4 +2,4 @@
 
 pub mod canvas;
 
-pub use canvas::{Canvas, Rgb};
+pub use canvas::{Canvas, Rgb, PALETTE};

@@ -237,7 +237,12 @@ pub fn demonstrations(n: usize, seed: u64) -> crate::Result<Vec<crate::demo::Dem
             let demo_seed = seed.wrapping_mul(1000).wrapping_add(i as u64);
             let source = DemoSource { file: format!("demo_{i:02}.csv").into(), episode: None };
             let mut room = Room::new(super::RoomConfig::default());
-            let (demo, _) = crate::env::replay(&mut room, &actions(demo_seed), 0, source)?;
+            let (demo, _) = crate::env::replay(
+                &mut room,
+                &actions(demo_seed).into_iter().map(crate::env::Action::Discrete).collect::<Vec<_>>(),
+                0,
+                source,
+            )?;
             let reward = demo.column_index("reward").expect("replay writes a reward column");
             let total: f64 = (0..demo.len()).map(|t| demo.row(t)[reward]).sum();
             if total < super::KEY_REWARD + super::DOOR_REWARD || room.state().lives < 5 {

@@ -5,7 +5,7 @@
 use super::geometry::*;
 use super::{Mode, RoomState};
 use crate::env::Frame;
-use crate::report::{Canvas, Rgb};
+use crate::report::{Canvas, Rgb, PALETTE};
 
 /// Frame width of the real game.
 pub const WIDTH: usize = 160;
@@ -77,9 +77,6 @@ pub fn frame(state: &RoomState) -> Frame {
 }
 
 /// Colours of successive trajectories.
-const PALETTE: [Rgb; 6] =
-    [[80, 160, 255], [90, 220, 120], [240, 140, 40], [200, 90, 230], [60, 220, 220], [230, 230, 90]];
-
 /// The room at its start, `scale` times the frame size, with each trajectory (RAM (x, y) of the
 /// feet, one point per step) as a line and each subgoal (RAM (x, y)) as a red dot.
 pub fn trajectories(paths: &[Vec<(f64, f64)>], subgoals: &[(f64, f64)], scale: usize) -> Canvas {
