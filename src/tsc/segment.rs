@@ -154,9 +154,10 @@ fn yes() -> bool {
     true
 }
 
-/// Final states closer than this fraction of a factor's extent (the diagonal of its bounding
-/// box over all demos) are one goal, and a goal that close to a subgoal is that subgoal.
-const GOAL_MERGE_FRACTION: f64 = 0.1;
+/// Places closer than this fraction of a factor's extent (the diagonal of its bounding box over
+/// all demos) are one place: final states closer than this are one goal, a goal that close to a
+/// subgoal is that subgoal, and transition-state components that close are one subgoal.
+const MERGE_FRACTION: f64 = 0.1;
 
 /// A transition of one factor in one demonstration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -417,10 +418,25 @@ fn cluster_transitions(
         demos.dedup();
         demos.len() as f64 / n_demos as f64
     };
+    // A place the demos pass at slightly different spots can take two components, each with
+    // only some of the demos, and both would fall below rho: components whose members' means
+    // lie within MERGE_FRACTION of the factor's extent are one subgoal.
+    let by_component: Vec<Vec<usize>> = kept
+        .iter()
+        .map(|&c| (0..transitions.len()).filter(|&i| labels[i] == c).collect::<Vec<usize>>())
+        .filter(|m| !m.is_empty())
+        .collect();
+    let means: Vec<Vec<f64>> = by_component
+        .iter()
+        .map(|m| (0..p).map(|j| m.iter().map(|&i| points.row(i)[j]).sum::<f64>() / m.len() as f64).collect())
+        .collect();
+    let radius = MERGE_FRACTION * extent(set, cols);
+    let places = single_linkage(by_component.len(), |a, b| distance(&means[a], &means[b]) <= radius);
     let mut clusters = Vec::new();
-    for &c in &kept {
-        let members: Vec<usize> = (0..transitions.len()).filter(|&i| labels[i] == c).collect();
-        if members.is_empty() || support(&members) < params.rho {
+    for (c, place) in places.iter().enumerate() {
+        let mut members: Vec<usize> = place.iter().flat_map(|&k| by_component[k].iter().copied()).collect();
+        members.sort_unstable();
+        if support(&members) < params.rho {
             continue;
         }
         // Step 8: time clusters within the state cluster.
@@ -468,50 +484,56 @@ fn cluster_transitions(
     Ok(clusters)
 }
 
-/// The demonstrations' final states, grouped (single linkage within
-/// [`GOAL_MERGE_FRACTION`] of the factor's extent), less those at one of `subgoals`.
-fn goal_clusters(set: &FeatureSet, cols: &[usize], subgoals: &[Cluster]) -> Vec<Cluster> {
-    let n = set.demos.len();
-    let ends: Vec<Vec<f64>> = (0..n).map(|d| state(set, cols, d, set.demos[d].len - 1)).collect();
+/// The diagonal of the bounding box of factor `cols` over every step of every demo.
+fn extent(set: &FeatureSet, cols: &[usize]) -> f64 {
     let (mut low, mut high) = (vec![f64::INFINITY; cols.len()], vec![f64::NEG_INFINITY; cols.len()]);
-    for d in 0..n {
+    for d in 0..set.demos.len() {
         for t in 0..set.demos[d].len {
             for (j, v) in state(set, cols, d, t).into_iter().enumerate() {
                 (low[j], high[j]) = (low[j].min(v), high[j].max(v));
             }
         }
     }
-    let extent = low.iter().zip(&high).map(|(l, h)| (h - l).powi(2)).sum::<f64>().sqrt();
-    let near = |a: &[f64], b: &[f64]| {
-        a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt() <= GOAL_MERGE_FRACTION * extent
-    };
-    // Single linkage: a demo's end joins every group it is near, merging them.
+    low.iter().zip(&high).map(|(l, h)| (h - l).powi(2)).sum::<f64>().sqrt()
+}
+
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Single linkage: groups of the indices `0..n` where `near(i, j)` joins i and j, each group
+/// sorted, groups in order of their first index.
+fn single_linkage(n: usize, near: impl Fn(usize, usize) -> bool) -> Vec<Vec<usize>> {
     let mut groups: Vec<Vec<usize>> = Vec::new();
-    for d in 0..n {
+    for i in 0..n {
         let (joined, mut rest): (Vec<Vec<usize>>, Vec<Vec<usize>>) =
-            groups.into_iter().partition(|g| g.iter().any(|&e| near(&ends[e], &ends[d])));
+            groups.into_iter().partition(|g| g.iter().any(|&j| near(i, j)));
         let mut group: Vec<usize> = joined.into_iter().flatten().collect();
-        group.push(d);
+        group.push(i);
         group.sort_unstable();
         rest.push(group);
         groups = rest;
     }
     groups.sort();
-    let p = cols.len();
     groups
+}
+
+/// The demonstrations' final states, grouped (single linkage within [`MERGE_FRACTION`] of
+/// the factor's extent), less those at one of `subgoals`.
+fn goal_clusters(set: &FeatureSet, cols: &[usize], subgoals: &[Cluster]) -> Vec<Cluster> {
+    let n = set.demos.len();
+    let ends: Vec<Vec<f64>> = (0..n).map(|d| state(set, cols, d, set.demos[d].len - 1)).collect();
+    let radius = MERGE_FRACTION * extent(set, cols);
+    let p = cols.len();
+    single_linkage(n, |a, b| distance(&ends[a], &ends[b]) <= radius)
         .into_iter()
         .filter_map(|g| {
             let center: Vec<f64> =
                 (0..p).map(|j| g.iter().map(|&d| ends[d][j]).sum::<f64>() / g.len() as f64).collect();
-            if subgoals.iter().any(|s| near(&s.center, &center)) {
+            if subgoals.iter().any(|s| distance(&s.center, &center) <= radius) {
                 return None;
             }
-            let radius = (g
-                .iter()
-                .map(|&d| ends[d].iter().zip(&center).map(|(a, b)| (a - b).powi(2)).sum::<f64>())
-                .sum::<f64>()
-                / g.len() as f64)
-                .sqrt();
+            let radius = (g.iter().map(|&d| distance(&ends[d], &center).powi(2)).sum::<f64>() / g.len() as f64).sqrt();
             let visits: Vec<(usize, usize)> = g.iter().map(|&d| (d, set.demos[d].len - 1)).collect();
             let mean_time = visits.iter().map(|&(_, t)| t as f64).sum::<f64>() / g.len() as f64;
             Some(Cluster { center, radius, support: g.len() as f64 / n as f64, mean_time, visits })

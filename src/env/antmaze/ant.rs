@@ -7,14 +7,18 @@
 //! range of 30..70 degrees, because joints start at coordinate 0 and ant.xml's zero pose (shins
 //! level) lies outside that range; the ankle's limits are then +-20 degrees about the build pose.
 //!
-//! Control: eight position motors (max force 150, ant.xml's gear) whose targets the actions set
-//! across each joint's range. MuJoCo-style torques were measured unstable in rapier (the links
-//! weigh 0.04-0.07 kg and rapier has no joint armature; notes/ant-maze.md).
+//! Control: each of the eight joints is a servo whose target the actions set across the joint's
+//! range. MuJoCo-style torques were measured unstable in rapier (the links weigh 0.04-0.07 kg;
+//! notes/ant-maze.md), so the servo is a joint spring toward the target, stiff enough that the
+//! far end of the range asks for ant.xml's motor strength (150), with ant.xml's joint damping 1.
 //!
-//! Joints are multibody (reduced-coordinate) joints: measured here, they hold the ant standing
-//! still with 2 solver iterations (torso height drift under 5 mm in 1,000 steps), where impulse
-//! joints with acceleration-based motors sagged onto their limits, and force-based impulse motors
-//! needed 16 internal iterations to stop jittering, which costs more than multibody's 2.
+//! Why multibody joints with springs (measured with examples/ant_probe.rs, zero actions, drift
+//! of the torso over 900 steps after settling): rapier 0.36.1 integrates multibody joint springs
+//! and damping implicitly in reduced coordinates, so they hold the ant still (0.0 mm) even at one
+//! solver iteration; acceleration-based position motors on the same joints, solved as
+//! constraints, crept 450 mm at 1 iteration, 79 mm at 2, 2 mm at 4 (and cost 2-3x more for
+//! stillness); impulse joints with such motors sagged onto their limits (notes). The solver then
+//! only has the contacts to resolve, and one iteration walks the expert's gait.
 
 use rapier3d::prelude::*;
 
@@ -34,7 +38,7 @@ pub const HIP_RANGE: f32 = 30.0 * std::f32::consts::PI / 180.0;
 pub const ANKLE_MID: f32 = 50.0 * std::f32::consts::PI / 180.0;
 /// Ankle range, +- radians about the build pose.
 pub const ANKLE_RANGE: f32 = 20.0 * std::f32::consts::PI / 180.0;
-/// Largest motor force (ant.xml's gear 150).
+/// The servo's torque across the whole range of a joint (ant.xml's gear 150).
 pub const MAX_FORCE: f32 = 150.0;
 /// Joint damping (ant.xml's 1), integrated implicitly by the multibody solver.
 pub const JOINT_DAMPING: f32 = 1.0;

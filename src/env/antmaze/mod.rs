@@ -16,7 +16,8 @@
 //!   Legs: 1 front left (+x, +y), 2 front right (-x, +y), 3 back (-x, -y), 4 right back (+x, -y),
 //!   as ant.xml names them; the torso's own +x is between legs 1 and 4.
 //! - **Reset**: the torso starts at the start facing up the first corridor (+y), its position
-//!   and heading perturbed by the episode's seed (uniform +-0.1 m, +-0.1 rad).
+//!   and heading perturbed by the episode's seed (uniform +-0.1 m, +-0.1 rad), standing on its
+//!   feet; one physics step at rest follows so that the first observation has its contacts.
 //! - Same seed and actions give the same trajectory to the last bit (one process, one build).
 
 pub mod ant;
@@ -92,8 +93,9 @@ pub struct AntMazeConfig {
     pub healthy_z: (f64, f64),
     /// End the episode when the torso leaves the healthy range.
     pub terminate_when_unhealthy: bool,
-    /// Velocity solver iterations per physics step (rapier's default is 4; 2 walks the same
-    /// gaits at 0.55x the cost, notes/ant-maze.md).
+    /// Velocity solver iterations per physics step (rapier's default is 4). The joints' servos
+    /// are implicit springs, not constraints, so one iteration (contacts only) stands still
+    /// and walks the expert's gait; more cost about 0.3 ms per control step each.
     pub solver_iterations: usize,
     /// Half-width of the uniform start position and heading perturbation (m, rad).
     pub reset_noise: f64,
@@ -105,7 +107,7 @@ impl Default for AntMazeConfig {
             max_steps: 3000,
             healthy_z: (0.2, 1.0),
             terminate_when_unhealthy: true,
-            solver_iterations: 2,
+            solver_iterations: 1,
             reset_noise: 0.1,
         }
     }
