@@ -214,3 +214,39 @@ fn segment_finds_the_room_route_subgoals_and_render_draws_them() {
     });
     assert!(reddish);
 }
+
+#[test]
+fn the_antmaze_expert_writes_the_shipped_demos() {
+    let dir = tempfile::tempdir().unwrap();
+    hsg().args(["demos", "--env", "antmaze", "--n", "2", "--seed", "1", "-q", "-o"]).arg(dir.path()).assert().success();
+    for name in ["demo_00.csv", "demo_01.csv"] {
+        let shipped = Path::new("demos/antmaze").join(name);
+        assert_eq!(std::fs::read(dir.path().join(name)).unwrap(), std::fs::read(&shipped).unwrap(), "{name}");
+    }
+}
+
+#[test]
+fn an_antmaze_demo_of_every_step_replays_to_the_goal_and_renders_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let demos = dir.path().join("demos");
+    hsg().args(["demos", "--env", "antmaze", "--n", "1", "--every", "1", "-q", "-o"]).arg(&demos).assert().success();
+    let demo = demos.join("demo_00.csv");
+    let replayed = dir.path().join("replayed.csv");
+    let out =
+        hsg().args(["replay", "--env", "antmaze", "--actions"]).arg(&demo).arg("-o").arg(&replayed).assert().success();
+    let said = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(said.contains("return 1"), "{said}");
+    let frames = dir.path().join("frames");
+    hsg()
+        .args(["render", "--env", "antmaze", "--every", "400", "--actions"])
+        .arg(&demo)
+        .arg("-o")
+        .arg(&frames)
+        .assert()
+        .success();
+    let n = std::fs::read_dir(&frames).unwrap().count();
+    assert!((2..=4).contains(&n), "{n} frames of a ~1,000-step episode every 400 steps");
+    let png = dir.path().join("maze.png");
+    hsg().args(["render", "--env", "antmaze"]).arg(&demo).arg("-o").arg(&png).assert().success();
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+}
