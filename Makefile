@@ -2,7 +2,8 @@
 #
 #   make run     build, then segment the shipped room demos (demos/room), draw them, build the abstract MDP (out/room/)
 #   make test    every test: unit, integration, CLI (cli-tests/)
-#   make bench   criterion benchmarks, and hsg against sklearn-based TSC on the same files
+#   make run-antmaze  segment the shipped ant demos (demos/antmaze), draw them, build the abstract MDP (out/antmaze/)
+#   make bench   criterion benchmarks, hsg against sklearn-based TSC on the same files, MuJoCo's Ant
 #   make rom     fetch Montezuma's Revenge's ROM from the ale-py wheel into ~/.cache/hsg/roms/
 #   make test-ale  build with feature `ale` (the real game) and compare it with the built-in room
 #   make test-torch  build with feature `torch` (DQN options, hsg train) and run the learning test
@@ -17,7 +18,7 @@ VENV             := $(CACHE)/venv
 PYTHON           := $(VENV)/bin/python
 OUT              ?= out
 
-.PHONY: all build run run-waypoints test bench fixtures rom build-ale test-ale build-torch test-torch clean
+.PHONY: all build run run-waypoints run-antmaze test bench fixtures rom build-ale test-ale build-torch test-torch clean
 
 all: build
 
@@ -36,11 +37,18 @@ run-waypoints: build
 	$(HSG) segment $(OUT)/waypoints/features/demo_*.csv --factors $(OUT)/waypoints/features/factors.json -o $(OUT)/waypoints/subgoals.json
 	@echo "waypoints: subgoals in $(OUT)/waypoints/subgoals.json"
 
+run-antmaze: build
+	$(HSG) extract demos/antmaze/demo_*.csv --features x,y -o $(OUT)/antmaze/features
+	$(HSG) segment $(OUT)/antmaze/features/demo_*.csv --factors $(OUT)/antmaze/features/factors.json -o $(OUT)/antmaze/subgoals.json
+	$(HSG) render --env antmaze demos/antmaze/demo_*.csv --subgoals $(OUT)/antmaze/subgoals.json -o $(OUT)/antmaze/maze.png
+	$(HSG) build $(OUT)/antmaze/subgoals.json --env antmaze -o $(OUT)/antmaze/amdp.json
+	@echo "antmaze: subgoals in $(OUT)/antmaze/subgoals.json, picture in $(OUT)/antmaze/maze.png, abstract MDP in $(OUT)/antmaze/amdp.json"
+
 test:
 	cargo test --release --locked
 
-# Python tools in a cached venv: numpy + scikit-learn (benchmark, fixtures), cmake < 4 (the
-# vendored ALE's CMakeLists predate CMake 4).
+# Python tools in a cached venv: numpy + scikit-learn (benchmark, fixtures), gymnasium +
+# MuJoCo (the ant benchmark), cmake < 4 (the vendored ALE's CMakeLists predate CMake 4).
 $(PYTHON):
 	python3 -m venv $(VENV)
 
@@ -48,13 +56,18 @@ $(VENV)/.sklearn: $(PYTHON)
 	$(PYTHON) -m pip install --quiet "numpy==2.4.6" "scikit-learn==1.9.1"
 	touch $@
 
+$(VENV)/.mujoco: $(PYTHON)
+	$(PYTHON) -m pip install --quiet "gymnasium[mujoco]==1.2.2"
+	touch $@
+
 $(VENV)/.cmake: $(PYTHON)
 	$(PYTHON) -m pip install --quiet "cmake>=3.20,<4"
 	touch $@
 
-bench: build $(VENV)/.sklearn
-	cargo bench --locked --bench segment --bench room
+bench: build $(VENV)/.sklearn $(VENV)/.mujoco
+	cargo bench --locked --bench segment --bench room --bench antmaze
 	$(PYTHON) scripts/bench_segment.py --hsg $(HSG) --work $(CACHE)/bench
+	$(PYTHON) scripts/bench_ant_mujoco.py
 
 fixtures: $(VENV)/.sklearn
 	$(PYTHON) scripts/dpgmm_fixture.py
