@@ -1,36 +1,42 @@
 # hsg: build, run the main job, test, benchmark.
 #
-#   make run     build, then segment the shipped room demos (demos/room), draw them, build the abstract MDP (out/room/)
+#   make run     build, then the room pipeline on the shipped demos (demos/room): segment, draw, build the
+#                abstract MDP (out/room/), a short hierarchical training run and its evaluation (runs/room-short/)
 #   make test    every test: unit, integration, CLI (cli-tests/)
 #   make run-antmaze  segment the shipped ant demos (demos/antmaze), draw them, build the abstract MDP (out/antmaze/)
 #   make bench   criterion benchmarks, hsg against sklearn-based TSC on the same files, MuJoCo's Ant
 #   make rom     fetch Montezuma's Revenge's ROM from the ale-py wheel into ~/.cache/hsg/roms/
 #   make test-ale  build with feature `ale` (the real game) and compare it with the built-in room
-#   make test-torch  build with feature `torch` (DQN options, hsg train) and run the learning test
 #
+# hsg is built with feature `torch` (DQN options, hsg train/eval): the first build fetches a CPU
+# libtorch from PyPI's torch wheel into ~/.cache/hsg/ (scripts/get-libtorch.sh).
 # The cargo target directory and the Python environment (benchmarks and fixtures only) are
 # cached outside the clone, so a fresh clone on a machine that built before starts warm.
 
 CACHE            ?= $(HOME)/.cache/hsg
 export CARGO_TARGET_DIR ?= $(CACHE)/target
+LIBTORCH_DIR     := $(CACHE)/libtorch-2.11.0
+export LIBTORCH  := $(LIBTORCH_DIR)
 HSG              := $(CARGO_TARGET_DIR)/release/hsg
 VENV             := $(CACHE)/venv
 PYTHON           := $(VENV)/bin/python
 OUT              ?= out
 
-.PHONY: all build run run-waypoints run-antmaze test bench fixtures rom build-ale test-ale build-torch test-torch clean
+.PHONY: all build run run-waypoints run-antmaze test bench fixtures rom build-ale test-ale clean
 
 all: build
 
-build:
-	cargo build --release --locked
+build: $(LIBTORCH_DIR)/.complete
+	cargo build --release --locked --features torch
 
 run: build
 	$(HSG) extract demos/room/demo_*.csv --features x,y,has_key -o $(OUT)/room/features
 	$(HSG) segment $(OUT)/room/features/demo_*.csv --factors $(OUT)/room/features/factors.json -o $(OUT)/room/subgoals.json
 	$(HSG) render --env room demos/room/demo_*.csv --subgoals $(OUT)/room/subgoals.json -o $(OUT)/room/room.png
 	$(HSG) build $(OUT)/room/subgoals.json --env room -o $(OUT)/room/amdp.json
-	@echo "room: subgoals in $(OUT)/room/subgoals.json, picture in $(OUT)/room/room.png, abstract MDP in $(OUT)/room/amdp.json"
+	$(HSG) train --config configs/room-short.toml
+	$(HSG) eval runs/room-short --episodes 20
+	@echo "room: subgoals in $(OUT)/room/subgoals.json, picture in $(OUT)/room/room.png, abstract MDP in $(OUT)/room/amdp.json, run in runs/room-short/"
 
 run-waypoints: build
 	$(HSG) extract demos/waypoints/demo_*.csv --features x,y,has_key -o $(OUT)/waypoints/features
@@ -44,8 +50,8 @@ run-antmaze: build
 	$(HSG) build $(OUT)/antmaze/subgoals.json --env antmaze -o $(OUT)/antmaze/amdp.json
 	@echo "antmaze: subgoals in $(OUT)/antmaze/subgoals.json, picture in $(OUT)/antmaze/maze.png, abstract MDP in $(OUT)/antmaze/amdp.json"
 
-test:
-	cargo test --release --locked
+test: $(LIBTORCH_DIR)/.complete
+	cargo test --release --locked --features torch
 
 # Python tools in a cached venv: numpy + scikit-learn (benchmark, fixtures), gymnasium +
 # MuJoCo (the ant benchmark), cmake < 4 (the vendored ALE's CMakeLists predate CMake 4).
@@ -65,7 +71,7 @@ $(VENV)/.cmake: $(PYTHON)
 	touch $@
 
 bench: build $(VENV)/.sklearn $(VENV)/.mujoco
-	cargo bench --locked --bench segment --bench room --bench antmaze
+	cargo bench --locked --features torch --bench segment --bench room --bench antmaze
 	$(PYTHON) scripts/bench_segment.py --hsg $(HSG) --work $(CACHE)/bench
 	$(PYTHON) scripts/bench_ant_mujoco.py
 
@@ -84,21 +90,14 @@ $(ROM):
 	echo "3347a6dd59049b15a38394aa2dafa585  $@" | md5sum -c
 
 # libtorch for tch (feature `torch`): CPU libraries out of PyPI's torch 2.11.0 wheel.
-LIBTORCH_DIR := $(CACHE)/libtorch-2.11.0
 $(LIBTORCH_DIR)/.complete:
 	scripts/get-libtorch.sh $(LIBTORCH_DIR)
 
-build-torch: $(LIBTORCH_DIR)/.complete
-	LIBTORCH=$(LIBTORCH_DIR) cargo build --release --locked --features torch
-
-test-torch: build-torch
-	LIBTORCH=$(LIBTORCH_DIR) cargo test --release --locked --features torch --test train
-
-build-ale: $(VENV)/.cmake
-	PATH="$(VENV)/bin:$$PATH" cargo build --release --locked --features ale
+build-ale: $(VENV)/.cmake $(LIBTORCH_DIR)/.complete
+	PATH="$(VENV)/bin:$$PATH" cargo build --release --locked --features torch,ale
 
 test-ale: build-ale $(ROM)
-	PATH="$(VENV)/bin:$$PATH" HSG_ROM=$(ROM) cargo test --release --locked --features ale --test ale_fidelity -- --nocapture
+	PATH="$(VENV)/bin:$$PATH" HSG_ROM=$(ROM) cargo test --release --locked --features torch,ale --test ale_fidelity -- --nocapture
 
 clean:
 	rm -rf $(OUT)

@@ -248,8 +248,12 @@ pub struct BuildArgs {
 #[derive(Debug, Args)]
 pub struct TrainArgs {
     /// The run's TOML config (see configs/room.toml).
-    #[arg(long, value_name = "FILE")]
-    pub config: PathBuf,
+    #[arg(long, value_name = "FILE", required_unless_present = "resume", conflicts_with = "resume")]
+    pub config: Option<PathBuf>,
+    /// Continue the stopped run in this directory from its checkpoint (Ctrl-C stops a run
+    /// with one; one is also written every `checkpoint_every` steps).
+    #[arg(long, value_name = "RUN")]
+    pub resume: Option<PathBuf>,
 }
 
 /// `hsg eval`.

@@ -245,8 +245,12 @@ fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
         started: Instant,
         recent: RefCell<VecDeque<f64>>,
         next_line: RefCell<u64>,
+        interrupted: std::sync::Arc<std::sync::atomic::AtomicBool>,
     }
     impl hsg::train::TrainProgress for Report {
+        fn stop_requested(&self) -> bool {
+            self.interrupted.load(std::sync::atomic::Ordering::Relaxed)
+        }
         fn episode(&self, r: &hsg::train::EpisodeRecord) {
             let mut recent = self.recent.borrow_mut();
             recent.push_back(r.ret);
@@ -265,9 +269,19 @@ fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
             }
         }
     }
-    let config = hsg::train::TrainConfig::read(&args.config)?;
-    let text =
-        std::fs::read_to_string(&args.config).map_err(|source| Error::Read { path: args.config.clone(), source })?;
+    let config = match (&args.config, &args.resume) {
+        (Some(path), _) => hsg::train::TrainConfig::read(path)?,
+        (None, Some(run)) => hsg::train::TrainConfig::read(&run.join("config.toml"))?,
+        (None, None) => return Err(Error::Usage("hsg train needs --config FILE or --resume RUN".into())),
+    };
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = interrupted.clone();
+    // Ctrl-C ends the current episode, writes a checkpoint and exits; a second one kills.
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, std::sync::atomic::Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+    });
     let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(config.steps);
         bar.set_style(
@@ -282,10 +296,23 @@ fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
         started: Instant::now(),
         recent: Default::default(),
         next_line: RefCell::new(0),
+        interrupted,
     };
-    let records = hsg::train::train(&config, &text, &report)?;
+    let outcome = match &args.resume {
+        Some(run) => hsg::train::resume(run, &report)?,
+        None => hsg::train::train(&config, &report)?,
+    };
     if let Some(bar) = &report.bar {
         bar.finish_and_clear();
+    }
+    let records = outcome.records;
+    if outcome.stopped {
+        eprintln!(
+            "hsg: stopped at step {}; continue with: hsg train --resume {}",
+            records.last().map_or(0, |r| r.step),
+            config.run_dir.display()
+        );
+        return Ok(());
     }
     if !quiet {
         let last: Vec<_> = records.iter().rev().take(20).collect();
@@ -328,7 +355,7 @@ fn eval(args: EvalArgs, _quiet: bool) -> Result<(), Error> {
 
 #[cfg(not(feature = "torch"))]
 fn train(args: TrainArgs, _quiet: bool) -> Result<(), Error> {
-    let _ = args.config;
+    let _ = (args.config, args.resume);
     Err(Error::Usage("hsg train needs hsg built with the `torch` feature (make build-torch)".into()))
 }
 

@@ -1,12 +1,13 @@
-//! Hierarchical training on the room (cargo feature `torch`; `make test-torch`): a short run
-//! reaches a return a random policy never reaches, and bad configs name the file and key.
+//! Hierarchical training on the room (cargo feature `torch`, on in `make test`): a short run
+//! reaches a return a random policy never reaches, a stopped and resumed run matches an
+//! uninterrupted one exactly, and bad configs name the file and key.
 #![cfg(feature = "torch")]
 
 use std::path::Path;
 
 mod common;
 
-use hsg::train::{train, TrainConfig, TrainProgress};
+use hsg::train::{checkpoint_dir, resume, train, EpisodeRecord, TrainConfig, TrainProgress};
 
 struct Quiet;
 impl TrainProgress for Quiet {}
@@ -29,7 +30,7 @@ fn options_following_the_demos_collect_the_key_within_sixty_thousand_steps() {
     let config_path = dir.path().join("c.toml");
     std::fs::write(&config_path, &text).unwrap();
     let config = TrainConfig::read(&config_path).unwrap();
-    let records = train(&config, &text, &Quiet).unwrap();
+    let records = train(&config, &Quiet).unwrap().records;
     let best = records.iter().map(|r| r.ret).fold(0.0, f64::max);
     // A random policy scores 0 in 100 episodes of 1000 steps (tests/room.rs); the key is +100.
     assert!(best >= 100.0, "best return {best} over {} episodes", records.len());
@@ -58,4 +59,63 @@ fn a_config_with_an_unknown_key_or_a_wrong_type_names_file_and_key() {
     assert!(e.contains("bad.toml:line 3") && e.contains("invalid type"), "{e}");
     let e = write(&base.replace("meta = \"flat\"", "meta = \"q_learning\""));
     assert!(e.contains("bad.toml:amdp"), "{e}");
+}
+
+/// Asks the run to stop once it has taken `at` steps.
+struct StopAt {
+    at: u64,
+    seen: std::cell::Cell<u64>,
+}
+impl TrainProgress for StopAt {
+    fn episode(&self, r: &EpisodeRecord) {
+        self.seen.set(r.step);
+    }
+    fn stop_requested(&self) -> bool {
+        self.seen.get() >= self.at
+    }
+}
+
+fn tensors(path: &Path) -> std::collections::BTreeMap<String, Vec<f32>> {
+    tch::Tensor::read_safetensors(path)
+        .unwrap()
+        .into_iter()
+        .map(|(name, t)| (name, Vec::<f32>::try_from(t.flatten(0, -1)).unwrap()))
+        .collect()
+}
+
+#[test]
+fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrupted_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let amdp = room_amdp(dir.path());
+    for (meta, weights) in [("policy_reuse", "x+y_0"), ("flat", "flat")] {
+        let config_for = |name: &str| {
+            let text = format!(
+                "env = \"room\"\namdp = {amdp:?}\nmeta = \"{meta}\"\nsteps = 12_000\nseed = 3\nrun_dir = {:?}\n\
+                 option_timeout = 300\ncheckpoint_every = 0\n[policy_reuse]\ndecay_steps = 8000\n\
+                 [dqn]\nlearning_starts = 500\ntarget_update = 1000\nepsilon_steps = 4000\nbuffer_size = 3000\n",
+                dir.path().join(name)
+            );
+            let path = dir.path().join(format!("{name}.toml"));
+            std::fs::write(&path, text).unwrap();
+            TrainConfig::read(&path).unwrap()
+        };
+        let whole = config_for(&format!("{meta}-whole"));
+        let straight = train(&whole, &Quiet).unwrap();
+        assert!(!straight.stopped);
+        let parts = config_for(&format!("{meta}-parts"));
+        let first = train(&parts, &StopAt { at: 5_000, seen: Default::default() }).unwrap();
+        assert!(first.stopped && first.records.len() < straight.records.len());
+        assert!(checkpoint_dir(&parts.run_dir).join("state.json").exists());
+        // The replay buffer (3,000) has wrapped by then, and Adam has taken steps.
+        let rest = resume(&parts.run_dir, &Quiet).unwrap();
+        assert!(!rest.stopped);
+        assert_eq!(rest.records, straight.records, "{meta}: the resumed run's episodes differ");
+        let read = |run: &Path| std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+        assert_eq!(read(&parts.run_dir), read(&whole.run_dir));
+        let w = |run: &Path| tensors(&run.join("options").join(format!("{weights}.safetensors")));
+        assert_eq!(w(&parts.run_dir), w(&whole.run_dir), "{meta}: the networks differ");
+        assert!(!checkpoint_dir(&parts.run_dir).exists(), "a finished run keeps no checkpoint");
+        let e = resume(&parts.run_dir, &Quiet).unwrap_err().to_string();
+        assert!(e.contains("the run has finished"), "{e}");
+    }
 }

@@ -5,9 +5,13 @@
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
-use tch::nn::{self, Module, OptimizerConfig};
+use std::collections::HashMap;
+use std::path::Path;
+
+use tch::nn::{self, Module};
 use tch::{Device, Kind, Reduction, Tensor};
 
+use super::adam::Adam;
 use super::replay::{Experience, ReplayBuffer};
 use crate::env::ObservationSpace;
 
@@ -81,7 +85,7 @@ pub struct Dqn {
     q: nn::Sequential,
     target_vs: nn::VarStore,
     target: nn::Sequential,
-    optimizer: nn::Optimizer,
+    optimizer: Adam,
     buffer: ReplayBuffer,
     steps: u64,
 }
@@ -105,7 +109,7 @@ impl Dqn {
         let mut target_vs = nn::VarStore::new(Device::Cpu);
         let target = mlp(&target_vs.root(), inputs, &params.hidden, n_actions as i64);
         target_vs.copy(&vs)?;
-        let optimizer = nn::Adam::default().build(&vs, params.learning_rate)?;
+        let optimizer = Adam::new(&vs, params.learning_rate, params.max_grad_norm);
         let span = space.low.iter().zip(&space.high).map(|(l, h)| (h - l).max(1e-9)).collect();
         Ok(Dqn {
             buffer: ReplayBuffer::new(params.buffer_size),
@@ -189,7 +193,7 @@ impl Dqn {
         });
         let q = self.q.forward(&obs).gather(1, &actions, false).squeeze_dim(1);
         let loss = q.huber_loss(&target.to_kind(Kind::Float), Reduction::Mean, 1.0);
-        self.optimizer.backward_step_clip_norm(&loss, self.params.max_grad_norm);
+        self.optimizer.step(&loss);
     }
 
     /// The learner's own steps so far.
@@ -213,7 +217,69 @@ impl Dqn {
     }
 
     /// Saves the online network (safetensors when the path ends in `.safetensors`).
-    pub fn save(&self, path: &std::path::Path) -> Result<(), tch::TchError> {
+    pub fn save(&self, path: &Path) -> Result<(), tch::TchError> {
         self.vs.save(path)
+    }
+
+    /// Writes everything the learner's future depends on to one safetensors file: both
+    /// networks, Adam's state, the replay buffer and the step count.
+    pub fn checkpoint(&self, path: &Path) -> Result<(), tch::TchError> {
+        let mut tensors: Vec<(String, Tensor)> = Vec::new();
+        for (prefix, vs) in [("online", &self.vs), ("target", &self.target_vs)] {
+            tensors.extend(vs.variables().into_iter().map(|(name, t)| (format!("{prefix}.{name}"), t)));
+        }
+        tensors.extend(self.optimizer.state());
+        let n = self.buffer.len();
+        let d = self.low.len();
+        let column = |f: &dyn Fn(&Experience) -> Vec<f64>| -> Vec<f64> {
+            (0..n).flat_map(|i| f(self.buffer.get(i).expect("i < len"))).collect()
+        };
+        let rows = [n as i64, d as i64];
+        tensors.push(("buffer.observation".into(), Tensor::from_slice(&column(&|e| e.observation.clone())).view(rows)));
+        tensors.push((
+            "buffer.next_observation".into(),
+            Tensor::from_slice(&column(&|e| e.next_observation.clone())).view(rows),
+        ));
+        tensors.push(("buffer.reward".into(), Tensor::from_slice(&column(&|e| vec![e.reward]))));
+        let actions: Vec<i64> = (0..n).map(|i| self.buffer.get(i).expect("i < len").action as i64).collect();
+        let done: Vec<i64> = (0..n).map(|i| i64::from(self.buffer.get(i).expect("i < len").done)).collect();
+        tensors.push(("buffer.action".into(), Tensor::from_slice(&actions)));
+        tensors.push(("buffer.done".into(), Tensor::from_slice(&done)));
+        tensors.push(("steps".into(), Tensor::from_slice(&[self.steps as i64])));
+        Tensor::write_safetensors(&tensors, path)
+    }
+
+    /// Restores a learner written by [`Self::checkpoint`] (same parameters and spaces).
+    pub fn restore(&mut self, path: &Path) -> Result<(), String> {
+        let tensors: HashMap<String, Tensor> =
+            Tensor::read_safetensors(path).map_err(|e| e.to_string())?.into_iter().collect();
+        let get = |key: &str| tensors.get(key).ok_or_else(|| format!("no tensor \"{key}\""));
+        tch::no_grad(|| -> Result<(), String> {
+            for (prefix, vs) in [("online", &self.vs), ("target", &self.target_vs)] {
+                for (name, mut var) in vs.variables() {
+                    var.copy_(get(&format!("{prefix}.{name}"))?);
+                }
+            }
+            Ok(())
+        })?;
+        self.optimizer.restore(&tensors)?;
+        let obs = Vec::<f64>::try_from(get("buffer.observation")?.flatten(0, -1)).map_err(|e| e.to_string())?;
+        let next = Vec::<f64>::try_from(get("buffer.next_observation")?.flatten(0, -1)).map_err(|e| e.to_string())?;
+        let reward = Vec::<f64>::try_from(get("buffer.reward")?).map_err(|e| e.to_string())?;
+        let action = Vec::<i64>::try_from(get("buffer.action")?).map_err(|e| e.to_string())?;
+        let done = Vec::<i64>::try_from(get("buffer.done")?).map_err(|e| e.to_string())?;
+        let d = self.low.len();
+        self.buffer = ReplayBuffer::new(self.params.buffer_size);
+        for i in 0..action.len() {
+            self.buffer.push(Experience {
+                observation: obs[i * d..(i + 1) * d].to_vec(),
+                action: action[i] as usize,
+                reward: reward[i],
+                next_observation: next[i * d..(i + 1) * d].to_vec(),
+                done: done[i] != 0,
+            });
+        }
+        self.steps = get("steps")?.int64_value(&[0]) as u64;
+        Ok(())
     }
 }

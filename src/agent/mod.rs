@@ -2,6 +2,8 @@
 //! replay memory with the paper's experience sharing ([`replay`]).
 
 #[cfg(feature = "torch")]
+pub mod adam;
+#[cfg(feature = "torch")]
 pub mod dqn;
 pub mod meta;
 pub mod replay;

@@ -166,6 +166,35 @@ impl AbstractMdp {
         Ok(amdp)
     }
 
+    /// Checks that the abstract MDP (read from `path`) was built for `env`, called `env_name`:
+    /// the same simulator, and each factor feature where the binding says it is.
+    pub fn check_env(&self, path: &Path, env: &dyn crate::env::Env, env_name: &str) -> Result<()> {
+        if self.binding.env != env_name {
+            return Err(Error::malformed(
+                path,
+                "binding.env",
+                format!("built for the {} simulator, not {env_name}", self.binding.env),
+            ));
+        }
+        let names = env.feature_names();
+        for (f, factor) in self.factors.iter().enumerate() {
+            for (j, feature) in factor.features.iter().enumerate() {
+                let i = self.binding.observation_index[f][j];
+                if names.get(i) != Some(&feature.as_str()) {
+                    return Err(Error::malformed(
+                        path,
+                        format!("factors[{f}].features[{j}]"),
+                        format!(
+                            "the {env_name} simulator has no feature \"{feature}\" at observation index {i}; it has: {}",
+                            names.join(", ")
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Writes amdp.json atomically.
     pub fn write(&self, path: &Path) -> Result<()> {
         write_json(path, self)

@@ -69,6 +69,7 @@ pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, epsilon: f64) -> Res
     } else {
         let amdp_path = config.amdp.clone().ok_or_else(|| Error::Usage("the run has no amdp".into()))?;
         let amdp = AbstractMdp::read(&amdp_path)?;
+        amdp.check_env(&amdp_path, &env, &config.env)?;
         let mut options = Vec::new();
         for o in &amdp.options {
             let mut dqn = fresh()?;

@@ -79,6 +79,14 @@ pub struct TrainConfig {
     /// Subtracted from an option's intrinsic reward when it loses a life (the option then ends).
     #[serde(default = "default_death_penalty")]
     pub death_penalty: f64,
+    /// Steps between checkpoints (written at the end of the episode that crosses the mark);
+    /// 0 writes one only when the run is stopped.
+    #[serde(default = "default_checkpoint_every")]
+    pub checkpoint_every: u64,
+}
+
+fn default_checkpoint_every() -> u64 {
+    100_000
 }
 
 fn default_timeout() -> u32 {
@@ -95,7 +103,13 @@ impl TrainConfig {
         let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
         let config: TrainConfig = toml::from_str(&text).map_err(|e| {
             let line = e.span().map_or(1, |s| text[..s.start].matches('\n').count() + 1);
-            Error::malformed(path, format!("line {line}"), e.message().to_owned())
+            // Name the key too: the line's text before its `=`.
+            let key = text.lines().nth(line - 1).and_then(|l| l.split_once('=')).map(|(k, _)| k.trim());
+            let location = match key {
+                Some(k) if !k.is_empty() => format!("line {line}, key {k}"),
+                _ => format!("line {line}"),
+            };
+            Error::malformed(path, location, e.message().to_owned())
         })?;
         if config.env != "room" {
             return Err(Error::malformed(
@@ -104,15 +118,25 @@ impl TrainConfig {
                 format!("unknown simulator \"{}\"; expected \"room\"", config.env),
             ));
         }
-        if config.meta != MetaKind::Flat && config.amdp.is_none() {
-            return Err(Error::malformed(path, "amdp", "a hierarchical run needs the amdp.json to train on"));
+        match &config.amdp {
+            None if config.meta != MetaKind::Flat => {
+                return Err(Error::malformed(path, "amdp", "a hierarchical run needs the amdp.json to train on"));
+            }
+            Some(amdp) if config.meta != MetaKind::Flat && !amdp.is_file() => {
+                return Err(Error::malformed(
+                    path,
+                    "amdp",
+                    format!("no file {} (hsg build writes it)", amdp.display()),
+                ));
+            }
+            _ => {}
         }
         Ok(config)
     }
 }
 
 /// One finished episode.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRecord {
     /// Primitive steps taken so far in the run.
     pub step: u64,
@@ -130,193 +154,319 @@ pub struct EpisodeRecord {
     pub subgoals_reached: u64,
 }
 
-/// Receives training progress (the binary draws it).
+/// Receives training progress (the binary draws it) and may ask the run to stop.
 pub trait TrainProgress {
     /// An episode ended.
     fn episode(&self, _record: &EpisodeRecord) {}
+    /// Checked after every episode: true stops the run there, with a checkpoint that
+    /// [`resume`] continues from (the binary's Ctrl-C).
+    fn stop_requested(&self) -> bool {
+        false
+    }
 }
 
-/// Trains as `config` says and writes the run directory; returns the episodes.
-pub fn train(config: &TrainConfig, config_text: &str, progress: &dyn TrainProgress) -> Result<Vec<EpisodeRecord>> {
+/// How a call to [`train`] or [`resume`] ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainReport {
+    /// Every episode of the run so far (those before a resume included).
+    pub records: Vec<EpisodeRecord>,
+    /// Stopped on request before the budget, with a checkpoint in the run directory.
+    pub stopped: bool,
+}
+
+/// Where a run keeps its checkpoint (removed when the run finishes).
+pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
+    run_dir.join("checkpoint")
+}
+
+/// Everything but the learners that the rest of a run depends on, saved at an episode's end.
+#[derive(Serialize, Deserialize)]
+struct RunState {
+    step: u64,
+    episode: u64,
+    rng: ChaCha8Rng,
+    records: Vec<EpisodeRecord>,
+    q_table: Vec<crate::agent::meta::QEntry>,
+}
+
+/// Trains from scratch as `config` says and writes the run directory.
+pub fn train(config: &TrainConfig, progress: &dyn TrainProgress) -> Result<TrainReport> {
+    run(config, None, progress)
+}
+
+/// Continues the run in `run_dir` from its checkpoint, exactly as if it had not stopped.
+pub fn resume(run_dir: &Path, progress: &dyn TrainProgress) -> Result<TrainReport> {
+    let config = TrainConfig::read(&run_dir.join("config.toml"))?;
+    let state = checkpoint_dir(run_dir).join("state.json");
+    if !state.exists() {
+        let why = if run_dir.join("metrics.csv").exists() { "the run has finished" } else { "no checkpoint" };
+        return Err(Error::unusable(run_dir, format!("cannot resume: {why} ({} is missing)", state.display())));
+    }
+    run(&config, Some(&checkpoint_dir(run_dir)), progress)
+}
+
+fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) -> Result<TrainReport> {
     tch::manual_seed(config.seed as i64);
     tch::set_num_threads(1);
-    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let mut env = Room::new(config.room.clone());
     let space = env.observation_space();
     let n_actions = match env.action_space() {
         crate::env::ActionSpace::Discrete(names) => names.len(),
         crate::env::ActionSpace::Continuous { .. } => unreachable!("the room is discrete"),
     };
-    let learner = |params: &DqnParams| {
-        Dqn::new(params.clone(), &space, n_actions).map_err(|e| Error::Failed(format!("libtorch: {e}")))
-    };
+    let learner =
+        || Dqn::new(config.dqn.clone(), &space, n_actions).map_err(|e| Error::Failed(format!("libtorch: {e}")));
     let amdp = match (&config.amdp, config.meta) {
         (_, MetaKind::Flat) => None,
-        (Some(p), _) => Some(AbstractMdp::read(p)?),
+        (Some(p), _) => {
+            let amdp = AbstractMdp::read(p)?;
+            amdp.check_env(p, &env, &config.env)?;
+            Some(amdp)
+        }
         (None, _) => return Err(Error::Usage("a hierarchical run needs an amdp.json".into())),
     };
-    let mut records = Vec::new();
-    let mut step = 0u64;
-    let mut episode = 0u64;
-    match &amdp {
-        None => {
-            let mut dqn = learner(&config.dqn)?;
-            while step < config.steps {
-                env.reset(config.seed.wrapping_add(episode));
-                let life = LifeWatch::new(&env, env.observation());
-                let (mut ret, mut length, mut success) = (0.0, 0u64, false);
-                loop {
-                    let obs = env.observation().to_vec();
-                    let a = dqn.act(&obs, &mut rng);
-                    let s = env.step(&Action::Discrete(a)).map_err(|e| Error::Failed(e.to_string()))?;
-                    let next = env.observation().to_vec();
-                    // Rewards clipped to their sign and a lost life terminal for the learner, as
-                    // baselines' Atari wrappers do.
-                    let reward = s.reward.signum();
-                    let done = s.terminated || life.lost(&obs, &next);
-                    dqn.observe(
-                        Experience { observation: obs, action: a, reward, next_observation: next, done },
-                        &mut rng,
-                    );
-                    ret += s.reward;
-                    length += 1;
-                    step += 1;
-                    success |= s.reward >= 300.0;
-                    if s.done() || step >= config.steps {
-                        break;
-                    }
-                }
-                let record = EpisodeRecord { step, episode, ret, length, success, options_run: 0, subgoals_reached: 0 };
-                progress.episode(&record);
-                records.push(record);
-                episode += 1;
-            }
-            write_run(config, config_text, &records)?;
-            save(&dqn, &config.run_dir.join("options").join("flat.safetensors"))?;
+    // One learner per option, or the flat one; named as their weight files are.
+    let names: Vec<String> = match &amdp {
+        None => vec!["flat".to_owned()],
+        Some(a) => a.options.iter().map(|o| o.id.replace('/', "_")).collect(),
+    };
+    let mut learners: Vec<Dqn> = names.iter().map(|_| learner()).collect::<Result<_>>()?;
+    let mut table = QTable::new(names.len());
+    let mut state = RunState {
+        step: 0,
+        episode: 0,
+        rng: ChaCha8Rng::seed_from_u64(config.seed),
+        records: Vec::new(),
+        q_table: Vec::new(),
+    };
+    if let Some(dir) = from {
+        state = crate::io::read_json(&dir.join("state.json"))?;
+        table = QTable::from_entries(names.len(), std::mem::take(&mut state.q_table));
+        for (dqn, name) in learners.iter_mut().zip(&names) {
+            let path = dir.join("learners").join(format!("{name}.safetensors"));
+            dqn.restore(&path).map_err(|e| Error::unusable(&path, format!("cannot restore the learner: {e}")))?;
         }
-        Some(amdp) => {
-            let mut options: Vec<Dqn> = amdp.options.iter().map(|_| learner(&config.dqn)).collect::<Result<_>>()?;
-            let mut table = QTable::new(amdp.options.len());
-            let demos = DemoChoices::from_amdp(amdp);
-            let mut fixed = FixedController::from_amdp(amdp);
-            let mut segment = SharedSegment::default();
-            while step < config.steps {
-                env.reset(config.seed.wrapping_add(episode));
-                fixed.restart();
-                segment.clear();
-                let life = LifeWatch::new(&env, env.observation());
-                let mut state = amdp.next_state(&amdp.start, env.observation());
-                let (mut ret, mut length, mut success, mut options_run, mut reached_count) =
-                    (0.0, 0u64, false, 0u64, 0u64);
-                let mut episode_over = false;
-                while !episode_over && step < config.steps {
-                    let allowed: Vec<usize> =
-                        (0..amdp.options.len()).filter(|&o| amdp.can_start(&state, &amdp.options[o])).collect();
-                    let choice = match config.meta {
-                        MetaKind::QLearning => table.choose(&config.meta_params, &state, &allowed, &mut rng),
-                        MetaKind::PolicyReuse => config.policy_reuse.choose(
-                            step,
-                            &demos,
-                            &table,
-                            &config.meta_params,
-                            &state,
-                            &allowed,
-                            &mut rng,
-                        ),
-                        MetaKind::Fixed => {
-                            fixed.current().filter(|o| allowed.contains(o)).or_else(|| allowed.first().copied())
-                        }
-                        MetaKind::Flat => unreachable!("handled above"),
-                    };
-                    let Some(o) = choice else { break };
-                    options_run += 1;
-                    let start_state = state.clone();
-                    let (mut discounted, mut k) = (0.0, 0u32);
-                    let mut reached;
-                    loop {
-                        let obs = env.observation().to_vec();
-                        let a = options[o].act(&obs, &mut rng);
-                        let s = env.step(&Action::Discrete(a)).map_err(|e| Error::Failed(e.to_string()))?;
-                        let next = env.observation().to_vec();
-                        let option = &amdp.options[o];
-                        reached = option.reached(amdp, &next);
-                        let lost = life.lost(&obs, &next);
-                        let penalty = if lost { config.death_penalty } else { 0.0 };
-                        let reward = option.intrinsic_reward(amdp, &obs, &next) - penalty;
-                        options[o].observe(
-                            Experience {
-                                observation: obs.clone(),
-                                action: a,
-                                reward,
-                                next_observation: next.clone(),
-                                done: reached || s.terminated || lost,
-                            },
-                            &mut rng,
-                        );
-                        segment.record(&obs, a, &next);
-                        let others: Vec<usize> = (0..amdp.options.len())
-                            .filter(|&p| {
-                                p != o && amdp.options[p].reached(amdp, &next) && !amdp.options[p].reached(amdp, &obs)
-                            })
-                            .collect();
-                        if !others.is_empty() || reached {
-                            share(&mut segment, &others, amdp, &mut options);
-                        }
-                        discounted += config.meta_params.gamma.powi(k as i32) * s.reward;
-                        ret += s.reward;
-                        success |= s.reward >= 300.0;
-                        k += 1;
-                        length += 1;
-                        step += 1;
-                        state = amdp.next_state(&state, &next);
-                        if s.done() {
-                            episode_over = true;
-                        }
-                        if lost && !s.done() {
-                            let (waited, over) = life.wait_out(&mut env)?;
-                            (k, length, step) = (k + waited as u32, length + waited, step + waited);
-                            episode_over |= over;
-                            state = life.respawned(amdp, &state, env.observation());
-                            segment.clear();
-                        }
-                        if reached || lost || s.done() || k >= config.option_timeout || step >= config.steps {
-                            break;
-                        }
-                    }
-                    reached_count += u64::from(reached);
-                    fixed.finished(reached);
-                    let next_allowed: Vec<usize> =
-                        (0..amdp.options.len()).filter(|&p| amdp.can_start(&state, &amdp.options[p])).collect();
-                    if config.meta != MetaKind::Fixed {
-                        table.update(
-                            &config.meta_params,
-                            &OptionOutcome {
-                                state: &start_state,
-                                option: o,
-                                discounted_reward: discounted,
-                                duration: k,
-                                next_state: &state,
-                                terminal: episode_over,
-                                next_allowed: &next_allowed,
-                            },
-                        );
-                    }
-                }
-                let record =
-                    EpisodeRecord { step, episode, ret, length, success, options_run, subgoals_reached: reached_count };
-                progress.episode(&record);
-                records.push(record);
-                episode += 1;
-            }
-            write_run(config, config_text, &records)?;
-            crate::io::write_json(&config.run_dir.join("meta.json"), &table.to_entries())?;
-            for (o, dqn) in options.iter().enumerate() {
-                let id = amdp.options[o].id.replace('/', "_");
-                save(dqn, &config.run_dir.join("options").join(format!("{id}.safetensors")))?;
-            }
+    } else {
+        write_atomic(&config.run_dir.join("config.toml"), resolved(config)?.as_bytes())?;
+    }
+    let mut since_checkpoint = 0u64;
+    while state.step < config.steps {
+        let before = state.step;
+        let record = match &amdp {
+            None => flat_episode(config, &mut env, &mut learners[0], &mut state)?,
+            Some(amdp) => options_episode(config, amdp, &mut env, &mut learners, &mut table, &mut state)?,
+        };
+        progress.episode(&record);
+        state.records.push(record);
+        state.episode += 1;
+        since_checkpoint += state.step - before;
+        let stop = progress.stop_requested() && state.step < config.steps;
+        if stop
+            || (config.checkpoint_every > 0 && since_checkpoint >= config.checkpoint_every && state.step < config.steps)
+        {
+            write_checkpoint(config, &names, &learners, &table, &mut state)?;
+            since_checkpoint = 0;
+        }
+        if stop {
+            return Ok(TrainReport { records: state.records, stopped: true });
         }
     }
-    Ok(records)
+    write_metrics(config, &state.records)?;
+    if amdp.is_some() {
+        crate::io::write_json(&config.run_dir.join("meta.json"), &table.to_entries())?;
+    }
+    for (dqn, name) in learners.iter().zip(&names) {
+        save(dqn, &config.run_dir.join("options").join(format!("{name}.safetensors")))?;
+    }
+    let checkpoint = checkpoint_dir(&config.run_dir);
+    if checkpoint.exists() {
+        std::fs::remove_dir_all(&checkpoint).map_err(|source| Error::Write { path: checkpoint, source })?;
+    }
+    Ok(TrainReport { records: state.records, stopped: false })
+}
+
+/// One episode of the flat DQN baseline.
+fn flat_episode(config: &TrainConfig, env: &mut Room, dqn: &mut Dqn, state: &mut RunState) -> Result<EpisodeRecord> {
+    env.reset(config.seed.wrapping_add(state.episode));
+    let life = LifeWatch::new(env, env.observation());
+    let (mut ret, mut length, mut success) = (0.0, 0u64, false);
+    loop {
+        let obs = env.observation().to_vec();
+        let a = dqn.act(&obs, &mut state.rng);
+        let s = env.step(&Action::Discrete(a)).map_err(|e| Error::Failed(e.to_string()))?;
+        let next = env.observation().to_vec();
+        // Rewards clipped to their sign and a lost life terminal for the learner, as
+        // baselines' Atari wrappers do.
+        let reward = s.reward.signum();
+        let done = s.terminated || life.lost(&obs, &next);
+        dqn.observe(Experience { observation: obs, action: a, reward, next_observation: next, done }, &mut state.rng);
+        ret += s.reward;
+        length += 1;
+        state.step += 1;
+        success |= s.reward >= 300.0;
+        if s.done() || state.step >= config.steps {
+            break;
+        }
+    }
+    Ok(EpisodeRecord {
+        step: state.step,
+        episode: state.episode,
+        ret,
+        length,
+        success,
+        options_run: 0,
+        subgoals_reached: 0,
+    })
+}
+
+/// One episode of Algorithm 1: the meta-controller calls options until the episode ends.
+fn options_episode(
+    config: &TrainConfig,
+    amdp: &AbstractMdp,
+    env: &mut Room,
+    options: &mut [Dqn],
+    table: &mut QTable,
+    run: &mut RunState,
+) -> Result<EpisodeRecord> {
+    let demos = DemoChoices::from_amdp(amdp);
+    let mut fixed = FixedController::from_amdp(amdp);
+    let mut segment = SharedSegment::default();
+    let rng = &mut run.rng;
+    env.reset(config.seed.wrapping_add(run.episode));
+    let life = LifeWatch::new(env, env.observation());
+    let mut state = amdp.next_state(&amdp.start, env.observation());
+    let (mut ret, mut length, mut success, mut options_run, mut reached_count) = (0.0, 0u64, false, 0u64, 0u64);
+    let mut episode_over = false;
+    while !episode_over && run.step < config.steps {
+        let allowed: Vec<usize> =
+            (0..amdp.options.len()).filter(|&o| amdp.can_start(&state, &amdp.options[o])).collect();
+        let choice = match config.meta {
+            MetaKind::QLearning => table.choose(&config.meta_params, &state, &allowed, rng),
+            MetaKind::PolicyReuse => {
+                config.policy_reuse.choose(run.step, &demos, table, &config.meta_params, &state, &allowed, rng)
+            }
+            MetaKind::Fixed => fixed.current().filter(|o| allowed.contains(o)).or_else(|| allowed.first().copied()),
+            MetaKind::Flat => unreachable!("flat runs have no options"),
+        };
+        let Some(o) = choice else { break };
+        options_run += 1;
+        let start_state = state.clone();
+        let (mut discounted, mut k) = (0.0, 0u32);
+        let mut reached;
+        loop {
+            let obs = env.observation().to_vec();
+            let a = options[o].act(&obs, rng);
+            let s = env.step(&Action::Discrete(a)).map_err(|e| Error::Failed(e.to_string()))?;
+            let next = env.observation().to_vec();
+            let option = &amdp.options[o];
+            reached = option.reached(amdp, &next);
+            let lost = life.lost(&obs, &next);
+            let penalty = if lost { config.death_penalty } else { 0.0 };
+            let reward = option.intrinsic_reward(amdp, &obs, &next) - penalty;
+            options[o].observe(
+                Experience {
+                    observation: obs.clone(),
+                    action: a,
+                    reward,
+                    next_observation: next.clone(),
+                    done: reached || s.terminated || lost,
+                },
+                rng,
+            );
+            segment.record(&obs, a, &next);
+            let others: Vec<usize> = (0..amdp.options.len())
+                .filter(|&p| p != o && amdp.options[p].reached(amdp, &next) && !amdp.options[p].reached(amdp, &obs))
+                .collect();
+            if !others.is_empty() || reached {
+                share(&mut segment, &others, amdp, options);
+            }
+            discounted += config.meta_params.gamma.powi(k as i32) * s.reward;
+            ret += s.reward;
+            success |= s.reward >= 300.0;
+            k += 1;
+            length += 1;
+            run.step += 1;
+            state = amdp.next_state(&state, &next);
+            if s.done() {
+                episode_over = true;
+            }
+            if lost && !s.done() {
+                let (waited, over) = life.wait_out(env)?;
+                (k, length, run.step) = (k + waited as u32, length + waited, run.step + waited);
+                episode_over |= over;
+                state = life.respawned(amdp, &state, env.observation());
+                segment.clear();
+            }
+            if reached || lost || s.done() || k >= config.option_timeout || run.step >= config.steps {
+                break;
+            }
+        }
+        reached_count += u64::from(reached);
+        fixed.finished(reached);
+        let next_allowed: Vec<usize> =
+            (0..amdp.options.len()).filter(|&p| amdp.can_start(&state, &amdp.options[p])).collect();
+        if config.meta != MetaKind::Fixed {
+            table.update(
+                &config.meta_params,
+                &OptionOutcome {
+                    state: &start_state,
+                    option: o,
+                    discounted_reward: discounted,
+                    duration: k,
+                    next_state: &state,
+                    terminal: episode_over,
+                    next_allowed: &next_allowed,
+                },
+            );
+        }
+    }
+    Ok(EpisodeRecord {
+        step: run.step,
+        episode: run.episode,
+        ret,
+        length,
+        success,
+        options_run,
+        subgoals_reached: reached_count,
+    })
+}
+
+/// Writes the checkpoint next to the old one, then swaps them, so a crash mid-write keeps the
+/// previous checkpoint; metrics.csv is brought up to date too.
+fn write_checkpoint(
+    config: &TrainConfig,
+    names: &[String],
+    learners: &[Dqn],
+    table: &QTable,
+    state: &mut RunState,
+) -> Result<()> {
+    let dir = checkpoint_dir(&config.run_dir);
+    let fresh = config.run_dir.join("checkpoint.tmp");
+    fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+        move |source| Error::Write { path: path.to_path_buf(), source }
+    }
+    if fresh.exists() {
+        std::fs::remove_dir_all(&fresh).map_err(io(&fresh))?;
+    }
+    std::fs::create_dir_all(fresh.join("learners")).map_err(io(&fresh))?;
+    for (dqn, name) in learners.iter().zip(names) {
+        let path = fresh.join("learners").join(format!("{name}.safetensors"));
+        dqn.checkpoint(&path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
+    }
+    state.q_table = table.to_entries();
+    crate::io::write_json(&fresh.join("state.json"), state)?;
+    state.q_table = Vec::new();
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
+    }
+    std::fs::rename(&fresh, &dir).map_err(io(&dir))?;
+    write_metrics(config, &state.records)
+}
+
+/// The config with every default filled in, as config.toml of the run.
+fn resolved(config: &TrainConfig) -> Result<String> {
+    let body = toml::to_string(config).map_err(|e| Error::Failed(format!("cannot write the config: {e}")))?;
+    Ok(format!("# The resolved config of this run (defaults filled in); `hsg train --resume` reads it.\n{body}"))
 }
 
 /// Gives the steps since the last subgoal to every option in `to` (with its intrinsic reward).
@@ -339,8 +489,7 @@ fn save(dqn: &Dqn, path: &Path) -> Result<()> {
     dqn.save(path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))
 }
 
-fn write_run(config: &TrainConfig, config_text: &str, records: &[EpisodeRecord]) -> Result<()> {
-    write_atomic(&config.run_dir.join("config.toml"), config_text.as_bytes())?;
+fn write_metrics(config: &TrainConfig, records: &[EpisodeRecord]) -> Result<()> {
     let mut csv = String::from("step,episode,return,length,success,options_run,subgoals_reached\n");
     for r in records {
         csv.push_str(&format!(
