@@ -22,21 +22,24 @@ VENV             := $(CACHE)/venv
 PYTHON           := $(VENV)/bin/python
 OUT              ?= out
 
-.PHONY: all build run run-waypoints run-antmaze test bench fixtures rom build-ale test-ale clean
+.PHONY: all build run room-amdp run-waypoints run-antmaze test bench fixtures rom build-ale test-ale clean
 
 all: build
 
 build: $(LIBTORCH_DIR)/.complete
 	cargo build --release --locked --features torch
 
-run: build
+run: room-amdp
+	$(HSG) train --config configs/room-short.toml
+	$(HSG) eval runs/room-short --episodes 20
+	@echo "room: subgoals in $(OUT)/room/subgoals.json, picture in $(OUT)/room/room.png, abstract MDP in $(OUT)/room/amdp.json, run in runs/room-short/"
+
+# segment, render and build on the shipped room demos: the amdp.json configs/room*.toml train on.
+room-amdp: build
 	$(HSG) extract demos/room/demo_*.csv --features x,y,has_key -o $(OUT)/room/features
 	$(HSG) segment $(OUT)/room/features/demo_*.csv --factors $(OUT)/room/features/factors.json -o $(OUT)/room/subgoals.json
 	$(HSG) render --env room demos/room/demo_*.csv --subgoals $(OUT)/room/subgoals.json -o $(OUT)/room/room.png
 	$(HSG) build $(OUT)/room/subgoals.json --env room -o $(OUT)/room/amdp.json
-	$(HSG) train --config configs/room-short.toml
-	$(HSG) eval runs/room-short --episodes 20
-	@echo "room: subgoals in $(OUT)/room/subgoals.json, picture in $(OUT)/room/room.png, abstract MDP in $(OUT)/room/amdp.json, run in runs/room-short/"
 
 run-waypoints: build
 	$(HSG) extract demos/waypoints/demo_*.csv --features x,y,has_key -o $(OUT)/waypoints/features
@@ -54,7 +57,7 @@ test: $(LIBTORCH_DIR)/.complete
 	cargo test --release --locked --features torch
 
 # Python tools in a cached venv: numpy + scikit-learn (benchmark, fixtures), gymnasium +
-# MuJoCo (the ant benchmark), cmake < 4 (the vendored ALE's CMakeLists predate CMake 4).
+# MuJoCo (the ant benchmark), PyTorch (the DQN benchmark), cmake < 4 (the vendored ALE's CMakeLists predate CMake 4).
 $(PYTHON):
 	python3 -m venv $(VENV)
 
@@ -70,10 +73,15 @@ $(VENV)/.cmake: $(PYTHON)
 	$(PYTHON) -m pip install --quiet "cmake>=3.20,<4"
 	touch $@
 
-bench: build $(VENV)/.sklearn $(VENV)/.mujoco
-	cargo bench --locked --features torch --bench segment --bench room --bench antmaze
+$(VENV)/.torch: $(PYTHON)
+	$(PYTHON) -m pip install --quiet "torch==2.11.0"
+	touch $@
+
+bench: room-amdp $(VENV)/.sklearn $(VENV)/.mujoco $(VENV)/.torch
+	cargo bench --locked --features torch --bench segment --bench room --bench antmaze --bench dqn
 	$(PYTHON) scripts/bench_segment.py --hsg $(HSG) --work $(CACHE)/bench
 	$(PYTHON) scripts/bench_ant_mujoco.py
+	$(PYTHON) scripts/bench_dqn_torch.py --hsg $(HSG)
 
 fixtures: $(VENV)/.sklearn
 	$(PYTHON) scripts/dpgmm_fixture.py

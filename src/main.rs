@@ -246,6 +246,8 @@ fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
         recent: RefCell<VecDeque<f64>>,
         next_line: RefCell<u64>,
         interrupted: std::sync::Arc<std::sync::atomic::AtomicBool>,
+        /// The step this process started from (not 0 after --resume), for steps per second.
+        first_step: std::cell::Cell<Option<u64>>,
     }
     impl hsg::train::TrainProgress for Report {
         fn stop_requested(&self) -> bool {
@@ -258,7 +260,9 @@ fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
                 recent.pop_front();
             }
             let mean = recent.iter().sum::<f64>() / recent.len() as f64;
-            let rate = r.step as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+            let first = self.first_step.get().unwrap_or(r.step - r.length);
+            self.first_step.set(Some(first));
+            let rate = (r.step - first) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
             let line = format!("episode {}  recent return {mean:.1}  {rate:.0} steps/s", r.episode);
             if let Some(bar) = &self.bar {
                 bar.set_position(r.step);
@@ -297,6 +301,7 @@ fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
         recent: Default::default(),
         next_line: RefCell::new(0),
         interrupted,
+        first_step: Default::default(),
     };
     let outcome = match &args.resume {
         Some(run) => hsg::train::resume(run, &report)?,
@@ -317,10 +322,13 @@ fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
     if !quiet {
         let last: Vec<_> = records.iter().rev().take(20).collect();
         let mean = last.iter().map(|r| r.ret).sum::<f64>() / last.len().max(1) as f64;
+        let seconds = report.started.elapsed().as_secs_f64();
+        let steps = records.last().map_or(0, |r| r.step) - report.first_step.get().unwrap_or(0);
         println!(
-            "{} episodes, mean return of the last {}: {mean:.1} -> {}",
+            "{} episodes, mean return of the last {}: {mean:.1}; {steps} steps in {seconds:.1} s ({:.0} steps/s) -> {}",
             records.len(),
             last.len(),
+            steps as f64 / seconds.max(1e-9),
             config.run_dir.display()
         );
     }

@@ -5,15 +5,16 @@
 
 use tch::{Kind, Tensor};
 
-/// Adam's state for one network: a first and second moment per parameter.
+/// Adam's state for one network: the first and second moments of all its parameters, each
+/// one flat tensor (a few large tensor operations per step instead of many small ones).
 pub struct Adam {
     learning_rate: f64,
     max_grad_norm: f64,
-    /// Parameters by name, sorted (the order of `m`, `v` and of a checkpoint).
+    /// Parameters by name, sorted (the order of the flat moments and of a checkpoint).
     names: Vec<String>,
     params: Vec<Tensor>,
-    m: Vec<Tensor>,
-    v: Vec<Tensor>,
+    m: Tensor,
+    v: Tensor,
     /// Updates taken.
     t: i64,
 }
@@ -28,16 +29,9 @@ impl Adam {
         let mut named: Vec<(String, Tensor)> = vs.variables().into_iter().collect();
         named.sort_by(|a, b| a.0.cmp(&b.0));
         let (names, params): (Vec<String>, Vec<Tensor>) = named.into_iter().unzip();
-        let zeros = |p: &Tensor| p.zeros_like();
-        Adam {
-            learning_rate,
-            max_grad_norm,
-            m: params.iter().map(zeros).collect(),
-            v: params.iter().map(zeros).collect(),
-            names,
-            params,
-            t: 0,
-        }
+        let n: i64 = params.iter().map(Tensor::numel).sum::<usize>() as i64;
+        let zeros = || Tensor::zeros([n], (Kind::Float, tch::Device::Cpu));
+        Adam { learning_rate, max_grad_norm, m: zeros(), v: zeros(), names, params, t: 0 }
     }
 
     /// One step on `loss`: gradients, clipping, update.
@@ -47,28 +41,40 @@ impl Adam {
         }
         loss.backward();
         tch::no_grad(|| {
-            let grads: Vec<Tensor> = self.params.iter().map(Tensor::grad).collect();
-            let norm = grads.iter().map(|g| g.square().sum(Kind::Double).double_value(&[])).sum::<f64>().sqrt();
-            let clip = (self.max_grad_norm / (norm + 1e-6)).min(1.0);
+            let flat: Vec<Tensor> = self.params.iter().map(|p| p.grad().view([-1])).collect();
+            let g = Tensor::cat(&flat, 0);
+            let norm = g.norm().double_value(&[]);
+            let g = g * (self.max_grad_norm / (norm + 1e-6)).min(1.0);
             self.t += 1;
             let correction1 = 1.0 - BETA1.powi(self.t as i32);
             let correction2 = 1.0 - BETA2.powi(self.t as i32);
-            for (i, g) in grads.iter().enumerate() {
-                let g = g * clip;
-                let _ = self.m[i].g_mul_scalar_(BETA1).g_add_(&(&g * (1.0 - BETA1)));
-                let _ = self.v[i].g_mul_scalar_(BETA2).g_add_(&(g.square() * (1.0 - BETA2)));
-                let denom = self.v[i].sqrt() / correction2.sqrt() + EPS;
-                let _ = self.params[i].g_sub_(&(&self.m[i] / denom * (self.learning_rate / correction1)));
+            let _ = self.m.g_mul_scalar_(BETA1).g_add_(&(&g * (1.0 - BETA1)));
+            let _ = self.v.g_mul_scalar_(BETA2).g_add_(&(g.square() * (1.0 - BETA2)));
+            let update = &self.m / (self.v.sqrt() / correction2.sqrt() + EPS) * (self.learning_rate / correction1);
+            let mut offset = 0;
+            for p in &mut self.params {
+                let n = p.numel() as i64;
+                let _ = p.g_sub_(&update.narrow(0, offset, n).view_as(p));
+                offset += n;
             }
         });
+    }
+
+    /// The moments of parameter `i` (views into the flat tensors).
+    fn moments(&self, i: usize) -> (Tensor, Tensor) {
+        let offset: i64 = self.params[..i].iter().map(|p| p.numel() as i64).sum();
+        let n = self.params[i].numel() as i64;
+        let shape = self.params[i].size();
+        (self.m.narrow(0, offset, n).view(shape.as_slice()), self.v.narrow(0, offset, n).view(shape.as_slice()))
     }
 
     /// The state as named tensors (`adam.m.NAME`, `adam.v.NAME`, `adam.t`).
     pub fn state(&self) -> Vec<(String, Tensor)> {
         let mut out = Vec::new();
         for (i, name) in self.names.iter().enumerate() {
-            out.push((format!("adam.m.{name}"), self.m[i].shallow_clone()));
-            out.push((format!("adam.v.{name}"), self.v[i].shallow_clone()));
+            let (m, v) = self.moments(i);
+            out.push((format!("adam.m.{name}"), m.contiguous()));
+            out.push((format!("adam.v.{name}"), v.contiguous()));
         }
         out.push(("adam.t".to_owned(), Tensor::from_slice(&[self.t])));
         out
@@ -79,8 +85,9 @@ impl Adam {
         let get = |key: &str| tensors.get(key).ok_or_else(|| format!("no tensor \"{key}\""));
         tch::no_grad(|| -> Result<(), String> {
             for (i, name) in self.names.iter().enumerate() {
-                self.m[i].copy_(get(&format!("adam.m.{name}"))?);
-                self.v[i].copy_(get(&format!("adam.v.{name}"))?);
+                let (mut m, mut v) = self.moments(i);
+                m.copy_(get(&format!("adam.m.{name}"))?);
+                v.copy_(get(&format!("adam.v.{name}"))?);
             }
             Ok(())
         })?;
