@@ -73,8 +73,10 @@ impl Adam {
         let mut out = Vec::new();
         for (i, name) in self.names.iter().enumerate() {
             let (m, v) = self.moments(i);
-            out.push((format!("adam.m.{name}"), m.contiguous()));
-            out.push((format!("adam.v.{name}"), v.contiguous()));
+            // Copies, not the views: tch 0.24's write_safetensors wrote these narrow views'
+            // data wrong (the resume test caught it).
+            out.push((format!("adam.m.{name}"), m.copy()));
+            out.push((format!("adam.v.{name}"), v.copy()));
         }
         out.push(("adam.t".to_owned(), Tensor::from_slice(&[self.t])));
         out
