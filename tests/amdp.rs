@@ -140,4 +140,9 @@ fn demo_choices_and_the_fixed_controller_follow_the_demonstrations() {
     assert_eq!(fixed.current(), None);
     fixed.restart();
     assert_eq!(fixed.current(), Some(0));
+    // After a respawn: where the demo was in that abstract state (p/0 reached, key held).
+    fixed.resync(&AbstractState(vec![Some(0), Some(0)]));
+    assert_eq!(fixed.current(), Some(1));
+    fixed.resync(&AbstractState(vec![Some(1), None]));
+    assert_eq!(fixed.current(), Some(0), "a state the demo never was in starts over");
 }

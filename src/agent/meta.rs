@@ -221,10 +221,13 @@ impl PolicyReuse {
 }
 
 /// Follows one demonstration option sequence: the next option after the last one reached;
-/// an option that failed is tried again.
+/// an option that failed is tried again. After a respawn it picks the sequence up where the
+/// demonstration was in the same abstract state ([`Self::resync`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FixedController {
     sequence: Vec<usize>,
+    /// The abstract state the demonstration was in before each option of `sequence`.
+    states: Vec<AbstractState>,
     next: usize,
 }
 
@@ -239,10 +242,24 @@ impl FixedController {
             }
         }
         let best = counts.iter().max_by(|a, b| a.1.cmp(&b.1).then(std::cmp::Ordering::Greater)).map(|(s, _)| *s);
-        let sequence = best
+        let sequence: Vec<usize> = best
             .map(|s| s.iter().filter_map(|id| amdp.options.iter().position(|o| &o.id == id)).collect())
             .unwrap_or_default();
-        FixedController { sequence, next: 0 }
+        let mut states = Vec::with_capacity(sequence.len());
+        let mut state = amdp.start.clone();
+        for &o in &sequence {
+            states.push(state.clone());
+            let option = &amdp.options[o];
+            state.0[option.factor] = Some(option.subgoal);
+        }
+        FixedController { sequence, states, next: 0 }
+    }
+
+    /// Continues from the last point of the sequence where the demonstration was in `state`
+    /// (a respawn at the start with the key goes on toward the door, not back to the key); the
+    /// sequence's start when it never was.
+    pub fn resync(&mut self, state: &AbstractState) {
+        self.next = self.states.iter().rposition(|s| s == state).unwrap_or(0);
     }
 
     /// The option to run now (`None` once the sequence is done).

@@ -121,6 +121,7 @@ pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, epsilon: f64) -> Res
                         len += waited as usize;
                         over |= ended;
                         state = life.respawned(&amdp, &state, env.observation());
+                        fixed.resync(&state);
                     }
                     let hit = amdp.options[o].reached(&amdp, env.observation());
                     if hit || lost || s.done() || k >= config.option_timeout {

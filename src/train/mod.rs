@@ -353,6 +353,7 @@ fn options_episode(
         let start_state = state.clone();
         let (mut discounted, mut k) = (0.0, 0u32);
         let mut reached;
+        let mut respawned = false;
         loop {
             let obs = env.observation().to_vec();
             let a = options[o].act(&obs, rng);
@@ -396,6 +397,7 @@ fn options_episode(
                 episode_over |= over;
                 state = life.respawned(amdp, &state, env.observation());
                 segment.clear();
+                respawned = true;
             }
             if reached || lost || s.done() || k >= config.option_timeout || run.step >= config.steps {
                 break;
@@ -403,6 +405,9 @@ fn options_episode(
         }
         reached_count += u64::from(reached);
         fixed.finished(reached);
+        if respawned {
+            fixed.resync(&state);
+        }
         let next_allowed: Vec<usize> =
             (0..amdp.options.len()).filter(|&p| amdp.can_start(&state, &amdp.options[p])).collect();
         if config.meta != MetaKind::Fixed {
