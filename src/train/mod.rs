@@ -86,7 +86,7 @@ pub struct TrainConfig {
 }
 
 fn default_checkpoint_every() -> u64 {
-    100_000
+    250_000
 }
 
 fn default_timeout() -> u32 {
