@@ -55,8 +55,9 @@ pub enum Command {
     ///
     /// The TOML config names the simulator, the amdp.json, the meta-controller (q_learning,
     /// policy_reuse, fixed, or flat for the baseline), the step budget, the seed and the run_dir,
-    /// which gets config.toml, metrics.csv, meta.json and options/*.safetensors. Needs hsg built
-    /// with `--features torch` (make build-torch).
+    /// which gets config.toml, metrics.csv, meta.json and options/*.safetensors. Ctrl-C stops
+    /// at the end of the episode with a checkpoint; `--resume RUN` continues it exactly. Needs
+    /// hsg built with `--features torch` (`make build` does).
     Train(TrainArgs),
     /// Evaluate a trained run with greedy (small-epsilon) episodes.
     ///
@@ -268,8 +269,9 @@ pub struct EvalArgs {
     /// Seed of the episodes.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
-    /// Exploration of the options' policies.
-    #[arg(long, default_value_t = 0.01)]
+    /// Exploration of the options' policies (0.05, as DQN's Atari evaluations use: a greedy
+    /// policy can stand still forever where training's exploration moved it on).
+    #[arg(long, default_value_t = 0.05)]
     pub epsilon: f64,
     /// Print eval.json on stdout too.
     #[arg(long)]

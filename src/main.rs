@@ -358,13 +358,13 @@ fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
 #[cfg(not(feature = "torch"))]
 fn eval(args: EvalArgs, _quiet: bool) -> Result<(), Error> {
     let _ = args.run;
-    Err(Error::Usage("hsg eval needs hsg built with the `torch` feature (make build-torch)".into()))
+    Err(Error::Usage("hsg eval needs hsg built with the `torch` feature (`make build` builds it so)".into()))
 }
 
 #[cfg(not(feature = "torch"))]
 fn train(args: TrainArgs, _quiet: bool) -> Result<(), Error> {
     let _ = (args.config, args.resume);
-    Err(Error::Usage("hsg train needs hsg built with the `torch` feature (make build-torch)".into()))
+    Err(Error::Usage("hsg train needs hsg built with the `torch` feature (`make build` builds it so)".into()))
 }
 
 fn simulator(env: SimEnv, rom: Option<&Path>) -> Result<Box<dyn Env>, Error> {
