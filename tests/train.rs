@@ -119,3 +119,35 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
         assert!(e.contains("the run has finished"), "{e}");
     }
 }
+
+#[test]
+fn a_lost_life_is_seen_waited_out_and_the_abstract_state_follows_the_respawn() {
+    use hsg::env::room::actions::RIGHT;
+    use hsg::env::room::{Room, RoomConfig};
+    use hsg::env::{Action, Env};
+    use hsg::train::life::LifeWatch;
+    let amdp = common::room_amdp();
+    let mut room = Room::new(RoomConfig::default());
+    room.reset(0);
+    let life = LifeWatch::new(&room, room.observation());
+    // Down the middle ladder counts as reaching its bottom's subgoal; then walk right off the
+    // start platform instead (fatal): start over.
+    let mut state = amdp.next_state(&amdp.start, room.observation());
+    let start_state = state.clone();
+    let mut died = false;
+    for _ in 0..40 {
+        let before = room.observation().to_vec();
+        room.step(&Action::Discrete(RIGHT)).unwrap();
+        state = amdp.next_state(&state, room.observation());
+        if life.lost(&before, room.observation()) {
+            died = true;
+            break;
+        }
+    }
+    assert!(died, "walking right off the start platform is fatal");
+    let (waited, over) = life.wait_out(&mut room).unwrap();
+    assert!(!over && (10..=14).contains(&waited), "the death animation took {waited} steps");
+    assert_eq!(room.state().lives, 4);
+    let respawned = life.respawned(&amdp, &state, room.observation());
+    assert_eq!(respawned, start_state, "back at the start, with no key");
+}

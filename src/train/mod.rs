@@ -10,7 +10,7 @@
 //! discounted extrinsic reward over its duration (SMDP Q-learning).
 
 mod eval;
-mod life;
+pub mod life;
 
 pub use eval::{evaluate, Evaluation};
 
