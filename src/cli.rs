@@ -14,6 +14,8 @@ use clap::{Args, Parser, Subcommand};
 ///     hsg segment features/*.csv --factors features/factors.json -o subgoals.json
 ///
 ///     hsg build subgoals.json --env room -o amdp.json
+///
+///     hsg train --config configs/room.toml     (then: hsg eval runs/room)
 #[derive(Debug, Parser)]
 #[command(name = "hsg", version, propagate_version = true)]
 pub struct Cli {
@@ -69,6 +71,9 @@ pub enum Command {
     /// `--env room`: the scripted expert plays Montezuma's first room along the human route
     /// (ladder, rope, right ladder, over the skull, left ladder, key, back up, a door); writes
     /// demo_NN.csv with the room's features, the `action` taken and the `reward` of every step.
+    /// `--env antmaze`: the ant trots along the maze's corners to the goal (gait frequency and
+    /// corners varied per demo); writes demo_NN.csv with t, the 33 observation values,
+    /// action_0..action_7 and reward, every `--every` control steps (default 5).
     /// `--env waypoints`: a point moving at constant speed through five waypoints, with a binary
     /// `has_key` that flips at the second; writes demo_NN.csv (columns t, x, y, has_key) and
     /// truth.json (each demo's true switch times and waypoints).
@@ -78,7 +83,7 @@ pub enum Command {
     /// Reads the `action` column of a CSV; writes t, the simulator's features before each
     /// action, the action and the reward of every step.
     Replay(ReplayArgs),
-    /// Draw a simulator: the room with trajectories and subgoals, or an episode's frames.
+    /// Draw a simulator: the room or the maze with trajectories and subgoals, or an episode's frames.
     ///
     /// With DEMOS (and --subgoals): one PNG of the room with each demo's x/y path and the
     /// position subgoals. With --actions: the episode those actions play, as PNG frames.
