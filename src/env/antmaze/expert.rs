@@ -4,12 +4,16 @@
 //! Gait: diagonal legs (1 and 3, 2 and 4) swing in phase, the pairs half a cycle apart. Each hip
 //! follows `amplitude * sin(phase)` in the direction that pushes the torso forward (its own +x)
 //! while the foot is down; each ankle lifts its foot by `lift * max(0, cos(phase + phase_lag))`
-//! so that the swinging leg clears the ground. It starts at full stride: growing the stride
-//! over the first second made the start a regime of its own, which TSC found as a subgoal. Steering widens the stride of one side's legs
-//! and shortens the other's. Follower: turn toward the next waypoint in proportion to the
-//! heading error, walk forward in proportion to how well it faces it, and take the next
-//! waypoint within [`WAYPOINT_RADIUS`]. Per-demo variation: the episode's reset noise, the gait
-//! frequency, and the waypoints, each shifted within its corridor.
+//! so that the swinging leg clears the ground (phase_lag 1.57 walked fastest, about 0.4 m/s at
+//! 2 Hz, measured with examples/ant_probe.rs). It starts at full stride: growing the stride over
+//! the first second made the start a regime of its own, which TSC found as a subgoal. Steering
+//! widens the stride of one side's legs and shortens the other's.
+//!
+//! Follower: when the heading error to the next waypoint exceeds 0.3 rad the ant stops and turns
+//! on the spot (about 20 degrees per second; steering while walking mostly crabs sideways), else
+//! it walks with a small proportional correction; a waypoint within [`WAYPOINT_RADIUS`] is
+//! passed. Per-demo variation: the episode's reset noise, the gait frequency, and the corner
+//! waypoints, each shifted within its corridor.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -199,9 +203,9 @@ pub fn demonstrations(n: usize, seed: u64, every: usize) -> Result<Vec<Demonstra
             let played = run(&mut env, &Plan::for_seed(demo_seed));
             if !played.reached_goal {
                 let (x, y) = env.position();
+                let steps = played.steps.len();
                 return Err(Error::Failed(format!(
-                    "the antmaze expert missed the goal on seed {demo_seed}: stopped at ({x:.2}, {y:.2}) after {} steps",
-                    played.steps.len()
+                    "the antmaze expert missed the goal on seed {demo_seed}: stopped at ({x:.2}, {y:.2}) after {steps} steps"
                 )));
             }
             let mut values = Vec::new();
