@@ -278,6 +278,9 @@ pub struct EvalArgs {
     /// policy can stand still forever where training's exploration moved it on).
     #[arg(long, default_value_t = 0.05)]
     pub epsilon: f64,
+    /// Instead of --epsilon, each option explores as it did at the end of training.
+    #[arg(long, conflicts_with = "epsilon")]
+    pub as_trained: bool,
     /// Print eval.json on stdout too.
     #[arg(long)]
     pub json: bool,

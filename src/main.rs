@@ -337,7 +337,12 @@ fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
 
 #[cfg(feature = "torch")]
 fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
-    let evaluation = hsg::train::evaluate(&args.run, args.episodes, args.seed, args.epsilon)?;
+    let exploration = if args.as_trained {
+        hsg::train::Exploration::AsTrained
+    } else {
+        hsg::train::Exploration::Epsilon(args.epsilon)
+    };
+    let evaluation = hsg::train::evaluate(&args.run, args.episodes, args.seed, exploration)?;
     let path = args.run.join("eval.json");
     hsg::io::write_json(&path, &evaluation)?;
     if args.json {

@@ -37,11 +37,13 @@ fn options_following_the_demos_collect_the_key_within_sixty_thousand_steps() {
     assert!(dir.path().join("run/metrics.csv").exists());
     assert!(dir.path().join("run/options/has_key_0.safetensors").exists());
     // eval reads the run back: the saved networks, the config and the abstract MDP.
-    let e = hsg::train::evaluate(&dir.path().join("run"), 5, 7, 0.01).unwrap();
+    let e = hsg::train::evaluate(&dir.path().join("run"), 5, 7, hsg::train::Exploration::Epsilon(0.01)).unwrap();
     assert_eq!(e.episodes, 5);
     assert!((0.0..=1.0).contains(&e.success_rate) && e.mean_length > 0.0);
     assert!(e.subgoal_reached.values().all(|&f| (0.0..=1.0).contains(&f)));
     assert!(!e.subgoal_reached.is_empty(), "greedy options reach some subgoal");
+    let e = hsg::train::evaluate(&dir.path().join("run"), 3, 7, hsg::train::Exploration::AsTrained).unwrap();
+    assert_eq!(e.episodes, 3);
 }
 
 #[test]

@@ -32,9 +32,31 @@ pub struct Evaluation {
     pub subgoal_reached: std::collections::BTreeMap<String, f64>,
 }
 
-/// Plays `episodes` episodes of the run in `run_dir` with option epsilon `epsilon`.
-pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, epsilon: f64) -> Result<Evaluation> {
+/// How the evaluated policies explore.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Exploration {
+    /// Every learner acts epsilon-greedily with this epsilon.
+    Epsilon(f64),
+    /// Each learner with its epsilon at the end of training (from options/steps.json): what
+    /// the last training episodes saw, for telling a weak greedy policy from a broken run.
+    AsTrained,
+}
+
+/// Plays `episodes` episodes of the run in `run_dir`, exploring as `exploration` says.
+pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, exploration: Exploration) -> Result<Evaluation> {
     let config = TrainConfig::read(&run_dir.join("config.toml"))?;
+    let epsilon_of = |name: &str| -> Result<f64> {
+        match exploration {
+            Exploration::Epsilon(e) => Ok(e),
+            Exploration::AsTrained => {
+                let path = run_dir.join("options").join("steps.json");
+                let steps: std::collections::BTreeMap<String, u64> = read_json(&path)?;
+                let own =
+                    steps.get(name).ok_or_else(|| Error::malformed(&path, name, "no step count for this learner"))?;
+                Ok(config.dqn.epsilon(*own))
+            }
+        }
+    };
     let mut env = Room::new(config.room.clone());
     let space = env.observation_space();
     let ActionSpace::Discrete(names) = env.action_space() else { unreachable!("the room is discrete") };
@@ -50,6 +72,7 @@ pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, epsilon: f64) -> Res
     if config.meta == MetaKind::Flat {
         let mut dqn = fresh()?;
         load(&mut dqn, &run_dir.join("options/flat.safetensors"))?;
+        let epsilon = epsilon_of("flat")?;
         for e in 0..episodes {
             env.reset(seed.wrapping_add(e as u64));
             let (mut ret, mut len) = (0.0, 0);
@@ -71,10 +94,13 @@ pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, epsilon: f64) -> Res
         let amdp = AbstractMdp::read(&amdp_path)?;
         amdp.check_env(&amdp_path, &env, &config.env)?;
         let mut options = Vec::new();
+        let mut epsilons = Vec::new();
         for o in &amdp.options {
+            let name = o.id.replace('/', "_");
             let mut dqn = fresh()?;
-            load(&mut dqn, &run_dir.join("options").join(format!("{}.safetensors", o.id.replace('/', "_"))))?;
+            load(&mut dqn, &run_dir.join("options").join(format!("{name}.safetensors")))?;
             options.push(dqn);
+            epsilons.push(epsilon_of(&name)?);
         }
         let table = match config.meta {
             MetaKind::Fixed => QTable::new(amdp.options.len()),
@@ -101,7 +127,7 @@ pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, epsilon: f64) -> Res
                 let mut k = 0;
                 let done_option = loop {
                     let before = env.observation().to_vec();
-                    let a = options[o].act_with(&before, epsilon, &mut rng);
+                    let a = options[o].act_with(&before, epsilons[o], &mut rng);
                     let s = env.step(&Action::Discrete(a)).map_err(|e| Error::Failed(e.to_string()))?;
                     ret += s.reward;
                     len += 1;

@@ -12,7 +12,7 @@
 mod eval;
 pub mod life;
 
-pub use eval::{evaluate, Evaluation};
+pub use eval::{evaluate, Evaluation, Exploration};
 
 use std::path::{Path, PathBuf};
 
@@ -278,6 +278,10 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
     for (dqn, name) in learners.iter().zip(&names) {
         save(dqn, &config.run_dir.join("options").join(format!("{name}.safetensors")))?;
     }
+    // Each learner's own steps: its exploration at the end of training (`hsg eval --as-trained`).
+    let own_steps: std::collections::BTreeMap<&str, u64> =
+        names.iter().map(String::as_str).zip(learners.iter().map(Dqn::steps)).collect();
+    crate::io::write_json(&config.run_dir.join("options").join("steps.json"), &own_steps)?;
     let checkpoint = checkpoint_dir(&config.run_dir);
     if checkpoint.exists() {
         std::fs::remove_dir_all(&checkpoint).map_err(|source| Error::Write { path: checkpoint, source })?;
