@@ -7,7 +7,12 @@
 //! (`option_timeout` steps) or the episode ends; it learns from its intrinsic reward; when the
 //! agent reaches another option's subgoal, the steps since the last subgoal go to that option's
 //! buffer too (experience sharing); the meta-controller then learns from the option's
-//! discounted extrinsic reward over its duration (SMDP Q-learning).
+//! discounted extrinsic reward over its duration (SMDP Q-learning). A lost life ends the option
+//! ([`life`]).
+//!
+//! Episodes only begin and end in [`run`]'s loop, which also writes checkpoints there: at an
+//! episode's end the simulator is about to be reset, so the learners, the Q-table, the RNG and the
+//! counters are all the state there is, and [`resume`] continues bit for bit.
 
 mod eval;
 pub mod life;
