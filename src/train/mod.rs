@@ -10,7 +10,7 @@
 //! discounted extrinsic reward over its duration (SMDP Q-learning). A lost life ends the option
 //! ([`life`]).
 //!
-//! Episodes only begin and end in [`run`]'s loop, which also writes checkpoints there: at an
+//! Episodes only begin and end in the training loop, which also writes checkpoints there: at an
 //! episode's end the simulator is about to be reset, so the learners, the Q-table, the RNG and the
 //! counters are all the state there is, and [`resume`] continues bit for bit.
 
