@@ -281,6 +281,9 @@ pub struct EvalArgs {
     /// Instead of --epsilon, each option explores as it did at the end of training.
     #[arg(long, conflicts_with = "epsilon")]
     pub as_trained: bool,
+    /// Where to write the summary [default: RUN/eval.json].
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
     /// Print eval.json on stdout too.
     #[arg(long)]
     pub json: bool,

@@ -343,7 +343,7 @@ fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
         hsg::train::Exploration::Epsilon(args.epsilon)
     };
     let evaluation = hsg::train::evaluate(&args.run, args.episodes, args.seed, exploration)?;
-    let path = args.run.join("eval.json");
+    let path = args.output.clone().unwrap_or_else(|| args.run.join("eval.json"));
     hsg::io::write_json(&path, &evaluation)?;
     if args.json {
         print!("{}", hsg::io::to_json(&evaluation));
