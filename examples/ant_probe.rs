@@ -46,7 +46,7 @@ fn main() {
     let turn: f64 = args.get(1).map_or(0.0, |s| s.parse().unwrap());
     let lags: Vec<f64> = match args.get(2) {
         Some(l) => l.split(',').map(|v| v.parse().unwrap()).collect(),
-        None => vec![-2.4, -1.57, -0.8, 0.0, 0.8, 1.57, 3.14],
+        None => vec![-2.4, -1.57, -0.8, 0.0, 0.8, 1.57, std::f64::consts::PI],
     };
     let forward: f64 = args.get(3).map_or(0.5, |s| s.parse().unwrap());
     for f in [1.0, 2.0, 3.0] {

@@ -135,7 +135,7 @@ impl Plan {
     /// The plan of demo seed `seed`: gait frequency 1.8-2.2 Hz, each corner waypoint shifted
     /// up to 0.6 m within its corridor.
     pub fn for_seed(seed: u64) -> Self {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x616e_746d_617a_65);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x61_6e74_6d61_7a65);
         let gait = Gait { frequency: rng.gen_range(1.8..2.2), ..Gait::default() };
         let mut waypoints: Vec<(f64, f64)> = ROUTE[1..ROUTE.len() - 1]
             .iter()
