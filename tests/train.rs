@@ -153,3 +153,29 @@ fn a_lost_life_is_seen_waited_out_and_the_abstract_state_follows_the_respawn() {
     let respawned = life.respawned(&amdp, &state, room.observation());
     assert_eq!(respawned, start_state, "back at the start, with no key");
 }
+
+#[test]
+fn runs_in_parallel_threads_start_from_the_same_weights_as_alone() {
+    // Regression: libtorch's RNG is global, so a run initialising its networks while another
+    // thread created its own got different weights (the resume test failed now and then).
+    let dir = tempfile::tempdir().unwrap();
+    let config_for = |name: &str| {
+        let text = format!(
+            "env = \"room\"\nmeta = \"flat\"\nsteps = 4_000\nseed = 5\nrun_dir = {:?}\n\
+             [dqn]\nlearning_starts = 500\nbuffer_size = 2000\n",
+            dir.path().join(name)
+        );
+        let path = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        TrainConfig::read(&path).unwrap()
+    };
+    let alone = train(&config_for("alone"), &Quiet).unwrap().records;
+    let configs: Vec<TrainConfig> = (0..4).map(|i| config_for(&format!("thread{i}"))).collect();
+    let parallel: Vec<Vec<EpisodeRecord>> = std::thread::scope(|s| {
+        let handles: Vec<_> = configs.iter().map(|c| s.spawn(move || train(c, &Quiet).unwrap().records)).collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for records in parallel {
+        assert_eq!(records, alone);
+    }
+}

@@ -15,6 +15,18 @@ use super::adam::Adam;
 use super::replay::{Experience, ReplayBuffer};
 use crate::env::ObservationSpace;
 
+/// Guards libtorch's global RNG, which initialises every network's weights.
+static TORCH_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Seeds libtorch's global RNG with `seed` and runs `f`, which creates networks, with no other
+/// thread of the process creating networks in between: the initial weights then depend on the
+/// seed alone, even when several runs share a process (the tests do).
+pub fn with_seeded_init<T>(seed: u64, f: impl FnOnce() -> T) -> T {
+    let _guard = TORCH_RNG.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    tch::manual_seed(seed as i64);
+    f()
+}
+
 /// Hyperparameters of one DQN.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -101,7 +113,8 @@ fn mlp(p: &nn::Path, inputs: i64, hidden: &[i64], outputs: i64) -> nn::Sequentia
 }
 
 impl Dqn {
-    /// A fresh learner over `space` with `n_actions` actions.
+    /// A fresh learner over `space` with `n_actions` actions; its initial weights come from
+    /// libtorch's global RNG (create learners inside [`with_seeded_init`]).
     pub fn new(params: DqnParams, space: &ObservationSpace, n_actions: usize) -> Result<Self, tch::TchError> {
         let inputs = space.names.len() as i64;
         let vs = nn::VarStore::new(Device::Cpu);

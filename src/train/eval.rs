@@ -60,8 +60,12 @@ pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, exploration: Explora
     let mut env = Room::new(config.room.clone());
     let space = env.observation_space();
     let ActionSpace::Discrete(names) = env.action_space() else { unreachable!("the room is discrete") };
-    let fresh =
-        || Dqn::new(config.dqn.clone(), &space, names.len()).map_err(|e| Error::Failed(format!("libtorch: {e}")));
+    // The weights are loaded; the lock only keeps this from disturbing a training run's seeded
+    // initialisation in the same process.
+    let fresh = || {
+        crate::agent::dqn::with_seeded_init(seed, || Dqn::new(config.dqn.clone(), &space, names.len()))
+            .map_err(|e| Error::Failed(format!("libtorch: {e}")))
+    };
     let load = |dqn: &mut Dqn, path: &Path| {
         dqn.load(path).map_err(|e| Error::unusable(path, format!("cannot load the network: {e}")))
     };

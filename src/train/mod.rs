@@ -211,7 +211,6 @@ pub fn resume(run_dir: &Path, progress: &dyn TrainProgress) -> Result<TrainRepor
 }
 
 fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) -> Result<TrainReport> {
-    tch::manual_seed(config.seed as i64);
     tch::set_num_threads(1);
     let mut env = Room::new(config.room.clone());
     let space = env.observation_space();
@@ -235,7 +234,8 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         None => vec!["flat".to_owned()],
         Some(a) => a.options.iter().map(|o| o.id.replace('/', "_")).collect(),
     };
-    let mut learners: Vec<Dqn> = names.iter().map(|_| learner()).collect::<Result<_>>()?;
+    let mut learners: Vec<Dqn> =
+        crate::agent::dqn::with_seeded_init(config.seed, || names.iter().map(|_| learner()).collect::<Result<_>>())?;
     let mut table = QTable::new(names.len());
     let mut state = RunState {
         step: 0,
