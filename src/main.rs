@@ -422,24 +422,17 @@ fn render(args: RenderArgs, quiet: bool) -> Result<(), Error> {
         });
     }
     if let Some(actions) = &args.actions {
-        if let SimEnv::Antmaze = args.env {
-            return antmaze_frames(&args, actions, quiet);
-        }
-        let mut sim = simulator(args.env, args.rom.as_deref())?;
-        let actions = recorded_actions(actions, &sim.action_space())?;
-        sim.reset(args.seed);
-        let mut written = 0;
-        for (t, a) in actions.iter().enumerate() {
-            if t % args.every == 0 {
-                let frame = hsg::report::Canvas::from_frame(&sim.render(), args.scale);
-                frame.save_png(&args.output.join(format!("frame_{t:05}.png")))?;
-                written += 1;
-            }
-            let step = sim.step(a).map_err(|e| Error::Usage(e.to_string()))?;
-            if step.done() {
-                break;
-            }
-        }
+        let written = if let SimEnv::Antmaze = args.env {
+            // The robot itself, not the maze: a 3-D view of 80 x 60 pixels per unit of --scale.
+            let mut sim = antmaze::AntMaze::new(antmaze::AntMazeConfig::default());
+            let (w, h) = (80 * args.scale, 60 * args.scale);
+            write_frames(&mut sim, &args, actions, |sim| antmaze::render::robot_view(sim, w, h))?
+        } else {
+            let mut sim = simulator(args.env, args.rom.as_deref())?;
+            write_frames(sim.as_mut(), &args, actions, |sim| {
+                hsg::report::Canvas::from_frame(&sim.render(), args.scale)
+            })?
+        };
         if !quiet {
             println!("{written} frames -> {}", args.output.display());
         }
@@ -470,25 +463,25 @@ fn render(args: RenderArgs, quiet: bool) -> Result<(), Error> {
     Ok(())
 }
 
-/// `hsg render --env antmaze --actions FILE`: the robot's frames as it plays the recorded actions
-/// after `reset(--seed)`.
-fn antmaze_frames(args: &RenderArgs, actions: &Path, quiet: bool) -> Result<(), Error> {
-    let mut sim = antmaze::AntMaze::new(antmaze::AntMazeConfig::default());
+/// `hsg render --actions FILE`: plays the recorded actions after `reset(--seed)` and writes
+/// every `--every`-th frame as `draw` draws it; returns the frames written.
+fn write_frames<E: Env + ?Sized>(
+    sim: &mut E,
+    args: &RenderArgs,
+    actions: &Path,
+    draw: impl Fn(&E) -> hsg::report::Canvas,
+) -> Result<usize, Error> {
     let actions = recorded_actions(actions, &sim.action_space())?;
     sim.reset(args.seed);
     let mut written = 0;
     for (t, a) in actions.iter().enumerate() {
         if t % args.every == 0 {
-            let frame = antmaze::render::robot_view(&sim, 80 * args.scale, 60 * args.scale);
-            frame.save_png(&args.output.join(format!("frame_{t:05}.png")))?;
+            draw(sim).save_png(&args.output.join(format!("frame_{t:05}.png")))?;
             written += 1;
         }
         if sim.step(a).map_err(|e| Error::Usage(e.to_string()))?.done() {
             break;
         }
     }
-    if !quiet {
-        println!("{written} frames -> {}", args.output.display());
-    }
-    Ok(())
+    Ok(written)
 }

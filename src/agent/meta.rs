@@ -267,6 +267,11 @@ impl FixedController {
         self.sequence.get(self.next).copied()
     }
 
+    /// The current option if it may start (one of `allowed`), else the first allowed one.
+    pub fn choose(&self, allowed: &[usize]) -> Option<usize> {
+        self.current().filter(|o| allowed.contains(o)).or_else(|| allowed.first().copied())
+    }
+
     /// Records how the current option ended.
     pub fn finished(&mut self, reached: bool) {
         if reached {

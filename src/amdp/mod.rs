@@ -135,6 +135,11 @@ impl AbstractMdp {
         state.0[option.factor] != Some(option.subgoal)
     }
 
+    /// The options that may start in `state`, by index.
+    pub fn allowed(&self, state: &AbstractState) -> Vec<usize> {
+        (0..self.options.len()).filter(|&o| self.can_start(state, &self.options[o])).collect()
+    }
+
     /// The abstract state after observing `observation` in `state`: each factor moves to the
     /// nearest of its subgoals the observation is within the threshold of, if any.
     pub fn next_state(&self, state: &AbstractState, observation: &[f64]) -> AbstractState {

@@ -9,7 +9,6 @@ use serde::Serialize;
 use super::{MetaKind, TrainConfig};
 use crate::agent::dqn::Dqn;
 use crate::agent::meta::{FixedController, QEntry, QTable};
-use crate::amdp::AbstractMdp;
 use crate::env::room::Room;
 use crate::env::{Action, ActionSpace, Env};
 use crate::error::{Error, Result};
@@ -45,16 +44,21 @@ pub enum Exploration {
 /// Plays `episodes` episodes of the run in `run_dir`, exploring as `exploration` says.
 pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, exploration: Exploration) -> Result<Evaluation> {
     let config = TrainConfig::read(&run_dir.join("config.toml"))?;
+    let steps_path = run_dir.join("options").join("steps.json");
+    let own_steps: Option<std::collections::BTreeMap<String, u64>> = match exploration {
+        Exploration::Epsilon(_) => None,
+        Exploration::AsTrained => Some(read_json(&steps_path)?),
+    };
     let epsilon_of = |name: &str| -> Result<f64> {
-        match exploration {
-            Exploration::Epsilon(e) => Ok(e),
-            Exploration::AsTrained => {
-                let path = run_dir.join("options").join("steps.json");
-                let steps: std::collections::BTreeMap<String, u64> = read_json(&path)?;
-                let own =
-                    steps.get(name).ok_or_else(|| Error::malformed(&path, name, "no step count for this learner"))?;
+        match (exploration, &own_steps) {
+            (Exploration::Epsilon(e), _) => Ok(e),
+            (Exploration::AsTrained, Some(steps)) => {
+                let own = steps
+                    .get(name)
+                    .ok_or_else(|| Error::malformed(&steps_path, name, "no step count for this learner"))?;
                 Ok(config.dqn.epsilon(*own))
             }
+            (Exploration::AsTrained, None) => unreachable!("steps.json is read for AsTrained"),
         }
     };
     let mut env = Room::new(config.room.clone());
@@ -94,13 +98,11 @@ pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, exploration: Explora
             lengths += len;
         }
     } else {
-        let amdp_path = config.amdp.clone().ok_or_else(|| Error::Usage("the run has no amdp".into()))?;
-        let amdp = AbstractMdp::read(&amdp_path)?;
-        amdp.check_env(&amdp_path, &env, &config.env)?;
+        let amdp = config.abstract_mdp(&env)?.ok_or_else(|| Error::Usage("the run has no amdp".into()))?;
         let mut options = Vec::new();
         let mut epsilons = Vec::new();
         for o in &amdp.options {
-            let name = o.id.replace('/', "_");
+            let name = super::learner_name(o);
             let mut dqn = fresh()?;
             load(&mut dqn, &run_dir.join("options").join(format!("{name}.safetensors")))?;
             options.push(dqn);
@@ -119,12 +121,9 @@ pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, exploration: Explora
             let (mut ret, mut len, mut over) = (0.0, 0usize, false);
             let mut seen = std::collections::BTreeSet::new();
             while !over {
-                let allowed: Vec<usize> =
-                    (0..amdp.options.len()).filter(|&o| amdp.can_start(&state, &amdp.options[o])).collect();
+                let allowed = amdp.allowed(&state);
                 let choice = match config.meta {
-                    MetaKind::Fixed => {
-                        fixed.current().filter(|o| allowed.contains(o)).or_else(|| allowed.first().copied())
-                    }
+                    MetaKind::Fixed => fixed.choose(&allowed),
                     _ => table.greedy(&state, &allowed),
                 };
                 let Some(o) = choice else { break };

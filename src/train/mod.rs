@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 use crate::agent::dqn::{Dqn, DqnParams};
 use crate::agent::meta::{DemoChoices, FixedController, MetaParams, OptionOutcome, PolicyReuse, QTable};
 use crate::agent::replay::{Experience, SharedSegment};
-use crate::amdp::AbstractMdp;
+use crate::amdp::{AbstractMdp, SubgoalOption};
 use crate::env::room::{Room, RoomConfig};
 use crate::env::{Action, Env};
 use crate::error::{Error, Result};
@@ -140,6 +140,26 @@ impl TrainConfig {
     }
 }
 
+/// The file name (without extension) of an option's learner: its id, `/` made `_`.
+fn learner_name(option: &SubgoalOption) -> String {
+    option.id.replace('/', "_")
+}
+
+impl TrainConfig {
+    /// The abstract MDP a hierarchical run trains on (`None` for `flat`), checked against `env`.
+    pub fn abstract_mdp(&self, env: &dyn Env) -> Result<Option<AbstractMdp>> {
+        match (&self.amdp, self.meta) {
+            (_, MetaKind::Flat) => Ok(None),
+            (Some(path), _) => {
+                let amdp = AbstractMdp::read(path)?;
+                amdp.check_env(path, env, &self.env)?;
+                Ok(Some(amdp))
+            }
+            (None, _) => Err(Error::Usage("a hierarchical run needs an amdp.json".into())),
+        }
+    }
+}
+
 /// One finished episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRecord {
@@ -191,6 +211,13 @@ struct RunState {
     episode: u64,
     rng: ChaCha8Rng,
     records: Vec<EpisodeRecord>,
+}
+
+/// checkpoint/state.json: the run's state and the Q-table (nested: serde's flatten cannot carry
+/// the RNG's u128 word position).
+#[derive(Serialize, Deserialize)]
+struct StateFile<S> {
+    run: S,
     q_table: Vec<crate::agent::meta::QEntry>,
 }
 
@@ -220,33 +247,20 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
     };
     let learner =
         || Dqn::new(config.dqn.clone(), &space, n_actions).map_err(|e| Error::Failed(format!("libtorch: {e}")));
-    let amdp = match (&config.amdp, config.meta) {
-        (_, MetaKind::Flat) => None,
-        (Some(p), _) => {
-            let amdp = AbstractMdp::read(p)?;
-            amdp.check_env(p, &env, &config.env)?;
-            Some(amdp)
-        }
-        (None, _) => return Err(Error::Usage("a hierarchical run needs an amdp.json".into())),
-    };
+    let mut hierarchy = config.abstract_mdp(&env)?.map(Hierarchy::new);
     // One learner per option, or the flat one; named as their weight files are.
-    let names: Vec<String> = match &amdp {
+    let names: Vec<String> = match &hierarchy {
         None => vec!["flat".to_owned()],
-        Some(a) => a.options.iter().map(|o| o.id.replace('/', "_")).collect(),
+        Some(h) => h.amdp.options.iter().map(learner_name).collect(),
     };
     let mut learners: Vec<Dqn> =
         crate::agent::dqn::with_seeded_init(config.seed, || names.iter().map(|_| learner()).collect::<Result<_>>())?;
     let mut table = QTable::new(names.len());
-    let mut state = RunState {
-        step: 0,
-        episode: 0,
-        rng: ChaCha8Rng::seed_from_u64(config.seed),
-        records: Vec::new(),
-        q_table: Vec::new(),
-    };
+    let mut state = RunState { step: 0, episode: 0, rng: ChaCha8Rng::seed_from_u64(config.seed), records: Vec::new() };
     if let Some(dir) = from {
-        state = crate::io::read_json(&dir.join("state.json"))?;
-        table = QTable::from_entries(names.len(), std::mem::take(&mut state.q_table));
+        let saved: StateFile<RunState> = crate::io::read_json(&dir.join("state.json"))?;
+        state = saved.run;
+        table = QTable::from_entries(names.len(), saved.q_table);
         for (dqn, name) in learners.iter_mut().zip(&names) {
             let path = dir.join("learners").join(format!("{name}.safetensors"));
             dqn.restore(&path).map_err(|e| Error::unusable(&path, format!("cannot restore the learner: {e}")))?;
@@ -257,9 +271,9 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
     let mut since_checkpoint = 0u64;
     while state.step < config.steps {
         let before = state.step;
-        let record = match &amdp {
+        let record = match &mut hierarchy {
             None => flat_episode(config, &mut env, &mut learners[0], &mut state)?,
-            Some(amdp) => options_episode(config, amdp, &mut env, &mut learners, &mut table, &mut state)?,
+            Some(h) => options_episode(config, h, &mut env, &mut learners, &mut table, &mut state)?,
         };
         progress.episode(&record);
         state.records.push(record);
@@ -269,7 +283,7 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         if stop
             || (config.checkpoint_every > 0 && since_checkpoint >= config.checkpoint_every && state.step < config.steps)
         {
-            write_checkpoint(config, &names, &learners, &table, &mut state)?;
+            write_checkpoint(config, &names, &learners, &table, &state)?;
             since_checkpoint = 0;
         }
         if stop {
@@ -277,7 +291,7 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         }
     }
     write_metrics(config, &state.records)?;
-    if amdp.is_some() {
+    if hierarchy.is_some() {
         crate::io::write_json(&config.run_dir.join("meta.json"), &table.to_entries())?;
     }
     for (dqn, name) in learners.iter().zip(&names) {
@@ -328,17 +342,31 @@ fn flat_episode(config: &TrainConfig, env: &mut Room, dqn: &mut Dqn, state: &mut
     })
 }
 
+/// The abstract MDP and what the demonstrations say about it, for the meta-controllers.
+struct Hierarchy {
+    amdp: AbstractMdp,
+    demos: DemoChoices,
+    fixed: FixedController,
+}
+
+impl Hierarchy {
+    fn new(amdp: AbstractMdp) -> Self {
+        Hierarchy { demos: DemoChoices::from_amdp(&amdp), fixed: FixedController::from_amdp(&amdp), amdp }
+    }
+}
+
 /// One episode of Algorithm 1: the meta-controller calls options until the episode ends.
 fn options_episode(
     config: &TrainConfig,
-    amdp: &AbstractMdp,
+    hierarchy: &mut Hierarchy,
     env: &mut Room,
     options: &mut [Dqn],
     table: &mut QTable,
     run: &mut RunState,
 ) -> Result<EpisodeRecord> {
-    let demos = DemoChoices::from_amdp(amdp);
-    let mut fixed = FixedController::from_amdp(amdp);
+    let Hierarchy { amdp, demos, fixed } = hierarchy;
+    let amdp = &*amdp;
+    fixed.restart();
     let mut segment = SharedSegment::default();
     let rng = &mut run.rng;
     env.reset(config.seed.wrapping_add(run.episode));
@@ -347,14 +375,13 @@ fn options_episode(
     let (mut ret, mut length, mut success, mut options_run, mut reached_count) = (0.0, 0u64, false, 0u64, 0u64);
     let mut episode_over = false;
     while !episode_over && run.step < config.steps {
-        let allowed: Vec<usize> =
-            (0..amdp.options.len()).filter(|&o| amdp.can_start(&state, &amdp.options[o])).collect();
+        let allowed = amdp.allowed(&state);
         let choice = match config.meta {
             MetaKind::QLearning => table.choose(&config.meta_params, &state, &allowed, rng),
             MetaKind::PolicyReuse => {
-                config.policy_reuse.choose(run.step, &demos, table, &config.meta_params, &state, &allowed, rng)
+                config.policy_reuse.choose(run.step, demos, table, &config.meta_params, &state, &allowed, rng)
             }
-            MetaKind::Fixed => fixed.current().filter(|o| allowed.contains(o)).or_else(|| allowed.first().copied()),
+            MetaKind::Fixed => fixed.choose(&allowed),
             MetaKind::Flat => unreachable!("flat runs have no options"),
         };
         let Some(o) = choice else { break };
@@ -417,8 +444,7 @@ fn options_episode(
         if respawned {
             fixed.resync(&state);
         }
-        let next_allowed: Vec<usize> =
-            (0..amdp.options.len()).filter(|&p| amdp.can_start(&state, &amdp.options[p])).collect();
+        let next_allowed = amdp.allowed(&state);
         if config.meta != MetaKind::Fixed {
             table.update(
                 &config.meta_params,
@@ -452,7 +478,7 @@ fn write_checkpoint(
     names: &[String],
     learners: &[Dqn],
     table: &QTable,
-    state: &mut RunState,
+    state: &RunState,
 ) -> Result<()> {
     let dir = checkpoint_dir(&config.run_dir);
     let fresh = config.run_dir.join("checkpoint.tmp");
@@ -467,9 +493,7 @@ fn write_checkpoint(
         let path = fresh.join("learners").join(format!("{name}.safetensors"));
         dqn.checkpoint(&path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
     }
-    state.q_table = table.to_entries();
-    crate::io::write_json(&fresh.join("state.json"), state)?;
-    state.q_table = Vec::new();
+    crate::io::write_json(&fresh.join("state.json"), &StateFile { run: state, q_table: table.to_entries() })?;
     if dir.exists() {
         std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
     }

@@ -220,9 +220,10 @@ pub fn segment(
     let mut demo_out: Vec<Vec<(usize, usize, String)>> = vec![Vec::new(); set.demos.len()];
     for (fi, factor) in factors.iter().enumerate() {
         progress.stage(&format!("{}: transition states", factor.name));
-        let mut clusters = cluster_transitions(set, &columns[fi], &all[fi], params, fi)?;
+        let merge_radius = MERGE_FRACTION * extent(set, &columns[fi]);
+        let mut clusters = cluster_transitions(set, &columns[fi], &all[fi], params, fi, merge_radius)?;
         if params.goals {
-            let goals = goal_clusters(set, &columns[fi], &clusters);
+            let goals = goal_clusters(set, &columns[fi], &clusters, merge_radius);
             clusters.extend(goals);
             clusters.sort_by(|a, b| a.mean_time.total_cmp(&b.mean_time));
         }
@@ -400,6 +401,7 @@ fn cluster_transitions(
     transitions: &[TransitionTime],
     params: &TscParams,
     factor: usize,
+    merge_radius: f64,
 ) -> Result<Vec<Cluster>> {
     if transitions.is_empty() {
         return Ok(Vec::new());
@@ -430,8 +432,7 @@ fn cluster_transitions(
         .iter()
         .map(|m| (0..p).map(|j| m.iter().map(|&i| points.row(i)[j]).sum::<f64>() / m.len() as f64).collect())
         .collect();
-    let radius = MERGE_FRACTION * extent(set, cols);
-    let places = single_linkage(by_component.len(), |a, b| distance(&means[a], &means[b]) <= radius);
+    let places = single_linkage(by_component.len(), |a, b| distance(&means[a], &means[b]) <= merge_radius);
     let mut clusters = Vec::new();
     for (c, place) in places.iter().enumerate() {
         let mut members: Vec<usize> = place.iter().flat_map(|&k| by_component[k].iter().copied()).collect();
@@ -518,12 +519,11 @@ fn single_linkage(n: usize, near: impl Fn(usize, usize) -> bool) -> Vec<Vec<usiz
     groups
 }
 
-/// The demonstrations' final states, grouped (single linkage within [`MERGE_FRACTION`] of
-/// the factor's extent), less those at one of `subgoals`.
-fn goal_clusters(set: &FeatureSet, cols: &[usize], subgoals: &[Cluster]) -> Vec<Cluster> {
+/// The demonstrations' final states, grouped (single linkage within `radius`, the factor's
+/// [`MERGE_FRACTION`] of its extent), less those at one of `subgoals`.
+fn goal_clusters(set: &FeatureSet, cols: &[usize], subgoals: &[Cluster], radius: f64) -> Vec<Cluster> {
     let n = set.demos.len();
     let ends: Vec<Vec<f64>> = (0..n).map(|d| state(set, cols, d, set.demos[d].len - 1)).collect();
-    let radius = MERGE_FRACTION * extent(set, cols);
     let p = cols.len();
     single_linkage(n, |a, b| distance(&ends[a], &ends[b]) <= radius)
         .into_iter()
@@ -533,10 +533,10 @@ fn goal_clusters(set: &FeatureSet, cols: &[usize], subgoals: &[Cluster]) -> Vec<
             if subgoals.iter().any(|s| distance(&s.center, &center) <= radius) {
                 return None;
             }
-            let radius = (g.iter().map(|&d| distance(&ends[d], &center).powi(2)).sum::<f64>() / g.len() as f64).sqrt();
+            let spread = (g.iter().map(|&d| distance(&ends[d], &center).powi(2)).sum::<f64>() / g.len() as f64).sqrt();
             let visits: Vec<(usize, usize)> = g.iter().map(|&d| (d, set.demos[d].len - 1)).collect();
             let mean_time = visits.iter().map(|&(_, t)| t as f64).sum::<f64>() / g.len() as f64;
-            Some(Cluster { center, radius, support: g.len() as f64 / n as f64, mean_time, visits })
+            Some(Cluster { center, radius: spread, support: g.len() as f64 / n as f64, mean_time, visits })
         })
         .collect()
 }
