@@ -14,6 +14,7 @@ use rand_chacha::ChaCha8Rng;
 fn bench_dqn(c: &mut Criterion) {
     const STEPS: u64 = 20_000;
     tch::set_num_threads(1);
+    hsg::agent::dqn::keep_freed_memory();
     let space = Room::new(RoomConfig::default()).observation_space();
     let mut group = c.benchmark_group("dqn");
     group.sample_size(10);

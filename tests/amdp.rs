@@ -89,6 +89,18 @@ fn states_initiation_and_intrinsic_reward_have_exact_values() {
     assert_eq!(p1.intrinsic_reward(&amdp, &[6.0, 0.0, 0.0], &[4.0, 0.0, 0.0]), -1.0);
     assert_eq!(p1.intrinsic_reward(&amdp, &[7.0, 0.0, 0.0], &[9.0, 0.0, 0.0]), 11.0);
     assert_eq!(k0.intrinsic_reward(&amdp, &[0.0, 0.0, 0.0], &[0.0, 0.0, 1.0]), 10.5);
+    // The return bound: the bonus plus 0.5 per unit still to go (p/1's target is at x = 10).
+    assert_eq!(p1.return_bound(&amdp, &[4.0, 0.0, 0.0]), 13.0);
+    assert_eq!(p1.return_bound(&amdp, &[10.0, 0.0, 0.0]), 10.0);
+    // No path collects more: straight there from x = 4, 5 steps of 1 unit (reached at 9), discounted.
+    let gamma: f64 = 0.99;
+    let straight: f64 = (0..5)
+        .map(|t| {
+            let x = 4.0 + t as f64;
+            gamma.powi(t) * p1.intrinsic_reward(&amdp, &[x, 0.0, 0.0], &[x + 1.0, 0.0, 0.0])
+        })
+        .sum();
+    assert!(straight <= 13.0 && straight > 12.0, "{straight}");
 }
 
 #[test]

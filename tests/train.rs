@@ -36,6 +36,14 @@ fn options_following_the_demos_collect_the_key_within_sixty_thousand_steps() {
     assert!(best >= 100.0, "best return {best} over {} episodes", records.len());
     assert!(dir.path().join("run/metrics.csv").exists());
     assert!(dir.path().join("run/options/has_key_0.safetensors").exists());
+    // options.csv: one row per option call, agreeing with the episodes' counts.
+    let calls = std::fs::read_to_string(dir.path().join("run/options.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = calls.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len() as u64, records.iter().map(|r| r.options_run).sum::<u64>());
+    let reached = rows.iter().filter(|r| r[3] == "reached").count() as u64;
+    assert_eq!(reached, records.iter().map(|r| r.subgoals_reached).sum::<u64>());
+    assert!(rows.iter().any(|r| r[2] == "has_key/0" && r[3] == "reached"), "the key option's success is listed");
+    assert!(rows.iter().all(|r| ["reached", "timed_out", "lost_life", "episode_over", "budget"].contains(&r[3])));
     // eval reads the run back: the saved networks, the config and the abstract MDP.
     let e = hsg::train::evaluate(&dir.path().join("run"), 5, 7, hsg::train::Exploration::Epsilon(0.01)).unwrap();
     assert_eq!(e.episodes, 5);
@@ -61,6 +69,8 @@ fn a_config_with_an_unknown_key_or_a_wrong_type_names_file_and_key() {
     assert!(e.contains("bad.toml:line 3") && e.contains("invalid type"), "{e}");
     let e = write(&base.replace("meta = \"flat\"", "meta = \"q_learning\""));
     assert!(e.contains("bad.toml:amdp"), "{e}");
+    let e = write(&format!("{base}[dqn]\nignore_features = [\"lives\", \"livez\"]\n"));
+    assert!(e.contains("bad.toml:dqn.ignore_features") && e.contains("\"livez\""), "{e}");
 }
 
 /// Asks the run to stop once it has taken `at` steps.

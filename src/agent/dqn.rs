@@ -8,10 +8,11 @@ use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::path::Path;
 
-use tch::nn::{self, Module};
+use tch::nn;
 use tch::{Device, Kind, Reduction, Tensor};
 
 use super::adam::Adam;
+use super::qnet::{PlainCopy, QNetwork};
 use super::replay::{Experience, ReplayBuffer};
 use crate::env::ObservationSpace;
 
@@ -25,6 +26,23 @@ pub fn with_seeded_init<T>(seed: u64, f: impl FnOnce() -> T) -> T {
     let _guard = TORCH_RNG.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     tch::manual_seed(seed as i64);
     f()
+}
+
+/// Tells glibc's malloc to keep freed memory instead of returning it to the system.
+///
+/// Why: the replay buffers grow the heap for most of a run, so the small tensors libtorch
+/// allocates and frees on every step sit at its top; glibc then trims the top after each free
+/// and the next allocation faults fresh zeroed pages back in: 15-20% of a training run's time
+/// (perf: `clear_page_erms`). Called by [`crate::train`]; process-wide and harmless to call
+/// again. A no-op off glibc.
+pub fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only changes allocator thresholds; any value is valid for these two.
+    unsafe {
+        libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
+        // The largest threshold glibc takes on 64-bit (32 MiB): tensors are never mmapped.
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+    }
 }
 
 /// Hyperparameters of one DQN.
@@ -57,6 +75,15 @@ pub struct DqnParams {
     pub max_grad_norm: f64,
     /// Double DQN targets.
     pub double: bool,
+    /// Caps each bootstrapped value at the most the learner's reward can still pay from that
+    /// state, when the learner has such a bound (options do: [`Dqn::set_return_bound`]). Without
+    /// it, overestimates in states the agent wanders between feed on each other, up to
+    /// 1 / (1 - gamma) times the per-update bias, and can exceed the subgoal's bonus, so that a
+    /// greedy option avoids its own subgoal.
+    pub bound_targets: bool,
+    /// Observation features the network does not see (say, `lives`: a count that has no
+    /// bearing on reaching a subgoal, but whose distribution shifts as other options improve).
+    pub ignore_features: Vec<String>,
 }
 
 impl Default for DqnParams {
@@ -75,6 +102,8 @@ impl Default for DqnParams {
             epsilon_steps: 75_000,
             max_grad_norm: 10.0,
             double: false,
+            bound_targets: false,
+            ignore_features: Vec::new(),
         }
     }
 }
@@ -93,34 +122,35 @@ pub struct Dqn {
     n_actions: usize,
     low: Vec<f64>,
     span: Vec<f64>,
+    /// Indices of the features the network sees.
+    seen: Vec<usize>,
     vs: nn::VarStore,
-    q: nn::Sequential,
+    q: QNetwork,
+    /// The online network's weights, for choosing actions.
+    acting: PlainCopy,
     target_vs: nn::VarStore,
-    target: nn::Sequential,
+    target: QNetwork,
     optimizer: Adam,
     buffer: ReplayBuffer,
     steps: u64,
+    /// An upper bound on the return from an observation on (used with `bound_targets`).
+    return_bound: Option<ReturnBound>,
 }
 
-fn mlp(p: &nn::Path, inputs: i64, hidden: &[i64], outputs: i64) -> nn::Sequential {
-    let mut net = nn::seq();
-    let mut width = inputs;
-    for (i, &h) in hidden.iter().enumerate() {
-        net = net.add(nn::linear(p / format!("l{i}"), width, h, Default::default())).add_fn(|x| x.relu());
-        width = h;
-    }
-    net.add(nn::linear(p / "out", width, outputs, Default::default()))
-}
+/// An upper bound on a learner's discounted return from an observation on.
+pub type ReturnBound = Box<dyn Fn(&[f64]) -> f64 + Send>;
 
 impl Dqn {
     /// A fresh learner over `space` with `n_actions` actions; its initial weights come from
     /// libtorch's global RNG (create learners inside [`with_seeded_init`]).
     pub fn new(params: DqnParams, space: &ObservationSpace, n_actions: usize) -> Result<Self, tch::TchError> {
-        let inputs = space.names.len() as i64;
+        let seen: Vec<usize> =
+            (0..space.names.len()).filter(|&i| !params.ignore_features.iter().any(|n| n == space.names[i])).collect();
+        let inputs = seen.len() as i64;
         let vs = nn::VarStore::new(Device::Cpu);
-        let q = mlp(&vs.root(), inputs, &params.hidden, n_actions as i64);
+        let q = QNetwork::new(&vs.root(), inputs, &params.hidden, n_actions as i64);
         let mut target_vs = nn::VarStore::new(Device::Cpu);
-        let target = mlp(&target_vs.root(), inputs, &params.hidden, n_actions as i64);
+        let target = QNetwork::new(&target_vs.root(), inputs, &params.hidden, n_actions as i64);
         target_vs.copy(&vs)?;
         let optimizer = Adam::new(&vs, params.learning_rate, params.max_grad_norm);
         let span = space.low.iter().zip(&space.high).map(|(l, h)| (h - l).max(1e-9)).collect();
@@ -130,28 +160,41 @@ impl Dqn {
             n_actions,
             low: space.low.clone(),
             span,
+            seen,
             vs,
+            acting: PlainCopy::of(&q),
             q,
             target_vs,
             target,
             optimizer,
             steps: 0,
+            return_bound: None,
         })
     }
 
-    /// Observations scaled to [-1, 1] by the observation space's ranges, as a batch.
-    fn input(&self, observations: &[&[f64]]) -> Tensor {
-        let d = self.low.len();
-        let flat: Vec<f32> = observations
-            .iter()
-            .flat_map(|o| o.iter().enumerate().map(|(i, v)| (2.0 * (v - self.low[i]) / self.span[i] - 1.0) as f32))
-            .collect();
-        Tensor::from_slice(&flat).view([observations.len() as i64, d as i64])
+    /// Gives the learner an upper bound on its return from an observation on, which caps its
+    /// bootstrapped targets when `bound_targets` is set.
+    pub fn set_return_bound(&mut self, bound: ReturnBound) {
+        self.return_bound = Some(bound);
     }
 
-    /// The greedy action.
+    /// Appends `observation` scaled to [-1, 1] by the observation space's ranges.
+    fn scale_into(&self, observation: &[f64], out: &mut Vec<f32>) {
+        out.extend(self.seen.iter().map(|&i| (2.0 * (observation[i] - self.low[i]) / self.span[i] - 1.0) as f32));
+    }
+
+    /// The greedy action (computed on the plain copy of the online network).
     pub fn greedy(&self, observation: &[f64]) -> usize {
-        tch::no_grad(|| self.q.forward(&self.input(&[observation])).argmax(1, false).int64_value(&[0]) as usize)
+        let mut x = Vec::with_capacity(observation.len());
+        self.scale_into(observation, &mut x);
+        self.acting.greedy(&x)
+    }
+
+    /// The online network's Q-values of one observation.
+    pub fn q_values(&self, observation: &[f64]) -> Vec<f32> {
+        let mut x = Vec::with_capacity(observation.len());
+        self.scale_into(observation, &mut x);
+        self.acting.q_values(&x)
     }
 
     /// Epsilon-greedy with the learner's own schedule.
@@ -169,6 +212,7 @@ impl Dqn {
         self.steps += 1;
         if self.steps >= self.params.learning_starts && self.steps % self.params.train_freq == 0 {
             self.learn(rng);
+            self.acting.refresh(&self.q);
         }
         if self.steps % self.params.target_update == 0 {
             // Copying between two stores of the same layout cannot fail.
@@ -187,24 +231,42 @@ impl Dqn {
         if n < self.params.batch_size {
             return;
         }
-        let batch: Vec<&Experience> =
-            (0..self.params.batch_size).filter_map(|_| self.buffer.get(rng.gen_range(0..n))).collect();
-        let obs = self.input(&batch.iter().map(|e| e.observation.as_slice()).collect::<Vec<_>>());
-        let next = self.input(&batch.iter().map(|e| e.next_observation.as_slice()).collect::<Vec<_>>());
+        let b = self.params.batch_size;
+        let batch: Vec<&Experience> = (0..b).filter_map(|_| self.buffer.get(rng.gen_range(0..n))).collect();
+        // The observations, then the next observations: one tensor [2b, d], so that double DQN
+        // evaluates the online network on both in one pass (fewer libtorch calls).
+        let d = self.seen.len();
+        let mut rows = Vec::with_capacity(2 * b * d);
+        for e in &batch {
+            self.scale_into(&e.observation, &mut rows);
+        }
+        for e in &batch {
+            self.scale_into(&e.next_observation, &mut rows);
+        }
+        let both = Tensor::from_slice(&rows).view([2 * b as i64, d as i64]);
+        let next = both.narrow(0, b as i64, b as i64);
         let actions = Tensor::from_slice(&batch.iter().map(|e| e.action as i64).collect::<Vec<_>>()).unsqueeze(1);
         let rewards = Tensor::from_slice(&batch.iter().map(|e| e.reward as f32).collect::<Vec<_>>());
         let not_done = Tensor::from_slice(&batch.iter().map(|e| if e.done { 0f32 } else { 1f32 }).collect::<Vec<_>>());
+        let online = if self.params.double { self.q.forward(&both) } else { self.q.forward(&both.narrow(0, 0, b as i64)) };
         let target = tch::no_grad(|| {
             let next_target = self.target.forward(&next);
             let next_value = if self.params.double {
-                let best = self.q.forward(&next).argmax(1, true);
+                let best = online.narrow(0, b as i64, b as i64).detach().argmax(1, true);
                 next_target.gather(1, &best, false).squeeze_dim(1)
             } else {
                 next_target.max_dim(1, false).0
             };
+            let next_value = match (&self.return_bound, self.params.bound_targets) {
+                (Some(bound), true) => {
+                    let caps: Vec<f32> = batch.iter().map(|e| bound(&e.next_observation) as f32).collect();
+                    next_value.minimum(&Tensor::from_slice(&caps))
+                }
+                _ => next_value,
+            };
             rewards + not_done * next_value * self.params.gamma
         });
-        let q = self.q.forward(&obs).gather(1, &actions, false).squeeze_dim(1);
+        let q = online.narrow(0, 0, b as i64).gather(1, &actions, false).squeeze_dim(1);
         let loss = q.huber_loss(&target.to_kind(Kind::Float), Reduction::Mean, 1.0);
         self.optimizer.step(&loss);
     }
@@ -217,6 +279,7 @@ impl Dqn {
     /// Loads the online (and target) network saved by [`save`](Self::save).
     pub fn load(&mut self, path: &std::path::Path) -> Result<(), tch::TchError> {
         self.vs.load(path)?;
+        self.acting.refresh(&self.q);
         self.target_vs.copy(&self.vs)
     }
 
@@ -275,6 +338,7 @@ impl Dqn {
             }
             Ok(())
         })?;
+        self.acting.refresh(&self.q);
         self.optimizer.restore(&tensors)?;
         let obs = Vec::<f64>::try_from(get("buffer.observation")?.flatten(0, -1)).map_err(|e| e.to_string())?;
         let next = Vec::<f64>::try_from(get("buffer.next_observation")?.flatten(0, -1)).map_err(|e| e.to_string())?;
@@ -294,5 +358,66 @@ impl Dqn {
         }
         self.steps = get("steps")?.int64_value(&[0]) as u64;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::room::{Room, RoomConfig};
+    use crate::env::Env;
+    use rand::SeedableRng;
+
+    #[test]
+    fn an_ignored_feature_changes_no_action() {
+        let space = Room::new(RoomConfig::default()).observation_space();
+        let lives = space.names.iter().position(|n| *n == "lives").unwrap();
+        let params = DqnParams { ignore_features: vec!["lives".into()], ..DqnParams::default() };
+        let dqn = with_seeded_init(5, || Dqn::new(params, &space, 18)).unwrap();
+        let seeing = with_seeded_init(5, || Dqn::new(DqnParams::default(), &space, 18)).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let (mut differs, mut seen_differs) = (0, 0);
+        for _ in 0..200 {
+            let mut obs: Vec<f64> =
+                space.low.iter().zip(&space.high).map(|(l, h)| rng.gen_range(*l..=*h)).collect();
+            obs[lives] = space.low[lives];
+            let (a, b) = (dqn.greedy(&obs), seeing.greedy(&obs));
+            obs[lives] = space.high[lives];
+            differs += usize::from(dqn.greedy(&obs) != a);
+            seen_differs += usize::from(seeing.greedy(&obs) != b);
+        }
+        assert_eq!(differs, 0);
+        assert!(seen_differs > 0, "a network that sees lives acts on it (so the check above can fail)");
+    }
+
+    /// Reward 1 on every step of an endless loop: the values head for 1 / (1 - gamma) = 10;
+    /// with a bound of 2 on the return after each step, for at most 1 + 0.9 x 2 = 2.8.
+    fn loop_values(bound_targets: bool) -> f32 {
+        let space = Room::new(RoomConfig::default()).observation_space();
+        let params = DqnParams {
+            gamma: 0.9,
+            learning_starts: 100,
+            target_update: 100,
+            epsilon_steps: 1,
+            bound_targets,
+            ..DqnParams::default()
+        };
+        let mut dqn = with_seeded_init(2, || Dqn::new(params, &space, 18)).unwrap();
+        dqn.set_return_bound(Box::new(|_| 2.0));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let obs: Vec<f64> = space.low.iter().zip(&space.high).map(|(l, h)| (l + h) / 2.0).collect();
+        for _ in 0..6000 {
+            let a = dqn.act(&obs, &mut rng);
+            let e = Experience { observation: obs.clone(), action: a, reward: 1.0, next_observation: obs.clone(), done: false };
+            dqn.observe(e, &mut rng);
+        }
+        dqn.q_values(&obs).into_iter().fold(f32::MIN, f32::max)
+    }
+
+    #[test]
+    fn bounded_targets_keep_values_under_the_return_bound() {
+        let (bounded, free) = (loop_values(true), loop_values(false));
+        assert!(bounded < 3.0, "bounded: {bounded}");
+        assert!(free > 4.0, "unbounded: {free} (so the check above can fail)");
     }
 }

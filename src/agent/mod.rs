@@ -5,5 +5,7 @@
 pub mod adam;
 #[cfg(feature = "torch")]
 pub mod dqn;
+#[cfg(feature = "torch")]
+pub mod qnet;
 pub mod meta;
 pub mod replay;

@@ -117,6 +117,13 @@ impl SubgoalOption {
         self.distance(amdp, observation) < self.threshold
     }
 
+    /// The most intrinsic return that can still be collected from `observation`, at any
+    /// discount in (0, 1]: the bonus plus the scaled distance left (the discounted sum of
+    /// distance gains from a state telescopes to at most its distance; penalties only lower it).
+    pub fn return_bound(&self, amdp: &AbstractMdp, observation: &[f64]) -> f64 {
+        self.reward.bonus + self.reward.scale * self.distance(amdp, observation)
+    }
+
     /// The intrinsic reward of a step from `before` to `after`.
     pub fn intrinsic_reward(&self, amdp: &AbstractMdp, before: &[f64], after: &[f64]) -> f64 {
         let gained = self.distance(amdp, before) - self.distance(amdp, after);

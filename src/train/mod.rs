@@ -123,6 +123,14 @@ impl TrainConfig {
                 format!("unknown simulator \"{}\"; expected \"room\"", config.env),
             ));
         }
+        let features = crate::env::room::FEATURES;
+        if let Some(unknown) = config.dqn.ignore_features.iter().find(|n| !features.contains(&n.as_str())) {
+            return Err(Error::malformed(
+                path,
+                "dqn.ignore_features",
+                format!("the room simulator has no feature \"{unknown}\"; it has: {}", features.join(", ")),
+            ));
+        }
         match &config.amdp {
             None if config.meta != MetaKind::Flat => {
                 return Err(Error::malformed(path, "amdp", "a hierarchical run needs the amdp.json to train on"));
@@ -179,6 +187,50 @@ pub struct EpisodeRecord {
     pub subgoals_reached: u64,
 }
 
+/// How one call of an option ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OptionEnd {
+    /// Its subgoal was reached.
+    Reached,
+    /// It ran `option_timeout` steps.
+    TimedOut,
+    /// The agent lost a life.
+    LostLife,
+    /// The episode ended otherwise (a door opened, or the simulator truncated it).
+    EpisodeOver,
+    /// The run's step budget ran out.
+    Budget,
+}
+
+impl OptionEnd {
+    fn name(self) -> &'static str {
+        match self {
+            OptionEnd::Reached => "reached",
+            OptionEnd::TimedOut => "timed_out",
+            OptionEnd::LostLife => "lost_life",
+            OptionEnd::EpisodeOver => "episode_over",
+            OptionEnd::Budget => "budget",
+        }
+    }
+}
+
+/// One call of an option during training: a row of options.csv, for seeing which option
+/// learns, fails or forgets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OptionRecord {
+    /// Primitive steps taken in the run when the option ended.
+    pub step: u64,
+    /// Episode number.
+    pub episode: u64,
+    /// Index of the option in the amdp.json.
+    pub option: usize,
+    /// How it ended.
+    pub end: OptionEnd,
+    /// Its steps (the death animation included).
+    pub length: u32,
+}
+
 /// Receives training progress (the binary draws it) and may ask the run to stop.
 pub trait TrainProgress {
     /// An episode ended.
@@ -211,6 +263,8 @@ struct RunState {
     episode: u64,
     rng: ChaCha8Rng,
     records: Vec<EpisodeRecord>,
+    #[serde(default)]
+    option_calls: Vec<OptionRecord>,
 }
 
 /// checkpoint/state.json: the run's state and the Q-table (nested: serde's flatten cannot carry
@@ -239,6 +293,7 @@ pub fn resume(run_dir: &Path, progress: &dyn TrainProgress) -> Result<TrainRepor
 
 fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) -> Result<TrainReport> {
     tch::set_num_threads(1);
+    crate::agent::dqn::keep_freed_memory();
     let mut env = Room::new(config.room.clone());
     let space = env.observation_space();
     let n_actions = match env.action_space() {
@@ -255,8 +310,17 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
     };
     let mut learners: Vec<Dqn> =
         crate::agent::dqn::with_seeded_init(config.seed, || names.iter().map(|_| learner()).collect::<Result<_>>())?;
+    if let Some(h) = &hierarchy {
+        for (o, dqn) in learners.iter_mut().enumerate() {
+            let amdp = h.amdp.clone();
+            dqn.set_return_bound(Box::new(move |obs| amdp.options[o].return_bound(&amdp, obs)));
+        }
+    }
     let mut table = QTable::new(names.len());
-    let mut state = RunState { step: 0, episode: 0, rng: ChaCha8Rng::seed_from_u64(config.seed), records: Vec::new() };
+    let mut state = RunState { step: 0, episode: 0, rng: ChaCha8Rng::seed_from_u64(config.seed),
+        records: Vec::new(),
+        option_calls: Vec::new(),
+    };
     if let Some(dir) = from {
         let saved: StateFile<RunState> = crate::io::read_json(&dir.join("state.json"))?;
         state = saved.run;
@@ -291,7 +355,8 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         }
     }
     write_metrics(config, &state.records)?;
-    if hierarchy.is_some() {
+    if let Some(h) = &hierarchy {
+        write_option_calls(config, &h.amdp, &state.option_calls)?;
         crate::io::write_json(&config.run_dir.join("meta.json"), &table.to_entries())?;
     }
     for (dqn, name) in learners.iter().zip(&names) {
@@ -390,6 +455,7 @@ fn options_episode(
         let (mut discounted, mut k) = (0.0, 0u32);
         let mut reached;
         let mut respawned = false;
+        let mut lost_life;
         loop {
             let obs = env.observation().to_vec();
             let a = options[o].act(&obs, rng);
@@ -398,6 +464,7 @@ fn options_episode(
             let option = &amdp.options[o];
             reached = option.reached(amdp, &next);
             let lost = life.lost(&obs, &next);
+            lost_life = lost;
             let penalty = if lost { config.death_penalty } else { 0.0 };
             let reward = option.intrinsic_reward(amdp, &obs, &next) - penalty;
             options[o].observe(
@@ -440,6 +507,18 @@ fn options_episode(
             }
         }
         reached_count += u64::from(reached);
+        let end = if reached {
+            OptionEnd::Reached
+        } else if lost_life {
+            OptionEnd::LostLife
+        } else if episode_over {
+            OptionEnd::EpisodeOver
+        } else if k >= config.option_timeout {
+            OptionEnd::TimedOut
+        } else {
+            OptionEnd::Budget
+        };
+        run.option_calls.push(OptionRecord { step: run.step, episode: run.episode, option: o, end, length: k });
         fixed.finished(reached);
         if respawned {
             fixed.resync(&state);
@@ -525,6 +604,15 @@ fn save(dqn: &Dqn, path: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_path_buf(), source })?;
     }
     dqn.save(path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))
+}
+
+/// options.csv: one row per option call.
+fn write_option_calls(config: &TrainConfig, amdp: &AbstractMdp, calls: &[OptionRecord]) -> Result<()> {
+    let mut csv = String::from("step,episode,option,end,length\n");
+    for c in calls {
+        csv.push_str(&format!("{},{},{},{},{}\n", c.step, c.episode, amdp.options[c.option].id, c.end.name(), c.length));
+    }
+    write_atomic(&config.run_dir.join("options.csv"), csv.as_bytes())
 }
 
 fn write_metrics(config: &TrainConfig, records: &[EpisodeRecord]) -> Result<()> {
