@@ -69,6 +69,10 @@ fn a_config_with_an_unknown_key_or_a_wrong_type_names_file_and_key() {
     assert!(e.contains("bad.toml:line 3") && e.contains("invalid type"), "{e}");
     let e = write(&base.replace("meta = \"flat\"", "meta = \"q_learning\""));
     assert!(e.contains("bad.toml:amdp"), "{e}");
+    let e = write(&format!("{base}[dqn]\ndemo_fraction = 1.5\n"));
+    assert!(e.contains("bad.toml:dqn.demo_fraction"), "{e}");
+    let e = write(&format!("demos = \"no/such/folder\"\n{base}"));
+    assert!(e.contains("bad.toml:demos") && e.contains("no/such/folder"), "{e}");
     let e = write(&format!("{base}[dqn]\nignore_features = [\"lives\", \"livez\"]\n"));
     assert!(e.contains("bad.toml:dqn.ignore_features") && e.contains("\"livez\""), "{e}");
 }
@@ -103,8 +107,9 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
         let config_for = |name: &str| {
             let text = format!(
                 "env = \"room\"\namdp = {amdp:?}\nmeta = \"{meta}\"\nsteps = 12_000\nseed = 3\nrun_dir = {:?}\n\
-                 option_timeout = 300\ncheckpoint_every = 0\n[policy_reuse]\ndecay_steps = 8000\n\
-                 [dqn]\nlearning_starts = 500\ntarget_update = 1000\nepsilon_steps = 4000\nbuffer_size = 3000\n",
+                 option_timeout = 300\ncheckpoint_every = 0\ndemos = \"demos/room\"\n[policy_reuse]\ndecay_steps = 8000\n\
+                 [dqn]\nlearning_starts = 500\ntarget_update = 1000\nepsilon_steps = 4000\nbuffer_size = 3000\n\
+                 demo_fraction = 0.25\nbound_targets = true\n",
                 dir.path().join(name)
             );
             let path = dir.path().join(format!("{name}.toml"));
@@ -124,6 +129,10 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
         assert_eq!(rest.records, straight.records, "{meta}: the resumed run's episodes differ");
         let read = |run: &Path| std::fs::read_to_string(run.join("metrics.csv")).unwrap();
         assert_eq!(read(&parts.run_dir), read(&whole.run_dir));
+        if meta != "flat" {
+            let calls = |run: &Path| std::fs::read_to_string(run.join("options.csv")).unwrap();
+            assert_eq!(calls(&parts.run_dir), calls(&whole.run_dir));
+        }
         let w = |run: &Path| tensors(&run.join("options").join(format!("{weights}.safetensors")));
         assert_eq!(w(&parts.run_dir), w(&whole.run_dir), "{meta}: the networks differ");
         assert!(!checkpoint_dir(&parts.run_dir).exists(), "a finished run keeps no checkpoint");
@@ -188,4 +197,34 @@ fn runs_in_parallel_threads_start_from_the_same_weights_as_alone() {
     for records in parallel {
         assert_eq!(records, alone);
     }
+}
+
+#[test]
+fn the_demonstrations_become_experiences_of_the_options_they_reach() {
+    let amdp = common::room_amdp();
+    let files = hsg::train::demos::demo_files(Path::new("c.toml"), Path::new("demos/room")).unwrap();
+    let demos = hsg::demo::read_all(&files).unwrap();
+    let room = hsg::env::room::Room::new(hsg::env::room::RoomConfig::default());
+    let per_option = hsg::train::demos::option_experiences(&demos, &amdp, &room).unwrap();
+    // Every option of the demos' sequences gets segments that end on its subgoal, with the bonus.
+    for (o, option) in amdp.options.iter().enumerate() {
+        let used = amdp.demo_options.iter().flatten().filter(|id| **id == option.id).count();
+        let ends: Vec<_> = per_option[o].iter().filter(|e| e.done).collect();
+        // Not one per pass in the sequences: TSC gives a pass to the nearest subgoal, while a
+        // segment ends each time the threshold is crossed (the skull jump's arc passes x+y/2 5
+        // times in 20 within it; the key jump leaves and re-enters x+y/4).
+        assert!(used == 0 || !ends.is_empty(), "{}: no segment ends on it", option.id);
+        for e in ends {
+            assert!(option.reached(&amdp, &e.next_observation) && !option.reached(&amdp, &e.observation));
+            assert!(e.reward >= option.reward.bonus - option.reward.scale * 10.0, "{}: {}", option.id, e.reward);
+        }
+        // Each step's reward is the option's own intrinsic reward.
+        for e in &per_option[o] {
+            assert_eq!(e.reward, option.intrinsic_reward(&amdp, &e.observation, &e.next_observation));
+        }
+    }
+    // A folder without demonstrations names the config's key.
+    let empty = tempfile::tempdir().unwrap();
+    let e = hsg::train::demos::demo_files(Path::new("c.toml"), empty.path()).unwrap_err().to_string();
+    assert!(e.contains("c.toml:demos") && e.contains("no .csv files"), "{e}");
 }

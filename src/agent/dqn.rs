@@ -81,6 +81,9 @@ pub struct DqnParams {
     /// 1 / (1 - gamma) times the per-update bias, and can exceed the subgoal's bonus, so that a
     /// greedy option avoids its own subgoal.
     pub bound_targets: bool,
+    /// The share of each minibatch drawn from the learner's demonstration experiences (when it
+    /// has any: `demos` in the train config); the rest comes from its replay buffer.
+    pub demo_fraction: f64,
     /// Observation features the network does not see (say, `lives`: a count that has no
     /// bearing on reaching a subgoal, but whose distribution shifts as other options improve).
     pub ignore_features: Vec<String>,
@@ -103,6 +106,7 @@ impl Default for DqnParams {
             max_grad_norm: 10.0,
             double: false,
             bound_targets: false,
+            demo_fraction: 0.0,
             ignore_features: Vec::new(),
         }
     }
@@ -135,6 +139,8 @@ pub struct Dqn {
     steps: u64,
     /// An upper bound on the return from an observation on (used with `bound_targets`).
     return_bound: Option<ReturnBound>,
+    /// Experiences from the demonstrations, kept for the whole run (`demo_fraction`).
+    demonstrations: Vec<Experience>,
 }
 
 /// An upper bound on a learner's discounted return from an observation on.
@@ -169,7 +175,14 @@ impl Dqn {
             optimizer,
             steps: 0,
             return_bound: None,
+            demonstrations: Vec::new(),
         })
+    }
+
+    /// Keeps `experiences` (from the demonstrations) for the whole run: each minibatch draws
+    /// `demo_fraction` of its samples from them.
+    pub fn add_demonstrations(&mut self, experiences: Vec<Experience>) {
+        self.demonstrations.extend(experiences);
     }
 
     /// Gives the learner an upper bound on its return from an observation on, which caps its
@@ -232,7 +245,17 @@ impl Dqn {
             return;
         }
         let b = self.params.batch_size;
-        let batch: Vec<&Experience> = (0..b).filter_map(|_| self.buffer.get(rng.gen_range(0..n))).collect();
+        let from_demos =
+            if self.demonstrations.is_empty() { 0 } else { (self.params.demo_fraction * b as f64).round() as usize };
+        let batch: Vec<&Experience> = (0..b)
+            .filter_map(|j| {
+                if j < from_demos {
+                    self.demonstrations.get(rng.gen_range(0..self.demonstrations.len()))
+                } else {
+                    self.buffer.get(rng.gen_range(0..n))
+                }
+            })
+            .collect();
         // The observations, then the next observations: one tensor [2b, d], so that double DQN
         // evaluates the online network on both in one pass (fewer libtorch calls).
         let d = self.seen.len();

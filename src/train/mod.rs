@@ -14,6 +14,7 @@
 //! episode's end the simulator is about to be reset, so the learners, the Q-table, the RNG and the
 //! counters are all the state there is, and [`resume`] continues bit for bit.
 
+pub mod demos;
 mod eval;
 pub mod life;
 
@@ -66,6 +67,10 @@ pub struct TrainConfig {
     pub seed: u64,
     /// Where the run is written.
     pub run_dir: PathBuf,
+    /// A folder of demonstration CSVs whose steps the options learn from too (with
+    /// `[dqn] demo_fraction`); usually the demos the subgoals came from.
+    #[serde(default)]
+    pub demos: Option<PathBuf>,
     /// Steps after which an option gives up.
     #[serde(default = "default_timeout")]
     pub option_timeout: u32,
@@ -122,6 +127,12 @@ impl TrainConfig {
                 "env",
                 format!("unknown simulator \"{}\"; expected \"room\"", config.env),
             ));
+        }
+        if !(0.0..=1.0).contains(&config.dqn.demo_fraction) {
+            return Err(Error::malformed(path, "dqn.demo_fraction", "must lie in [0, 1]"));
+        }
+        if let Some(folder) = &config.demos {
+            demos::demo_files(path, folder)?;
         }
         let features = crate::env::room::FEATURES;
         if let Some(unknown) = config.dqn.ignore_features.iter().find(|n| !features.contains(&n.as_str())) {
@@ -314,6 +325,14 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         for (o, dqn) in learners.iter_mut().enumerate() {
             let amdp = h.amdp.clone();
             dqn.set_return_bound(Box::new(move |obs| amdp.options[o].return_bound(&amdp, obs)));
+        }
+        // Read again on resume: the demonstrations are not part of the checkpoint.
+        if let Some(folder) = &config.demos {
+            let files = demos::demo_files(&config.run_dir.join("config.toml"), folder)?;
+            let experiences = demos::option_experiences(&crate::demo::read_all(&files)?, &h.amdp, &env)?;
+            for (dqn, e) in learners.iter_mut().zip(experiences) {
+                dqn.add_demonstrations(e);
+            }
         }
     }
     let mut table = QTable::new(names.len());

@@ -1,0 +1,77 @@
+//! The demonstrations as experience for the options (config `demos`, used with
+//! `[dqn] demo_fraction`).
+//!
+//! Each demonstration is cut where it reaches a subgoal, exactly as experience sharing cuts the
+//! agent's own steps: the steps since the previous subgoal become experiences of every option
+//! whose subgoal the last step reached, with that option's intrinsic reward, done on the last
+//! step. The transitions come from the CSV rows themselves (the observation before each action
+//! and the next row's), so no simulator seed has to match. An option that is rarely run to
+//! success (the door, reached from the respawn point after a jump over a fatal gap) otherwise
+//! hardly ever sees its subgoal; with them every minibatch can hold a few steps that do.
+
+use std::path::{Path, PathBuf};
+
+use crate::agent::replay::{Experience, SharedSegment};
+use crate::amdp::AbstractMdp;
+use crate::demo::Demonstration;
+use crate::env::Env;
+use crate::error::{Error, Result};
+
+/// The CSV files of the `demos` folder, sorted by name.
+pub fn demo_files(config: &Path, folder: &Path) -> Result<Vec<PathBuf>> {
+    let entries = std::fs::read_dir(folder)
+        .map_err(|e| Error::malformed(config, "demos", format!("cannot read the folder {}: {e}", folder.display())))?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(Error::malformed(config, "demos", format!("no .csv files in {}", folder.display())));
+    }
+    Ok(files)
+}
+
+/// Per option (in the amdp's order), its experiences from `demos`.
+pub fn option_experiences(demos: &[Demonstration], amdp: &AbstractMdp, env: &dyn Env) -> Result<Vec<Vec<Experience>>> {
+    let mut out = vec![Vec::new(); amdp.options.len()];
+    for demo in demos {
+        let file = &demo.source.file;
+        let columns = env
+            .feature_names()
+            .iter()
+            .map(|name| {
+                demo.column_index(name).ok_or_else(|| {
+                    Error::malformed(file, "line 1", format!("no column \"{name}\": training on demonstrations needs every feature of the simulator"))
+                })
+            })
+            .collect::<Result<Vec<usize>>>()?;
+        let actions = crate::env::discrete_actions(demo)?;
+        if let Some(tc) = demo.column_index("t") {
+            if let Some(t) = (1..demo.len()).find(|&t| demo.row(t)[tc] != demo.row(t - 1)[tc] + 1.0) {
+                return Err(Error::malformed(
+                    file,
+                    format!("line {}, column \"t\"", t + 2),
+                    "rows skip steps; training on demonstrations needs every step",
+                ));
+            }
+        }
+        let observation = |t: usize| -> Vec<f64> { columns.iter().map(|&c| demo.row(t)[c]).collect() };
+        let mut segment = SharedSegment::default();
+        for t in 0..demo.len().saturating_sub(1) {
+            let (before, after) = (observation(t), observation(t + 1));
+            segment.record(&before, actions[t], &after);
+            let reached: Vec<usize> = (0..amdp.options.len())
+                .filter(|&o| amdp.options[o].reached(amdp, &after) && !amdp.options[o].reached(amdp, &before))
+                .collect();
+            if !reached.is_empty() {
+                segment.share_with(
+                    &reached,
+                    |o, e| out[o].push(e),
+                    |o, b, a| amdp.options[o].intrinsic_reward(amdp, b, a),
+                );
+            }
+        }
+    }
+    Ok(out)
+}
