@@ -366,7 +366,7 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         if stop
             || (config.checkpoint_every > 0 && since_checkpoint >= config.checkpoint_every && state.step < config.steps)
         {
-            write_checkpoint(config, &names, &learners, &table, &state)?;
+            write_checkpoint(config, hierarchy.as_ref().map(|h| &h.amdp), &names, &learners, &table, &state)?;
             since_checkpoint = 0;
         }
         if stop {
@@ -570,9 +570,10 @@ fn options_episode(
 }
 
 /// Writes the checkpoint next to the old one, then swaps them, so a crash mid-write keeps the
-/// previous checkpoint; metrics.csv is brought up to date too.
+/// previous checkpoint; metrics.csv and options.csv are brought up to date too.
 fn write_checkpoint(
     config: &TrainConfig,
+    amdp: Option<&AbstractMdp>,
     names: &[String],
     learners: &[Dqn],
     table: &QTable,
@@ -596,6 +597,9 @@ fn write_checkpoint(
         std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
     }
     std::fs::rename(&fresh, &dir).map_err(io(&dir))?;
+    if let Some(amdp) = amdp {
+        write_option_calls(config, amdp, &state.option_calls)?;
+    }
     write_metrics(config, &state.records)
 }
 
