@@ -4,7 +4,8 @@
 # configs/room-reuse.toml policy reuse), JOBS runs at a time (default 2), each evaluated
 # (100 episodes at option epsilon 0.05, and as trained) when it ends. Runs in runs/CONFIG-seedS/
 # (input.toml, log.txt, metrics.csv, eval.json, eval-as-trained.json); then the README's table.
-# Needs `make run` first (hsg with feature torch, out/room/amdp.json).
+# Needs `make run` first (hsg with feature torch, out/room/amdp.json). TABLE_ONLY=1 prints the
+# table of the runs already in runs/ without training.
 set -euo pipefail
 hsg=${HSG:-${CARGO_TARGET_DIR:-$HOME/.cache/hsg/target}/release/hsg}
 steps=${STEPS:-2000000}
@@ -16,12 +17,13 @@ for seed in $seeds; do
   for cfg in $configs; do
     out=runs/$cfg-seed$seed
     mkdir -p "$out"
-    sed -e "s/^seed = .*/seed = $seed/" -e "s#^run_dir = .*#run_dir = \"$out\"#" -e "s/^steps = .*/steps = $steps/" \
+    [ -n "${TABLE_ONLY:-}" ] || sed -e "s/^seed = .*/seed = $seed/" -e "s#^run_dir = .*#run_dir = \"$out\"#" -e "s/^steps = .*/steps = $steps/" \
       configs/$cfg.toml > "$out/input.toml"
     runs+=("$out")
   done
 done
-printf '%s\n' "${runs[@]}" | xargs -P "$jobs_at_once" -I{} sh -c \
+# TABLE_ONLY=1: only the table, from runs already there.
+[ -n "${TABLE_ONLY:-}" ] || printf '%s\n' "${runs[@]}" | xargs -P "$jobs_at_once" -I{} sh -c \
   "$hsg train --config {}/input.toml -q > {}/log.txt 2>&1 && $hsg eval {} --episodes 100 -q >> {}/log.txt 2>&1 \
    && $hsg eval {} --episodes 100 --as-trained -o {}/eval-as-trained.json -q >> {}/log.txt 2>&1"
 printf '| run | first training episode with return 400 (step) | doors / keys in training | training return, best 250k window | training return, last 250k | eval return (eps 0.05) | eval return (as trained) |\n'
