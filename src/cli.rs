@@ -281,6 +281,10 @@ pub struct EvalArgs {
     /// Instead of --epsilon, each option explores as it did at the end of training.
     #[arg(long, conflicts_with = "epsilon")]
     pub as_trained: bool,
+    /// Each option's best network by its success rate over 100 calls in training
+    /// (RUN/options/best/), instead of the networks the run ended with.
+    #[arg(long)]
+    pub best: bool,
     /// Where to write the summary [default: RUN/eval.json].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,

@@ -342,7 +342,8 @@ fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
     } else {
         hsg::train::Exploration::Epsilon(args.epsilon)
     };
-    let evaluation = hsg::train::evaluate(&args.run, args.episodes, args.seed, exploration)?;
+    let networks = if args.best { hsg::train::Networks::Best } else { hsg::train::Networks::Final };
+    let evaluation = hsg::train::evaluate(&args.run, args.episodes, args.seed, exploration, networks)?;
     let path = args.output.clone().unwrap_or_else(|| args.run.join("eval.json"));
     hsg::io::write_json(&path, &evaluation)?;
     if args.json {

@@ -45,13 +45,19 @@ fn options_following_the_demos_collect_the_key_within_sixty_thousand_steps() {
     assert!(rows.iter().any(|r| r[2] == "has_key/0" && r[3] == "reached"), "the key option's success is listed");
     assert!(rows.iter().all(|r| ["reached", "timed_out", "lost_life", "episode_over", "budget"].contains(&r[3])));
     // eval reads the run back: the saved networks, the config and the abstract MDP.
-    let e = hsg::train::evaluate(&dir.path().join("run"), 5, 7, hsg::train::Exploration::Epsilon(0.01)).unwrap();
+    let (final_networks, best) = (hsg::train::Networks::Final, hsg::train::Networks::Best);
+    let e = hsg::train::evaluate(&dir.path().join("run"), 5, 7, hsg::train::Exploration::Epsilon(0.01), final_networks)
+        .unwrap();
     assert_eq!(e.episodes, 5);
     assert!((0.0..=1.0).contains(&e.success_rate) && e.mean_length > 0.0);
     assert!(e.subgoal_reached.values().all(|&f| (0.0..=1.0).contains(&f)));
     assert!(!e.subgoal_reached.is_empty(), "greedy options reach some subgoal");
-    let e = hsg::train::evaluate(&dir.path().join("run"), 3, 7, hsg::train::Exploration::AsTrained).unwrap();
+    let e = hsg::train::evaluate(&dir.path().join("run"), 3, 7, hsg::train::Exploration::AsTrained, best).unwrap();
     assert_eq!(e.episodes, 3);
+    // The often-called options have a best network kept aside (options with under 100 calls
+    // have none and play their final one).
+    let kept = std::fs::read_dir(dir.path().join("run/options/best")).unwrap().count();
+    assert!(kept >= 1 && kept <= 11, "{kept}");
 }
 
 #[test]
@@ -132,6 +138,17 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
         if meta != "flat" {
             let calls = |run: &Path| std::fs::read_to_string(run.join("options.csv")).unwrap();
             assert_eq!(calls(&parts.run_dir), calls(&whole.run_dir));
+            // The best networks kept aside: the same options, the same weights.
+            let best = |run: &Path| {
+                let mut files: Vec<_> = std::fs::read_dir(run.join("options/best"))
+                    .map(|d| d.map(|e| e.unwrap().path()).collect())
+                    .unwrap_or_default();
+                files.sort();
+                files.iter().map(|f| (f.file_name().unwrap().to_owned(), tensors(f))).collect::<Vec<_>>()
+            };
+            let (resumed, straight_best) = (best(&parts.run_dir), best(&whole.run_dir));
+            assert!(!straight_best.is_empty(), "some option was called 100 times (so this can fail)");
+            assert_eq!(resumed, straight_best, "{meta}: the best networks differ");
         }
         let w = |run: &Path| tensors(&run.join("options").join(format!("{weights}.safetensors")));
         assert_eq!(w(&parts.run_dir), w(&whole.run_dir), "{meta}: the networks differ");

@@ -271,7 +271,8 @@ impl Dqn {
         let actions = Tensor::from_slice(&batch.iter().map(|e| e.action as i64).collect::<Vec<_>>()).unsqueeze(1);
         let rewards = Tensor::from_slice(&batch.iter().map(|e| e.reward as f32).collect::<Vec<_>>());
         let not_done = Tensor::from_slice(&batch.iter().map(|e| if e.done { 0f32 } else { 1f32 }).collect::<Vec<_>>());
-        let online = if self.params.double { self.q.forward(&both) } else { self.q.forward(&both.narrow(0, 0, b as i64)) };
+        let online =
+            if self.params.double { self.q.forward(&both) } else { self.q.forward(&both.narrow(0, 0, b as i64)) };
         let target = tch::no_grad(|| {
             let next_target = self.target.forward(&next);
             let next_value = if self.params.double {
@@ -313,6 +314,23 @@ impl Dqn {
         } else {
             self.greedy(observation)
         }
+    }
+
+    /// A copy of the online network's weights, by variable name (to keep aside).
+    pub fn weights(&self) -> Vec<(String, Tensor)> {
+        let mut named: Vec<(String, Tensor)> = self.vs.variables().into_iter().map(|(n, t)| (n, t.copy())).collect();
+        named.sort_by(|a, b| a.0.cmp(&b.0));
+        named
+    }
+
+    /// Writes weights from [`Self::weights`] as a safetensors file that [`Self::load`] reads.
+    pub fn save_weights(weights: &[(String, Tensor)], path: &Path) -> Result<(), tch::TchError> {
+        Tensor::write_safetensors(weights, path)
+    }
+
+    /// Reads weights written by [`Self::save_weights`] (to keep them aside again on resume).
+    pub fn read_weights(path: &Path) -> Result<Vec<(String, Tensor)>, tch::TchError> {
+        Tensor::read_safetensors(path)
     }
 
     /// Saves the online network (safetensors when the path ends in `.safetensors`).
@@ -401,8 +419,7 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let (mut differs, mut seen_differs) = (0, 0);
         for _ in 0..200 {
-            let mut obs: Vec<f64> =
-                space.low.iter().zip(&space.high).map(|(l, h)| rng.gen_range(*l..=*h)).collect();
+            let mut obs: Vec<f64> = space.low.iter().zip(&space.high).map(|(l, h)| rng.gen_range(*l..=*h)).collect();
             obs[lives] = space.low[lives];
             let (a, b) = (dqn.greedy(&obs), seeing.greedy(&obs));
             obs[lives] = space.high[lives];
@@ -431,7 +448,13 @@ mod tests {
         let obs: Vec<f64> = space.low.iter().zip(&space.high).map(|(l, h)| (l + h) / 2.0).collect();
         for _ in 0..6000 {
             let a = dqn.act(&obs, &mut rng);
-            let e = Experience { observation: obs.clone(), action: a, reward: 1.0, next_observation: obs.clone(), done: false };
+            let e = Experience {
+                observation: obs.clone(),
+                action: a,
+                reward: 1.0,
+                next_observation: obs.clone(),
+                done: false,
+            };
             dqn.observe(e, &mut rng);
         }
         dqn.q_values(&obs).into_iter().fold(f32::MIN, f32::max)

@@ -5,7 +5,7 @@
 pub mod adam;
 #[cfg(feature = "torch")]
 pub mod dqn;
+pub mod meta;
 #[cfg(feature = "torch")]
 pub mod qnet;
-pub mod meta;
 pub mod replay;

@@ -42,7 +42,13 @@ pub fn option_experiences(demos: &[Demonstration], amdp: &AbstractMdp, env: &dyn
             .iter()
             .map(|name| {
                 demo.column_index(name).ok_or_else(|| {
-                    Error::malformed(file, "line 1", format!("no column \"{name}\": training on demonstrations needs every feature of the simulator"))
+                    Error::malformed(
+                        file,
+                        "line 1",
+                        format!(
+                            "no column \"{name}\": training on demonstrations needs every feature of the simulator"
+                        ),
+                    )
                 })
             })
             .collect::<Result<Vec<usize>>>()?;

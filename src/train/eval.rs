@@ -41,8 +41,25 @@ pub enum Exploration {
     AsTrained,
 }
 
-/// Plays `episodes` episodes of the run in `run_dir`, exploring as `exploration` says.
-pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, exploration: Exploration) -> Result<Evaluation> {
+/// Which of a run's networks play.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Networks {
+    /// The networks the run ended with (options/ID.safetensors).
+    Final,
+    /// Each option's best network by its recent success rate in training
+    /// (options/best/ID.safetensors, see [`super::best`]); the final one where it has none.
+    Best,
+}
+
+/// Plays `episodes` episodes of the run in `run_dir` with `networks`, exploring as
+/// `exploration` says.
+pub fn evaluate(
+    run_dir: &Path,
+    episodes: usize,
+    seed: u64,
+    exploration: Exploration,
+    networks: Networks,
+) -> Result<Evaluation> {
     let config = TrainConfig::read(&run_dir.join("config.toml"))?;
     let steps_path = run_dir.join("options").join("steps.json");
     let own_steps: Option<std::collections::BTreeMap<String, u64>> = match exploration {
@@ -104,7 +121,12 @@ pub fn evaluate(run_dir: &Path, episodes: usize, seed: u64, exploration: Explora
         for o in &amdp.options {
             let name = super::learner_name(o);
             let mut dqn = fresh()?;
-            load(&mut dqn, &run_dir.join("options").join(format!("{name}.safetensors")))?;
+            let best = run_dir.join("options").join("best").join(format!("{name}.safetensors"));
+            let path = match networks {
+                Networks::Best if best.exists() => best,
+                _ => run_dir.join("options").join(format!("{name}.safetensors")),
+            };
+            load(&mut dqn, &path)?;
             options.push(dqn);
             epsilons.push(epsilon_of(&name)?);
         }

@@ -14,11 +14,12 @@
 //! episode's end the simulator is about to be reset, so the learners, the Q-table, the RNG and the
 //! counters are all the state there is, and [`resume`] continues bit for bit.
 
+pub mod best;
 pub mod demos;
 mod eval;
 pub mod life;
 
-pub use eval::{evaluate, Evaluation, Exploration};
+pub use eval::{evaluate, Evaluation, Exploration, Networks};
 
 use std::path::{Path, PathBuf};
 
@@ -336,7 +337,10 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         }
     }
     let mut table = QTable::new(names.len());
-    let mut state = RunState { step: 0, episode: 0, rng: ChaCha8Rng::seed_from_u64(config.seed),
+    let mut state = RunState {
+        step: 0,
+        episode: 0,
+        rng: ChaCha8Rng::seed_from_u64(config.seed),
         records: Vec::new(),
         option_calls: Vec::new(),
     };
@@ -347,6 +351,19 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         for (dqn, name) in learners.iter_mut().zip(&names) {
             let path = dir.join("learners").join(format!("{name}.safetensors"));
             dqn.restore(&path).map_err(|e| Error::unusable(&path, format!("cannot restore the learner: {e}")))?;
+        }
+        if let Some(h) = &mut hierarchy {
+            for call in &state.option_calls {
+                h.best.record(call.option, call.end == OptionEnd::Reached);
+            }
+            for (kept, name) in h.kept.iter_mut().zip(&names) {
+                let path = dir.join("learners").join(format!("{name}.best.safetensors"));
+                if path.exists() {
+                    let weights = Dqn::read_weights(&path)
+                        .map_err(|e| Error::unusable(&path, format!("cannot read the best network: {e}")))?;
+                    *kept = Some(weights);
+                }
+            }
         }
     } else {
         write_atomic(&config.run_dir.join("config.toml"), resolved(config)?.as_bytes())?;
@@ -366,7 +383,7 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         if stop
             || (config.checkpoint_every > 0 && since_checkpoint >= config.checkpoint_every && state.step < config.steps)
         {
-            write_checkpoint(config, hierarchy.as_ref().map(|h| &h.amdp), &names, &learners, &table, &state)?;
+            write_checkpoint(config, hierarchy.as_ref(), &names, &learners, &table, &state)?;
             since_checkpoint = 0;
         }
         if stop {
@@ -380,6 +397,15 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
     }
     for (dqn, name) in learners.iter().zip(&names) {
         save(dqn, &config.run_dir.join("options").join(format!("{name}.safetensors")))?;
+    }
+    // Each option's best network ([`best`]), for `hsg eval --best`.
+    for (kept, name) in hierarchy.iter().flat_map(|h| h.kept.iter().zip(&names)) {
+        if let Some(weights) = kept {
+            let dir = config.run_dir.join("options").join("best");
+            std::fs::create_dir_all(&dir).map_err(|source| Error::Write { path: dir.clone(), source })?;
+            let path = dir.join(format!("{name}.safetensors"));
+            Dqn::save_weights(weights, &path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
+        }
     }
     // Each learner's own steps: its exploration at the end of training (`hsg eval --as-trained`).
     let own_steps: std::collections::BTreeMap<&str, u64> =
@@ -431,11 +457,21 @@ struct Hierarchy {
     amdp: AbstractMdp,
     demos: DemoChoices,
     fixed: FixedController,
+    best: best::BestNetworks,
+    /// Each option's best network so far ([`best`]), once it has one.
+    kept: Vec<Option<Vec<(String, tch::Tensor)>>>,
 }
 
 impl Hierarchy {
     fn new(amdp: AbstractMdp) -> Self {
-        Hierarchy { demos: DemoChoices::from_amdp(&amdp), fixed: FixedController::from_amdp(&amdp), amdp }
+        let n = amdp.options.len();
+        Hierarchy {
+            demos: DemoChoices::from_amdp(&amdp),
+            fixed: FixedController::from_amdp(&amdp),
+            best: best::BestNetworks::new(n),
+            kept: (0..n).map(|_| None).collect(),
+            amdp,
+        }
     }
 }
 
@@ -448,7 +484,7 @@ fn options_episode(
     table: &mut QTable,
     run: &mut RunState,
 ) -> Result<EpisodeRecord> {
-    let Hierarchy { amdp, demos, fixed } = hierarchy;
+    let Hierarchy { amdp, demos, fixed, best, kept } = hierarchy;
     let amdp = &*amdp;
     fixed.restart();
     let mut segment = SharedSegment::default();
@@ -538,6 +574,9 @@ fn options_episode(
             OptionEnd::Budget
         };
         run.option_calls.push(OptionRecord { step: run.step, episode: run.episode, option: o, end, length: k });
+        if best.record(o, reached) {
+            kept[o] = Some(options[o].weights());
+        }
         fixed.finished(reached);
         if respawned {
             fixed.resync(&state);
@@ -573,7 +612,7 @@ fn options_episode(
 /// previous checkpoint; metrics.csv and options.csv are brought up to date too.
 fn write_checkpoint(
     config: &TrainConfig,
-    amdp: Option<&AbstractMdp>,
+    hierarchy: Option<&Hierarchy>,
     names: &[String],
     learners: &[Dqn],
     table: &QTable,
@@ -592,13 +631,19 @@ fn write_checkpoint(
         let path = fresh.join("learners").join(format!("{name}.safetensors"));
         dqn.checkpoint(&path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
     }
+    for (kept, name) in hierarchy.iter().flat_map(|h| h.kept.iter().zip(names)) {
+        if let Some(weights) = kept {
+            let path = fresh.join("learners").join(format!("{name}.best.safetensors"));
+            Dqn::save_weights(weights, &path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
+        }
+    }
     crate::io::write_json(&fresh.join("state.json"), &StateFile { run: state, q_table: table.to_entries() })?;
     if dir.exists() {
         std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
     }
     std::fs::rename(&fresh, &dir).map_err(io(&dir))?;
-    if let Some(amdp) = amdp {
-        write_option_calls(config, amdp, &state.option_calls)?;
+    if let Some(h) = hierarchy {
+        write_option_calls(config, &h.amdp, &state.option_calls)?;
     }
     write_metrics(config, &state.records)
 }
@@ -633,7 +678,14 @@ fn save(dqn: &Dqn, path: &Path) -> Result<()> {
 fn write_option_calls(config: &TrainConfig, amdp: &AbstractMdp, calls: &[OptionRecord]) -> Result<()> {
     let mut csv = String::from("step,episode,option,end,length\n");
     for c in calls {
-        csv.push_str(&format!("{},{},{},{},{}\n", c.step, c.episode, amdp.options[c.option].id, c.end.name(), c.length));
+        csv.push_str(&format!(
+            "{},{},{},{},{}\n",
+            c.step,
+            c.episode,
+            amdp.options[c.option].id,
+            c.end.name(),
+            c.length
+        ));
     }
     write_atomic(&config.run_dir.join("options.csv"), csv.as_bytes())
 }
