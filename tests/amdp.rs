@@ -148,9 +148,14 @@ fn demo_choices_and_the_fixed_controller_follow_the_demonstrations() {
     fixed.finished(true);
     fixed.finished(true);
     assert_eq!(fixed.current(), Some(1));
+    assert!(!fixed.done());
     fixed.finished(true);
     assert_eq!(fixed.current(), None);
+    // Done: the sequence's last option (p/1, index 1) is the one that acts on.
+    assert!(fixed.done());
+    assert_eq!(fixed.finisher(), Some(1));
     fixed.restart();
+    assert!(!fixed.done());
     assert_eq!(fixed.current(), Some(0));
     // After a respawn: where the demo was in that abstract state (p/0 reached, key held).
     fixed.resync(&AbstractState(vec![Some(0), Some(0)]));

@@ -262,6 +262,18 @@ impl FixedController {
         self.next = self.states.iter().rposition(|s| s == state).unwrap_or(0);
     }
 
+    /// True once every option of the sequence has reached its subgoal.
+    pub fn done(&self) -> bool {
+        self.next >= self.sequence.len()
+    }
+
+    /// The sequence's last option, which acts on once the sequence is done: the demonstrations
+    /// reached their last subgoal a step or so before their episodes ended (the door is touched
+    /// one step after the subgoal 5 px short of it), and the sequence has nothing after it.
+    pub fn finisher(&self) -> Option<usize> {
+        self.sequence.last().copied()
+    }
+
     /// The option to run now (`None` once the sequence is done).
     pub fn current(&self) -> Option<usize> {
         self.sequence.get(self.next).copied()

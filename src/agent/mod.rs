@@ -1,5 +1,6 @@
-//! Learners: the meta-controllers over abstract states ([`meta`]) and the option learners'
-//! replay memory with the paper's experience sharing ([`replay`]).
+//! Learners: the meta-controllers over abstract states ([`meta`]), the option learners'
+//! replay memory with the paper's experience sharing ([`replay`]), and (feature `torch`) the
+//! option learners themselves: DQN ([`dqn`]), its Q-network ([`qnet`]) and Adam ([`adam`]).
 
 #[cfg(feature = "torch")]
 pub mod adam;

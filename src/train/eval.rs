@@ -144,7 +144,10 @@ pub fn evaluate(
             let mut seen = std::collections::BTreeSet::new();
             while !over {
                 let allowed = amdp.allowed(&state);
+                // As in training: after the sequence, its last option acts on.
+                let finishing = config.meta == MetaKind::Fixed && fixed.done();
                 let choice = match config.meta {
+                    MetaKind::Fixed if finishing => fixed.finisher(),
                     MetaKind::Fixed => fixed.choose(&allowed),
                     _ => table.greedy(&state, &allowed),
                 };
@@ -174,7 +177,7 @@ pub fn evaluate(
                         state = life.respawned(&amdp, &state, env.observation());
                         fixed.resync(&state);
                     }
-                    let hit = amdp.options[o].reached(&amdp, env.observation());
+                    let hit = !finishing && amdp.options[o].reached(&amdp, env.observation());
                     if hit || lost || s.done() || k >= config.option_timeout {
                         break hit;
                     }

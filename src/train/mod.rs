@@ -241,6 +241,9 @@ pub struct OptionRecord {
     pub end: OptionEnd,
     /// Its steps (the death animation included).
     pub length: u32,
+    /// The fixed sequence's last option acting on after its subgoal, not learning.
+    #[serde(default)]
+    pub acting_only: bool,
 }
 
 /// Receives training progress (the binary draws it) and may ask the run to stop.
@@ -353,7 +356,7 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
             dqn.restore(&path).map_err(|e| Error::unusable(&path, format!("cannot restore the learner: {e}")))?;
         }
         if let Some(h) = &mut hierarchy {
-            for call in &state.option_calls {
+            for call in state.option_calls.iter().filter(|c| !c.acting_only) {
                 h.best.record(call.option, call.end == OptionEnd::Reached);
             }
             for (kept, name) in h.kept.iter_mut().zip(&names) {
@@ -496,7 +499,11 @@ fn options_episode(
     let mut episode_over = false;
     while !episode_over && run.step < config.steps {
         let allowed = amdp.allowed(&state);
+        // After the fixed sequence's last subgoal its option acts on, without learning (its
+        // subgoal holds, so its reward would pay the bonus every step), till the episode ends.
+        let finishing = config.meta == MetaKind::Fixed && fixed.done();
         let choice = match config.meta {
+            MetaKind::Fixed if finishing => fixed.finisher(),
             MetaKind::QLearning => table.choose(&config.meta_params, &state, &allowed, rng),
             MetaKind::PolicyReuse => {
                 config.policy_reuse.choose(run.step, demos, table, &config.meta_params, &state, &allowed, rng)
@@ -522,22 +529,26 @@ fn options_episode(
             lost_life = lost;
             let penalty = if lost { config.death_penalty } else { 0.0 };
             let reward = option.intrinsic_reward(amdp, &obs, &next) - penalty;
-            options[o].observe(
-                Experience {
-                    observation: obs.clone(),
-                    action: a,
-                    reward,
-                    next_observation: next.clone(),
-                    done: reached || s.terminated || lost,
-                },
-                rng,
-            );
-            segment.record(&obs, a, &next);
-            let others: Vec<usize> = (0..amdp.options.len())
-                .filter(|&p| p != o && amdp.options[p].reached(amdp, &next) && !amdp.options[p].reached(amdp, &obs))
-                .collect();
-            if !others.is_empty() || reached {
-                share(&mut segment, &others, amdp, options);
+            if finishing {
+                reached = false;
+            } else {
+                options[o].observe(
+                    Experience {
+                        observation: obs.clone(),
+                        action: a,
+                        reward,
+                        next_observation: next.clone(),
+                        done: reached || s.terminated || lost,
+                    },
+                    rng,
+                );
+                segment.record(&obs, a, &next);
+                let others: Vec<usize> = (0..amdp.options.len())
+                    .filter(|&p| p != o && amdp.options[p].reached(amdp, &next) && !amdp.options[p].reached(amdp, &obs))
+                    .collect();
+                if !others.is_empty() || reached {
+                    share(&mut segment, &others, amdp, options);
+                }
             }
             discounted += config.meta_params.gamma.powi(k as i32) * s.reward;
             ret += s.reward;
@@ -573,11 +584,20 @@ fn options_episode(
         } else {
             OptionEnd::Budget
         };
-        run.option_calls.push(OptionRecord { step: run.step, episode: run.episode, option: o, end, length: k });
-        if best.record(o, reached) {
+        run.option_calls.push(OptionRecord {
+            step: run.step,
+            episode: run.episode,
+            option: o,
+            end,
+            length: k,
+            acting_only: finishing,
+        });
+        if !finishing && best.record(o, reached) {
             kept[o] = Some(options[o].weights());
         }
-        fixed.finished(reached);
+        if !finishing {
+            fixed.finished(reached);
+        }
         if respawned {
             fixed.resync(&state);
         }
@@ -676,16 +696,11 @@ fn save(dqn: &Dqn, path: &Path) -> Result<()> {
 
 /// options.csv: one row per option call.
 fn write_option_calls(config: &TrainConfig, amdp: &AbstractMdp, calls: &[OptionRecord]) -> Result<()> {
-    let mut csv = String::from("step,episode,option,end,length\n");
+    let mut csv = String::from("step,episode,option,end,length,acting_only\n");
     for c in calls {
-        csv.push_str(&format!(
-            "{},{},{},{},{}\n",
-            c.step,
-            c.episode,
-            amdp.options[c.option].id,
-            c.end.name(),
-            c.length
-        ));
+        let id = &amdp.options[c.option].id;
+        let line = format!("{},{},{id},{},{},{}\n", c.step, c.episode, c.end.name(), c.length, u8::from(c.acting_only));
+        csv.push_str(&line);
     }
     write_atomic(&config.run_dir.join("options.csv"), csv.as_bytes())
 }
