@@ -19,12 +19,14 @@ fn main() {
         eprintln!("usage: option_trace NETWORK STEPS SEED [--key] [--ignore FEATURE]");
         std::process::exit(2);
     }
-    let (path, steps, seed) = (&args[1], args[2].parse::<usize>().expect("STEPS"), args[3].parse::<u64>().expect("SEED"));
+    let (path, steps, seed) =
+        (&args[1], args[2].parse::<usize>().expect("STEPS"), args[3].parse::<u64>().expect("SEED"));
     let key = args.iter().any(|a| a == "--key");
     let ignore: Vec<String> = args.windows(2).filter(|w| w[0] == "--ignore").map(|w| w[1].clone()).collect();
     let mut env = Room::new(RoomConfig::default());
     let space = env.observation_space();
-    let mut dqn = Dqn::new(DqnParams { ignore_features: ignore, ..DqnParams::default() }, &space, 18).expect("libtorch");
+    let mut dqn =
+        Dqn::new(DqnParams { ignore_features: ignore, ..DqnParams::default() }, &space, 18).expect("libtorch");
     dqn.load(std::path::Path::new(path)).expect("the network");
     env.reset(seed);
     for t in 0..steps {

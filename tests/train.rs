@@ -57,7 +57,7 @@ fn options_following_the_demos_collect_the_key_within_sixty_thousand_steps() {
     // The often-called options have a best network kept aside (options with under 100 calls
     // have none and play their final one).
     let kept = std::fs::read_dir(dir.path().join("run/options/best")).unwrap().count();
-    assert!(kept >= 1 && kept <= 11, "{kept}");
+    assert!((1..=11).contains(&kept), "{kept}");
 }
 
 #[test]

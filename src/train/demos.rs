@@ -64,9 +64,9 @@ pub fn option_experiences(demos: &[Demonstration], amdp: &AbstractMdp, env: &dyn
         }
         let observation = |t: usize| -> Vec<f64> { columns.iter().map(|&c| demo.row(t)[c]).collect() };
         let mut segment = SharedSegment::default();
-        for t in 0..demo.len().saturating_sub(1) {
+        for (t, &action) in actions.iter().enumerate().take(demo.len().saturating_sub(1)) {
             let (before, after) = (observation(t), observation(t + 1));
-            segment.record(&before, actions[t], &after);
+            segment.record(&before, action, &after);
             let reached: Vec<usize> = (0..amdp.options.len())
                 .filter(|&o| amdp.options[o].reached(amdp, &after) && !amdp.options[o].reached(amdp, &before))
                 .collect();
