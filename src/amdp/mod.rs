@@ -142,6 +142,14 @@ impl AbstractMdp {
         state.0[option.factor] != Some(option.subgoal)
     }
 
+    /// The options whose subgoals the step from `before` to `after` reached (they did not hold
+    /// before it), by index: the options that experience sharing gives the steps to.
+    pub fn newly_reached(&self, before: &[f64], after: &[f64]) -> Vec<usize> {
+        (0..self.options.len())
+            .filter(|&o| self.options[o].reached(self, after) && !self.options[o].reached(self, before))
+            .collect()
+    }
+
     /// The options that may start in `state`, by index.
     pub fn allowed(&self, state: &AbstractState) -> Vec<usize> {
         (0..self.options.len()).filter(|&o| self.can_start(state, &self.options[o])).collect()

@@ -13,7 +13,7 @@ pub mod antmaze;
 mod replay;
 pub mod room;
 
-pub use replay::{action_columns, discrete_actions, recorded_actions, replay};
+pub use replay::{action_columns, discrete_actions, every_step, recorded_actions, replay};
 
 use std::fmt;
 

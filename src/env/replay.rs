@@ -67,6 +67,20 @@ pub fn action_columns(space: &ActionSpace) -> Vec<String> {
     }
 }
 
+/// Checks that `demo` holds every step (its `t` column, if any, never skips): `purpose` (replay,
+/// training on its steps) needs each action's next observation. The error names the line.
+pub fn every_step(demo: &Demonstration, purpose: &str) -> Result<()> {
+    let Some(tc) = demo.column_index("t") else { return Ok(()) };
+    match (1..demo.len()).find(|&t| demo.row(t)[tc] != demo.row(t - 1)[tc] + 1.0) {
+        Some(t) => Err(Error::malformed(
+            &demo.source.file,
+            format!("line {}, column \"t\"", t + 2),
+            format!("rows skip steps (recorded every k-th step); {purpose} needs every step (hsg demos --every 1)"),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// The actions of `demo` for a simulator with action space `space`: the `action` column for a
 /// discrete space, `action_0..` for a continuous one. A demonstration recorded every k-th step
 /// (its `t` column skips) cannot be replayed: the error names the line.
@@ -81,16 +95,6 @@ pub fn recorded_actions(demo: &Demonstration, space: &ActionSpace) -> Result<Vec
                 .ok_or_else(|| Error::malformed(file, "line 1", format!("no column \"action_{j}\" to replay")))
         })
         .collect::<Result<Vec<usize>>>()?;
-    if let Some(tc) = demo.column_index("t") {
-        for t in 1..demo.len() {
-            if demo.row(t)[tc] != demo.row(t - 1)[tc] + 1.0 {
-                return Err(Error::malformed(
-                    file,
-                    format!("line {}, column \"t\"", t + 2),
-                    "rows skip steps (recorded every k-th step); replay needs every step (hsg demos --every 1)",
-                ));
-            }
-        }
-    }
+    every_step(demo, "replay")?;
     Ok((0..demo.len()).map(|t| Action::Continuous(cols.iter().map(|&c| demo.row(t)[c]).collect())).collect())
 }

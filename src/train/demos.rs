@@ -53,23 +53,13 @@ pub fn option_experiences(demos: &[Demonstration], amdp: &AbstractMdp, env: &dyn
             })
             .collect::<Result<Vec<usize>>>()?;
         let actions = crate::env::discrete_actions(demo)?;
-        if let Some(tc) = demo.column_index("t") {
-            if let Some(t) = (1..demo.len()).find(|&t| demo.row(t)[tc] != demo.row(t - 1)[tc] + 1.0) {
-                return Err(Error::malformed(
-                    file,
-                    format!("line {}, column \"t\"", t + 2),
-                    "rows skip steps; training on demonstrations needs every step",
-                ));
-            }
-        }
+        crate::env::every_step(demo, "training on demonstrations")?;
         let observation = |t: usize| -> Vec<f64> { columns.iter().map(|&c| demo.row(t)[c]).collect() };
         let mut segment = SharedSegment::default();
         for (t, &action) in actions.iter().enumerate().take(demo.len().saturating_sub(1)) {
             let (before, after) = (observation(t), observation(t + 1));
             segment.record(&before, action, &after);
-            let reached: Vec<usize> = (0..amdp.options.len())
-                .filter(|&o| amdp.options[o].reached(amdp, &after) && !amdp.options[o].reached(amdp, &before))
-                .collect();
+            let reached = amdp.newly_reached(&before, &after);
             if !reached.is_empty() {
                 segment.share_with(
                     &reached,

@@ -326,8 +326,9 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
     let mut learners: Vec<Dqn> =
         crate::agent::dqn::with_seeded_init(config.seed, || names.iter().map(|_| learner()).collect::<Result<_>>())?;
     if let Some(h) = &hierarchy {
+        let amdp = std::sync::Arc::new(h.amdp.clone());
         for (o, dqn) in learners.iter_mut().enumerate() {
-            let amdp = h.amdp.clone();
+            let amdp = std::sync::Arc::clone(&amdp);
             dqn.set_return_bound(Box::new(move |obs| amdp.options[o].return_bound(&amdp, obs)));
         }
         // Read again on resume: the demonstrations are not part of the checkpoint.
@@ -402,13 +403,8 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         save(dqn, &config.run_dir.join("options").join(format!("{name}.safetensors")))?;
     }
     // Each option's best network ([`best`]), for `hsg eval --best`.
-    for (kept, name) in hierarchy.iter().flat_map(|h| h.kept.iter().zip(&names)) {
-        if let Some(weights) = kept {
-            let dir = config.run_dir.join("options").join("best");
-            std::fs::create_dir_all(&dir).map_err(|source| Error::Write { path: dir.clone(), source })?;
-            let path = dir.join(format!("{name}.safetensors"));
-            Dqn::save_weights(weights, &path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
-        }
+    if let Some(h) = &hierarchy {
+        write_best(h, &names, &config.run_dir.join("options").join("best"), "")?;
     }
     // Each learner's own steps: its exploration at the end of training (`hsg eval --as-trained`).
     let own_steps: std::collections::BTreeMap<&str, u64> =
@@ -543,9 +539,7 @@ fn options_episode(
                     rng,
                 );
                 segment.record(&obs, a, &next);
-                let others: Vec<usize> = (0..amdp.options.len())
-                    .filter(|&p| p != o && amdp.options[p].reached(amdp, &next) && !amdp.options[p].reached(amdp, &obs))
-                    .collect();
+                let others: Vec<usize> = amdp.newly_reached(&obs, &next).into_iter().filter(|&p| p != o).collect();
                 if !others.is_empty() || reached {
                     share(&mut segment, &others, amdp, options);
                 }
@@ -592,10 +586,10 @@ fn options_episode(
             length: k,
             acting_only: finishing,
         });
-        if !finishing && best.record(o, reached) {
-            kept[o] = Some(options[o].weights());
-        }
         if !finishing {
+            if best.record(o, reached) {
+                kept[o] = Some(options[o].weights());
+            }
             fixed.finished(reached);
         }
         if respawned {
@@ -651,11 +645,8 @@ fn write_checkpoint(
         let path = fresh.join("learners").join(format!("{name}.safetensors"));
         dqn.checkpoint(&path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
     }
-    for (kept, name) in hierarchy.iter().flat_map(|h| h.kept.iter().zip(names)) {
-        if let Some(weights) = kept {
-            let path = fresh.join("learners").join(format!("{name}.best.safetensors"));
-            Dqn::save_weights(weights, &path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
-        }
+    if let Some(h) = hierarchy {
+        write_best(h, names, &fresh.join("learners"), ".best")?;
     }
     crate::io::write_json(&fresh.join("state.json"), &StateFile { run: state, q_table: table.to_entries() })?;
     if dir.exists() {
@@ -692,6 +683,18 @@ fn save(dqn: &Dqn, path: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_path_buf(), source })?;
     }
     dqn.save(path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))
+}
+
+/// Writes each option's best network kept so far as `dir/NAME{suffix}.safetensors`.
+fn write_best(hierarchy: &Hierarchy, names: &[String], dir: &Path, suffix: &str) -> Result<()> {
+    for (kept, name) in hierarchy.kept.iter().zip(names) {
+        if let Some(weights) = kept {
+            std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_path_buf(), source })?;
+            let path = dir.join(format!("{name}{suffix}.safetensors"));
+            Dqn::save_weights(weights, &path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
+        }
+    }
+    Ok(())
 }
 
 /// options.csv: one row per option call.
