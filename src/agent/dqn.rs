@@ -84,6 +84,15 @@ pub struct DqnParams {
     /// The share of each minibatch drawn from the learner's demonstration experiences (when it
     /// has any: `demos` in the train config); the rest comes from its replay buffer.
     pub demo_fraction: f64,
+    /// Weight of DQfD's large-margin loss on the demonstration samples of each minibatch
+    /// (Hester et al. 2018, lambda_2 = 1; 0 turns it off): max_a [Q(s, a) + margin if a is not
+    /// the demo's action] - Q(s, demo action), averaged over the minibatch like the TD loss.
+    /// TD targets alone rank the demos' actions only as far as their rewards reach back; the
+    /// margin makes the greedy option take them in the demos' states, which is what it needs at a
+    /// fatal jump whose bonus comes many steps later.
+    pub demo_margin_weight: f64,
+    /// DQfD's margin (0.8).
+    pub demo_margin: f64,
     /// Observation features the network does not see (say, `lives`: a count that has no
     /// bearing on reaching a subgoal, but whose distribution shifts as other options improve).
     pub ignore_features: Vec<String>,
@@ -107,6 +116,8 @@ impl Default for DqnParams {
             double: false,
             bound_targets: false,
             demo_fraction: 0.0,
+            demo_margin_weight: 0.0,
+            demo_margin: 0.8,
             ignore_features: Vec::new(),
         }
     }
@@ -291,7 +302,18 @@ impl Dqn {
             rewards + not_done * next_value * self.params.gamma
         });
         let q = online.narrow(0, 0, b as i64).gather(1, &actions, false).squeeze_dim(1);
-        let loss = q.huber_loss(&target.to_kind(Kind::Float), Reduction::Mean, 1.0);
+        let mut loss = q.huber_loss(&target.to_kind(Kind::Float), Reduction::Mean, 1.0);
+        if from_demos > 0 && self.params.demo_margin_weight > 0.0 {
+            // The demo samples are the first `from_demos` rows.
+            let k = from_demos as i64;
+            let q_demo = online.narrow(0, 0, k);
+            let demo_actions = actions.narrow(0, 0, k);
+            let margins = Tensor::full([k, self.n_actions as i64], self.params.demo_margin, (Kind::Float, Device::Cpu))
+                .scatter_value(1, &demo_actions, 0.0);
+            let best = (&q_demo + margins).max_dim(1, false).0;
+            let taken = q.narrow(0, 0, k);
+            loss = loss + (best - taken).sum(Kind::Float) * (self.params.demo_margin_weight / b as f64);
+        }
         self.optimizer.step(&loss);
     }
 
@@ -428,6 +450,43 @@ mod tests {
         }
         assert_eq!(differs, 0);
         assert!(seen_differs > 0, "a network that sees lives acts on it (so the check above can fail)");
+    }
+
+    /// Twenty states, each a one-step episode of reward 0 whatever the action: TD targets rank no
+    /// action above another, so only the margin loss can make the greedy action the demo's.
+    /// Returns how many of the states' greedy actions are the demo's.
+    fn demo_actions_taken(demo_margin_weight: f64) -> usize {
+        let space = Room::new(RoomConfig::default()).observation_space();
+        let params = DqnParams { learning_starts: 100, demo_fraction: 0.5, demo_margin_weight, ..DqnParams::default() };
+        let mut dqn = with_seeded_init(4, || Dqn::new(params, &space, 18)).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let states: Vec<(Vec<f64>, usize)> = (0..20)
+            .map(|_| {
+                let obs = space.low.iter().zip(&space.high).map(|(l, h)| rng.gen_range(*l..=*h)).collect();
+                (obs, rng.gen_range(0..18))
+            })
+            .collect();
+        let one_step = |observation: &Vec<f64>, action| Experience {
+            observation: observation.clone(),
+            action,
+            reward: 0.0,
+            next_observation: observation.clone(),
+            done: true,
+        };
+        dqn.add_demonstrations(states.iter().map(|(obs, a)| one_step(obs, *a)).collect());
+        for i in 0..4000 {
+            let obs = &states[i % states.len()].0;
+            let a = dqn.act(obs, &mut rng);
+            dqn.observe(one_step(obs, a), &mut rng);
+        }
+        states.iter().filter(|(obs, a)| dqn.greedy(obs) == *a).count()
+    }
+
+    #[test]
+    fn the_margin_loss_makes_the_demos_actions_greedy() {
+        assert_eq!(demo_actions_taken(1.0), 20);
+        let without = demo_actions_taken(0.0);
+        assert!(without < 10, "TD alone took the demo's action in {without} of 20 states (so the check above can fail)");
     }
 
     /// Reward 1 on every step of an endless loop: the values head for 1 / (1 - gamma) = 10;
