@@ -6,13 +6,17 @@
 use tch::{Kind, Tensor};
 
 /// Adam's state for one network: the first and second moments of all its parameters, each
-/// one flat tensor (a few large tensor operations per step instead of many small ones).
+/// one flat tensor. The parameters themselves are made views into one flat tensor too, so that
+/// a step is a dozen tensor operations on the whole network instead of a few per parameter:
+/// libtorch spends microseconds dispatching each one, more than the arithmetic of a small MLP.
 pub struct Adam {
     learning_rate: f64,
     max_grad_norm: f64,
-    /// Parameters by name, sorted (the order of the flat moments and of a checkpoint).
+    /// Parameters by name, sorted (the order of the flat tensors and of a checkpoint).
     names: Vec<String>,
     params: Vec<Tensor>,
+    /// All parameters, end to end; `params` are views into it.
+    flat: Tensor,
     m: Tensor,
     v: Tensor,
     /// Updates taken.
@@ -24,39 +28,43 @@ const BETA2: f64 = 0.999;
 const EPS: f64 = 1e-8;
 
 impl Adam {
-    /// Adam over the variables of `vs`.
+    /// Adam over the variables of `vs`, which from now on share one flat storage (their values
+    /// unchanged; write them through copies: tch 0.24's write_safetensors writes views wrong).
     pub fn new(vs: &tch::nn::VarStore, learning_rate: f64, max_grad_norm: f64) -> Self {
         let mut named: Vec<(String, Tensor)> = vs.variables().into_iter().collect();
         named.sort_by(|a, b| a.0.cmp(&b.0));
-        let (names, params): (Vec<String>, Vec<Tensor>) = named.into_iter().unzip();
-        let n: i64 = params.iter().map(Tensor::numel).sum::<usize>() as i64;
-        let zeros = || Tensor::zeros([n], (Kind::Float, tch::Device::Cpu));
-        Adam { learning_rate, max_grad_norm, m: zeros(), v: zeros(), names, params, t: 0 }
+        let (names, mut params): (Vec<String>, Vec<Tensor>) = named.into_iter().unzip();
+        let flat = tch::no_grad(|| Tensor::cat(&params.iter().map(|p| p.view([-1])).collect::<Vec<_>>(), 0));
+        let mut offset = 0;
+        for p in &mut params {
+            let n = p.numel() as i64;
+            let shape = p.size();
+            p.set_data(&flat.narrow(0, offset, n).view(shape.as_slice()));
+            offset += n;
+        }
+        let zeros = || Tensor::zeros([offset], (Kind::Float, tch::Device::Cpu));
+        Adam { learning_rate, max_grad_norm, m: zeros(), v: zeros(), names, params, flat, t: 0 }
     }
 
     /// One step on `loss`: gradients, clipping, update.
     pub fn step(&mut self, loss: &Tensor) {
-        for p in &mut self.params {
-            p.zero_grad();
-        }
-        loss.backward();
+        // Gradients as new tensors (nothing accumulates in the parameters' .grad to zero).
+        let grads = Tensor::run_backward(&[loss], &self.params, false, false);
         tch::no_grad(|| {
-            let flat: Vec<Tensor> = self.params.iter().map(|p| p.grad().view([-1])).collect();
-            let g = Tensor::cat(&flat, 0);
+            let g = Tensor::cat(&grads.iter().map(|g| g.view([-1])).collect::<Vec<_>>(), 0);
             let norm = g.norm().double_value(&[]);
             let g = g * (self.max_grad_norm / (norm + 1e-6)).min(1.0);
             self.t += 1;
             let correction1 = 1.0 - BETA1.powi(self.t as i32);
             let correction2 = 1.0 - BETA2.powi(self.t as i32);
-            let _ = self.m.g_mul_scalar_(BETA1).g_add_(&(&g * (1.0 - BETA1)));
-            let _ = self.v.g_mul_scalar_(BETA2).g_add_(&(g.square() * (1.0 - BETA2)));
-            let update = &self.m / (self.v.sqrt() / correction2.sqrt() + EPS) * (self.learning_rate / correction1);
-            let mut offset = 0;
-            for p in &mut self.params {
-                let n = p.numel() as i64;
-                let _ = p.g_sub_(&update.narrow(0, offset, n).view_as(p));
-                offset += n;
-            }
+            // m <- beta1 m + (1 - beta1) g;  v <- beta2 v + (1 - beta2) g^2
+            let _ = self.m.lerp_(&g, 1.0 - BETA1);
+            let _ = self.v.lerp_(&g.square(), 1.0 - BETA2);
+            // p <- p - lr / c1 * m / (sqrt(v) / sqrt(c2) + eps), as torch.optim.Adam.
+            let mut denom = self.v.sqrt();
+            let _ = denom.g_div_scalar_(correction2.sqrt());
+            let _ = denom.g_add_scalar_(EPS);
+            let _ = self.flat.addcdiv_(&(&self.m * (-self.learning_rate / correction1)), &denom);
         });
     }
 
@@ -95,5 +103,41 @@ impl Adam {
         })?;
         self.t = get("adam.t")?.int64_value(&[0]);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Three steps on loss = sum(c_i x_i^2), the first with its gradient clipped, against Adam
+    /// written out in f64 scalars.
+    #[test]
+    fn steps_match_adam_written_out() {
+        let (lr, max_norm) = (0.1, 12.5);
+        let c = [1.0, 3.0, 0.5];
+        let vs = tch::nn::VarStore::new(tch::Device::Cpu);
+        let x = vs.root().var_copy("x", &Tensor::from_slice(&[1.0f32, -2.0, 4.0]));
+        let coefficients = Tensor::from_slice(&[c[0] as f32, c[1] as f32, c[2] as f32]);
+        let mut adam = Adam::new(&vs, lr, max_norm);
+        let (mut want, mut m, mut v) = ([1.0f64, -2.0, 4.0], [0.0f64; 3], [0.0f64; 3]);
+        for t in 1..=3 {
+            adam.step(&(&coefficients * x.square()).sum(Kind::Float));
+            let g: Vec<f64> = (0..3).map(|i| 2.0 * c[i] * want[i]).collect();
+            let norm = g.iter().map(|g| g * g).sum::<f64>().sqrt();
+            let scale = (max_norm / (norm + 1e-6)).min(1.0);
+            assert_eq!(t == 1, scale < 1.0, "clipping only on the first step");
+            for i in 0..3 {
+                let g = g[i] * scale;
+                m[i] = BETA1 * m[i] + (1.0 - BETA1) * g;
+                v[i] = BETA2 * v[i] + (1.0 - BETA2) * g * g;
+                let (c1, c2) = (1.0 - BETA1.powi(t), 1.0 - BETA2.powi(t));
+                want[i] -= lr / c1 * m[i] / ((v[i]).sqrt() / c2.sqrt() + EPS);
+            }
+            let got = Vec::<f32>::try_from(&x).unwrap();
+            for i in 0..3 {
+                assert!((got[i] as f64 - want[i]).abs() < 1e-5, "step {t}: {got:?} vs {want:?}");
+            }
+        }
     }
 }

@@ -355,9 +355,9 @@ impl Dqn {
         Tensor::read_safetensors(path)
     }
 
-    /// Saves the online network (safetensors when the path ends in `.safetensors`).
+    /// Saves the online network as safetensors.
     pub fn save(&self, path: &Path) -> Result<(), tch::TchError> {
-        self.vs.save(path)
+        Self::save_weights(&self.weights(), path)
     }
 
     /// Writes everything the learner's future depends on to one safetensors file: both
@@ -365,7 +365,8 @@ impl Dqn {
     pub fn checkpoint(&self, path: &Path) -> Result<(), tch::TchError> {
         let mut tensors: Vec<(String, Tensor)> = Vec::new();
         for (prefix, vs) in [("online", &self.vs), ("target", &self.target_vs)] {
-            tensors.extend(vs.variables().into_iter().map(|(name, t)| (format!("{prefix}.{name}"), t)));
+            // Copies: the online variables are views into the optimizer's flat tensor.
+            tensors.extend(vs.variables().into_iter().map(|(name, t)| (format!("{prefix}.{name}"), t.copy())));
         }
         tensors.extend(self.optimizer.state());
         let n = self.buffer.len();
