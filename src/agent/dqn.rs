@@ -13,7 +13,7 @@ use tch::{Device, Kind, Reduction, Tensor};
 
 use super::adam::Adam;
 use super::qnet::{PlainCopy, QNetwork};
-use super::replay::{Experience, ReplayBuffer};
+use super::replay::{multi_step, Experience, MultiStep, ReplayBuffer};
 use crate::env::ObservationSpace;
 
 /// Guards libtorch's global RNG, which initialises every network's weights.
@@ -93,6 +93,10 @@ pub struct DqnParams {
     pub demo_margin_weight: f64,
     /// DQfD's margin (0.8).
     pub demo_margin: f64,
+    /// Steps of reward before bootstrapping (Rainbow's and DQfD's n-step targets; 1: the
+    /// paper's one-step DQN). A death or a subgoal several steps after the action that caused
+    /// it reaches that action's value in one update instead of n.
+    pub n_step: usize,
     /// Observation features the network does not see (say, `lives`: a count that has no
     /// bearing on reaching a subgoal, but whose distribution shifts as other options improve).
     pub ignore_features: Vec<String>,
@@ -118,6 +122,7 @@ impl Default for DqnParams {
             demo_fraction: 0.0,
             demo_margin_weight: 0.0,
             demo_margin: 0.8,
+            n_step: 1,
             ignore_features: Vec::new(),
         }
     }
@@ -258,30 +263,35 @@ impl Dqn {
         let b = self.params.batch_size;
         let from_demos =
             if self.demonstrations.is_empty() { 0 } else { (self.params.demo_fraction * b as f64).round() as usize };
-        let batch: Vec<&Experience> = (0..b)
+        let (steps, gamma) = (self.params.n_step.max(1), self.params.gamma);
+        let demos = &self.demonstrations;
+        let batch: Vec<(&Experience, MultiStep)> = (0..b)
             .filter_map(|j| {
-                if j < from_demos {
-                    self.demonstrations.get(rng.gen_range(0..self.demonstrations.len()))
+                let (first, ahead) = if j < from_demos {
+                    let i = rng.gen_range(0..demos.len());
+                    (demos.get(i), multi_step(|k| demos.get(k), i, steps, gamma))
                 } else {
-                    self.buffer.get(rng.gen_range(0..n))
-                }
+                    let i = rng.gen_range(0..n);
+                    (self.buffer.get(i), self.buffer.multi_step(i, steps, gamma))
+                };
+                Some((first?, ahead?))
             })
             .collect();
-        // The observations, then the next observations: one tensor [2b, d], so that double DQN
-        // evaluates the online network on both in one pass (fewer libtorch calls).
+        // The observations, then the bootstrap observations: one tensor [2b, d], so that double
+        // DQN evaluates the online network on both in one pass (fewer libtorch calls).
         let d = self.seen.len();
         let mut rows = Vec::with_capacity(2 * b * d);
-        for e in &batch {
+        for (e, _) in &batch {
             self.scale_into(&e.observation, &mut rows);
         }
-        for e in &batch {
-            self.scale_into(&e.next_observation, &mut rows);
+        for (_, ahead) in &batch {
+            self.scale_into(ahead.next_observation, &mut rows);
         }
         let both = Tensor::from_slice(&rows).view([2 * b as i64, d as i64]);
         let next = both.narrow(0, b as i64, b as i64);
-        let actions = Tensor::from_slice(&batch.iter().map(|e| e.action as i64).collect::<Vec<_>>()).unsqueeze(1);
-        let rewards = Tensor::from_slice(&batch.iter().map(|e| e.reward as f32).collect::<Vec<_>>());
-        let not_done = Tensor::from_slice(&batch.iter().map(|e| if e.done { 0f32 } else { 1f32 }).collect::<Vec<_>>());
+        let actions = Tensor::from_slice(&batch.iter().map(|(e, _)| e.action as i64).collect::<Vec<_>>()).unsqueeze(1);
+        let rewards = Tensor::from_slice(&batch.iter().map(|(_, a)| a.reward as f32).collect::<Vec<_>>());
+        let discounts = Tensor::from_slice(&batch.iter().map(|(_, a)| a.discount as f32).collect::<Vec<_>>());
         let online =
             if self.params.double { self.q.forward(&both) } else { self.q.forward(&both.narrow(0, 0, b as i64)) };
         let target = tch::no_grad(|| {
@@ -294,12 +304,12 @@ impl Dqn {
             };
             let next_value = match (&self.return_bound, self.params.bound_targets) {
                 (Some(bound), true) => {
-                    let caps: Vec<f32> = batch.iter().map(|e| bound(&e.next_observation) as f32).collect();
+                    let caps: Vec<f32> = batch.iter().map(|(_, a)| bound(a.next_observation) as f32).collect();
                     next_value.minimum(&Tensor::from_slice(&caps))
                 }
                 _ => next_value,
             };
-            rewards + not_done * next_value * self.params.gamma
+            rewards + discounts * next_value
         });
         let q = online.narrow(0, 0, b as i64).gather(1, &actions, false).squeeze_dim(1);
         let mut loss = q.huber_loss(&target.to_kind(Kind::Float), Reduction::Mean, 1.0);

@@ -54,6 +54,46 @@ impl ReplayBuffer {
     pub fn get(&self, i: usize) -> Option<&Experience> {
         self.items.get(i)
     }
+
+    /// Experience `i` seen `n` steps ahead ([`multi_step`]).
+    pub fn multi_step(&self, i: usize, n: usize, gamma: f64) -> Option<MultiStep<'_>> {
+        multi_step(|j| self.items.get(j), i, n, gamma)
+    }
+}
+
+/// Experience `i` seen `n` steps ahead: the discounted rewards of up to `n` steps from it, the
+/// observation to bootstrap from and its discount (zero when the option ended on the way).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MultiStep<'a> {
+    /// The sum of gamma^k r_(i+k) over the steps taken.
+    pub reward: f64,
+    /// The observation after the last step taken.
+    pub next_observation: &'a [f64],
+    /// gamma^(steps taken), or 0 when the last step taken ended the option.
+    pub discount: f64,
+}
+
+/// The `n`-step view of experience `i` of `get`'s sequence. Steps are taken while each one
+/// continues the last (its observation is the last one's next observation: the buffers hold
+/// an option's own calls and other options' shared segments one after another) and none ended
+/// the option; `n = 1` is the one-step target.
+pub fn multi_step<'a>(get: impl Fn(usize) -> Option<&'a Experience>, i: usize, n: usize, gamma: f64) -> Option<MultiStep<'a>> {
+    let first = get(i)?;
+    let (mut reward, mut discount, mut last) = (first.reward, gamma, first);
+    for k in 1..n {
+        if last.done {
+            break;
+        }
+        match get(i + k) {
+            Some(e) if e.observation == last.next_observation => {
+                reward += discount * e.reward;
+                discount *= gamma;
+                last = e;
+            }
+            _ => break,
+        }
+    }
+    Some(MultiStep { reward, next_observation: &last.next_observation, discount: if last.done { 0.0 } else { discount } })
 }
 
 /// A raw step, before an option's reward is attached.
@@ -159,6 +199,41 @@ mod tests {
         assert_eq!(b.len(), 3);
         assert_eq!(b.get(0).unwrap().action, 2);
         assert_eq!(b.get(2).unwrap().action, 4);
+    }
+
+    /// A chain 0 -> 1 -> 2 -> 3 with rewards 1, 2, 4, then a step that does not continue it.
+    fn chain() -> ReplayBuffer {
+        let mut b = ReplayBuffer::new(10);
+        for (i, r) in [1.0, 2.0, 4.0].into_iter().enumerate() {
+            b.push(Experience { reward: r, ..experience(i) });
+        }
+        b.push(Experience { reward: 8.0, ..experience(7) });
+        b
+    }
+
+    #[test]
+    fn multi_step_sums_discounted_rewards_up_to_n_steps() {
+        let b = chain();
+        let three = b.multi_step(0, 3, 0.5).unwrap();
+        assert_eq!((three.reward, three.next_observation, three.discount), (1.0 + 0.5 * 2.0 + 0.25 * 4.0, &[3.0][..], 0.125));
+        let one = b.multi_step(1, 1, 0.5).unwrap();
+        assert_eq!((one.reward, one.next_observation, one.discount), (2.0, &[2.0][..], 0.5));
+    }
+
+    #[test]
+    fn multi_step_stops_where_the_sequence_breaks_or_the_option_ended() {
+        let b = chain();
+        // Experience 3 (observation 7) does not continue experience 2 (next observation 3).
+        let broken = b.multi_step(1, 5, 0.5).unwrap();
+        assert_eq!((broken.reward, broken.next_observation, broken.discount), (2.0 + 0.5 * 4.0, &[3.0][..], 0.25));
+        // The buffer's end.
+        let end = b.multi_step(3, 5, 0.5).unwrap();
+        assert_eq!((end.reward, end.discount), (8.0, 0.5));
+        assert!(b.multi_step(4, 2, 0.5).is_none());
+        let mut done = chain();
+        done.items[1].done = true;
+        let ended = done.multi_step(0, 3, 0.5).unwrap();
+        assert_eq!((ended.reward, ended.next_observation, ended.discount), (1.0 + 0.5 * 2.0, &[2.0][..], 0.0));
     }
 
     #[test]

@@ -132,6 +132,9 @@ impl TrainConfig {
         if !(0.0..=1.0).contains(&config.dqn.demo_fraction) {
             return Err(Error::malformed(path, "dqn.demo_fraction", "must lie in [0, 1]"));
         }
+        if config.dqn.n_step == 0 {
+            return Err(Error::malformed(path, "dqn.n_step", "must be at least 1 (1: one-step targets)"));
+        }
         for (key, value) in [("demo_margin_weight", config.dqn.demo_margin_weight), ("demo_margin", config.dqn.demo_margin)] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(Error::malformed(path, format!("dqn.{key}"), "must be a number >= 0"));
