@@ -11,6 +11,10 @@ use hsg::env::Env;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// The allocator the `hsg` binary uses (see src/main.rs), so that this measures what it runs.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn bench_dqn(c: &mut Criterion) {
     const STEPS: u64 = 20_000;
     tch::set_num_threads(1);

@@ -20,6 +20,13 @@ use cli::{
     SegmentArgs, SimEnv, TrainArgs,
 };
 
+/// mimalloc for the Rust side. Why: a training run keeps millions of observation vectors
+/// alive in the replay buffers and frees them oldest first; with glibc's malloc that churn
+/// fragments the heap libtorch allocates its tensors from, and malloc's bin searches took a
+/// fifth of a run (perf). Same results, byte for byte; 200k room-fixed steps 34 s -> 21 s.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let reporter = StageReporter { show: !cli.quiet && std::io::stderr().is_terminal() };
