@@ -77,6 +77,10 @@ fn a_config_with_an_unknown_key_or_a_wrong_type_names_file_and_key() {
     assert!(e.contains("bad.toml:amdp"), "{e}");
     let e = write(&format!("{base}[dqn]\ndemo_fraction = 1.5\n"));
     assert!(e.contains("bad.toml:dqn.demo_fraction"), "{e}");
+    let e = write(&format!("{base}[dqn]\nn_step = 0\n"));
+    assert!(e.contains("bad.toml:dqn.n_step") && e.contains("at least 1"), "{e}");
+    let e = write(&format!("{base}[dqn]\ndemo_margin_weight = -1.0\n"));
+    assert!(e.contains("bad.toml:dqn.demo_margin_weight"), "{e}");
     let e = write(&format!("demos = \"no/such/folder\"\n{base}"));
     assert!(e.contains("bad.toml:demos") && e.contains("no/such/folder"), "{e}");
     let e = write(&format!("{base}[dqn]\nignore_features = [\"lives\", \"livez\"]\n"));
@@ -115,7 +119,7 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
                 "env = \"room\"\namdp = {amdp:?}\nmeta = \"{meta}\"\nsteps = 12_000\nseed = 3\nrun_dir = {:?}\n\
                  option_timeout = 300\ncheckpoint_every = 0\ndemos = \"demos/room\"\n[policy_reuse]\ndecay_steps = 8000\n\
                  [dqn]\nlearning_starts = 500\ntarget_update = 1000\nepsilon_steps = 4000\nbuffer_size = 3000\n\
-                 demo_fraction = 0.25\nbound_targets = true\n",
+                 demo_fraction = 0.25\nbound_targets = true\ndemo_margin_weight = 1.0\nn_step = 5\n",
                 dir.path().join(name)
             );
             let path = dir.path().join(format!("{name}.toml"));
