@@ -265,33 +265,30 @@ impl Dqn {
             if self.demonstrations.is_empty() { 0 } else { (self.params.demo_fraction * b as f64).round() as usize };
         let (steps, gamma) = (self.params.n_step.max(1), self.params.gamma);
         let demos = &self.demonstrations;
-        let batch: Vec<(&Experience, MultiStep)> = (0..b)
+        let batch: Vec<MultiStep> = (0..b)
             .filter_map(|j| {
-                let (first, ahead) = if j < from_demos {
-                    let i = rng.gen_range(0..demos.len());
-                    (demos.get(i), multi_step(|k| demos.get(k), i, steps, gamma))
+                if j < from_demos {
+                    multi_step(|k| demos.get(k), rng.gen_range(0..demos.len()), steps, gamma)
                 } else {
-                    let i = rng.gen_range(0..n);
-                    (self.buffer.get(i), self.buffer.multi_step(i, steps, gamma))
-                };
-                Some((first?, ahead?))
+                    self.buffer.multi_step(rng.gen_range(0..n), steps, gamma)
+                }
             })
             .collect();
         // The observations, then the bootstrap observations: one tensor [2b, d], so that double
         // DQN evaluates the online network on both in one pass (fewer libtorch calls).
         let d = self.seen.len();
         let mut rows = Vec::with_capacity(2 * b * d);
-        for (e, _) in &batch {
-            self.scale_into(&e.observation, &mut rows);
+        for sample in &batch {
+            self.scale_into(&sample.start.observation, &mut rows);
         }
-        for (_, ahead) in &batch {
-            self.scale_into(ahead.next_observation, &mut rows);
+        for sample in &batch {
+            self.scale_into(sample.next_observation, &mut rows);
         }
         let both = Tensor::from_slice(&rows).view([2 * b as i64, d as i64]);
         let next = both.narrow(0, b as i64, b as i64);
-        let actions = Tensor::from_slice(&batch.iter().map(|(e, _)| e.action as i64).collect::<Vec<_>>()).unsqueeze(1);
-        let rewards = Tensor::from_slice(&batch.iter().map(|(_, a)| a.reward as f32).collect::<Vec<_>>());
-        let discounts = Tensor::from_slice(&batch.iter().map(|(_, a)| a.discount as f32).collect::<Vec<_>>());
+        let actions = Tensor::from_slice(&batch.iter().map(|s| s.start.action as i64).collect::<Vec<_>>()).unsqueeze(1);
+        let rewards = Tensor::from_slice(&batch.iter().map(|s| s.reward as f32).collect::<Vec<_>>());
+        let discounts = Tensor::from_slice(&batch.iter().map(|s| s.discount as f32).collect::<Vec<_>>());
         let online =
             if self.params.double { self.q.forward(&both) } else { self.q.forward(&both.narrow(0, 0, b as i64)) };
         let target = tch::no_grad(|| {
@@ -304,7 +301,7 @@ impl Dqn {
             };
             let next_value = match (&self.return_bound, self.params.bound_targets) {
                 (Some(bound), true) => {
-                    let caps: Vec<f32> = batch.iter().map(|(_, a)| bound(a.next_observation) as f32).collect();
+                    let caps: Vec<f32> = batch.iter().map(|s| bound(s.next_observation) as f32).collect();
                     next_value.minimum(&Tensor::from_slice(&caps))
                 }
                 _ => next_value,

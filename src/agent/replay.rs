@@ -65,6 +65,8 @@ impl ReplayBuffer {
 /// observation to bootstrap from and its discount (zero when the option ended on the way).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MultiStep<'a> {
+    /// Experience `i` itself (its observation and action are what the target is for).
+    pub start: &'a Experience,
     /// The sum of gamma^k r_(i+k) over the steps taken.
     pub reward: f64,
     /// The observation after the last step taken.
@@ -93,7 +95,7 @@ pub fn multi_step<'a>(get: impl Fn(usize) -> Option<&'a Experience>, i: usize, n
             _ => break,
         }
     }
-    Some(MultiStep { reward, next_observation: &last.next_observation, discount: if last.done { 0.0 } else { discount } })
+    Some(MultiStep { start: first, reward, next_observation: &last.next_observation, discount: if last.done { 0.0 } else { discount } })
 }
 
 /// A raw step, before an option's reward is attached.
