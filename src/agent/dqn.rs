@@ -309,8 +309,8 @@ impl Dqn {
             rewards + discounts * next_value
         });
         let q = online.narrow(0, 0, b as i64).gather(1, &actions, false).squeeze_dim(1);
-        let mut loss = q.huber_loss(&target.to_kind(Kind::Float), Reduction::Mean, 1.0);
-        if from_demos > 0 && self.params.demo_margin_weight > 0.0 {
+        let td_loss = q.huber_loss(&target.to_kind(Kind::Float), Reduction::Mean, 1.0);
+        let loss = if from_demos > 0 && self.params.demo_margin_weight > 0.0 {
             // The demo samples are the first `from_demos` rows.
             let k = from_demos as i64;
             let q_demo = online.narrow(0, 0, k);
@@ -319,8 +319,10 @@ impl Dqn {
                 .scatter_value(1, &demo_actions, 0.0);
             let best = (&q_demo + margins).max_dim(1, false).0;
             let taken = q.narrow(0, 0, k);
-            loss = loss + (best - taken).sum(Kind::Float) * (self.params.demo_margin_weight / b as f64);
-        }
+            td_loss + (best - taken).sum(Kind::Float) * (self.params.demo_margin_weight / b as f64)
+        } else {
+            td_loss
+        };
         self.optimizer.step(&loss);
     }
 
