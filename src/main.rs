@@ -20,10 +20,11 @@ use cli::{
     SegmentArgs, SimEnv, TrainArgs,
 };
 
-/// mimalloc for the Rust side. Why: a training run keeps millions of observation vectors
-/// alive in the replay buffers and frees them oldest first; with glibc's malloc that churn
-/// fragments the heap libtorch allocates its tensors from, and malloc's bin searches took a
-/// fifth of a run (perf). Same results, byte for byte; 200k room-fixed steps 34 s -> 21 s.
+/// mimalloc, for Rust and (cargo feature `override`) for libtorch's malloc calls too. Why: a
+/// training run keeps millions of observation vectors alive in the replay buffers and frees
+/// them oldest first; with glibc's malloc that churn fragmented the heap libtorch allocates its
+/// tensors from, and malloc's bin searches took a fifth of a run (perf). Same results, byte for
+/// byte; 100k hierarchical room steps (configs/room.toml) 13.0 s -> 7.6 s.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

@@ -34,7 +34,8 @@ pub fn with_seeded_init<T>(seed: u64, f: impl FnOnce() -> T) -> T {
 /// allocates and frees on every step sit at its top; glibc then trims the top after each free
 /// and the next allocation faults fresh zeroed pages back in: 15-20% of a training run's time
 /// (perf: `clear_page_erms`). Called by [`crate::train`]; process-wide and harmless to call
-/// again. A no-op off glibc.
+/// again. A no-op off glibc, and moot in the `hsg` binary, whose malloc is mimalloc's
+/// (src/main.rs); it still serves the tests and other users of the library.
 pub fn keep_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: mallopt only changes allocator thresholds; any value is valid for these two.
