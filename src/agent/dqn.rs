@@ -9,10 +9,10 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use tch::nn;
-use tch::{Device, Kind, Reduction, Tensor};
+use tch::{Device, Kind, Tensor};
 
 use super::adam::Adam;
-use super::qnet::{PlainCopy, QNetwork};
+use super::qnet::{first_argmax, PlainCopy, QNetwork};
 use super::replay::{multi_step, Experience, MultiStep, ReplayBuffer};
 use crate::env::ObservationSpace;
 
@@ -160,6 +160,62 @@ pub struct Dqn {
     demonstrations: Vec<Experience>,
 }
 
+/// What the loss needs to know of one minibatch sample besides its Q-values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LossSample {
+    action: usize,
+    /// The discounted rewards up to the bootstrap observation.
+    reward: f32,
+    /// gamma^steps, 0 when the option ended on the way.
+    discount: f32,
+    /// The cap on the bootstrapped value (`bound_targets`).
+    cap: Option<f32>,
+    /// A demonstration's step (gets the margin loss).
+    from_demos: bool,
+}
+
+/// The gradient of the minibatch loss with respect to the online Q-values `online_q`
+/// (row-major `[b, actions]`, or `[2b, actions]` with double DQN, whose last b rows, of the
+/// bootstrap observations, choose the target network's action; they get no gradient).
+/// `next_q` holds the target network's Q-values of the bootstrap observations. The loss: the
+/// Huber loss (delta 1) of each TD error, averaged over the minibatch, plus `margin.1` times
+/// DQfD's margin loss of the demo samples, max_a [q(a) + `margin.0` if a is not the demo's] -
+/// q(demo's action), also divided by the minibatch size.
+fn loss_gradient(
+    online_q: &[f32],
+    next_q: &[f32],
+    samples: &[LossSample],
+    actions: usize,
+    double: bool,
+    margin: (f32, f32),
+) -> Vec<f32> {
+    let (a, b) = (actions, samples.len() as f32);
+    let mut grad = vec![0f32; online_q.len()];
+    for (i, sample) in samples.iter().enumerate() {
+        let next = &next_q[i * a..(i + 1) * a];
+        let mut next_value = if double {
+            let k = samples.len() + i;
+            next[first_argmax(&online_q[k * a..(k + 1) * a])]
+        } else {
+            next.iter().copied().fold(f32::NEG_INFINITY, f32::max)
+        };
+        if let Some(cap) = sample.cap {
+            next_value = next_value.min(cap);
+        }
+        let target = sample.reward + sample.discount * next_value;
+        let row = &online_q[i * a..(i + 1) * a];
+        let taken = sample.action;
+        grad[i * a + taken] += (row[taken] - target).clamp(-1.0, 1.0) / b;
+        if sample.from_demos && margin.1 > 0.0 {
+            let with_margins: Vec<f32> =
+                row.iter().enumerate().map(|(k, q)| if k == taken { *q } else { q + margin.0 }).collect();
+            grad[i * a + first_argmax(&with_margins)] += margin.1 / b;
+            grad[i * a + taken] -= margin.1 / b;
+        }
+    }
+    grad
+}
+
 /// An upper bound on a learner's discounted return from an observation on.
 pub type ReturnBound = Box<dyn Fn(&[f64]) -> f64 + Send>;
 
@@ -256,6 +312,13 @@ impl Dqn {
     }
 
     /// One gradient step on a minibatch.
+    ///
+    /// The loss (Huber on the TD errors, mean over the minibatch, plus the margin loss on the
+    /// demo samples) and its gradient with respect to the Q-values are computed in plain Rust
+    /// on the Q-values copied out of libtorch; the gradient goes back in as `sum(Q * dL/dQ)`,
+    /// so that autograd runs through the network alone. Why: written as tensor operations, the
+    /// loss was some thirty libtorch calls forward and backward, each a few microseconds of
+    /// dispatch on a 32 x 18 tensor, and most of a gradient step.
     fn learn(&mut self, rng: &mut impl Rng) {
         let n = self.buffer.len();
         if n < self.params.batch_size {
@@ -286,45 +349,30 @@ impl Dqn {
             self.scale_into(sample.next_observation, &mut rows);
         }
         let both = Tensor::from_slice(&rows).view([2 * b as i64, d as i64]);
-        let next = both.narrow(0, b as i64, b as i64);
-        let actions = Tensor::from_slice(&batch.iter().map(|s| s.start.action as i64).collect::<Vec<_>>()).unsqueeze(1);
-        let rewards = Tensor::from_slice(&batch.iter().map(|s| s.reward as f32).collect::<Vec<_>>());
-        let discounts = Tensor::from_slice(&batch.iter().map(|s| s.discount as f32).collect::<Vec<_>>());
-        let online =
-            if self.params.double { self.q.forward(&both) } else { self.q.forward(&both.narrow(0, 0, b as i64)) };
-        let target = tch::no_grad(|| {
-            let next_target = self.target.forward(&next);
-            let next_value = if self.params.double {
-                let best = online.narrow(0, b as i64, b as i64).detach().argmax(1, true);
-                next_target.gather(1, &best, false).squeeze_dim(1)
-            } else {
-                next_target.max_dim(1, false).0
-            };
-            let next_value = match (&self.return_bound, self.params.bound_targets) {
-                (Some(bound), true) => {
-                    let caps: Vec<f32> = batch.iter().map(|s| bound(s.next_observation) as f32).collect();
-                    next_value.minimum(&Tensor::from_slice(&caps))
-                }
-                _ => next_value,
-            };
-            rewards + discounts * next_value
-        });
-        let q = online.narrow(0, 0, b as i64).gather(1, &actions, false).squeeze_dim(1);
-        let td_loss = q.huber_loss(&target.to_kind(Kind::Float), Reduction::Mean, 1.0);
-        let loss = if from_demos > 0 && self.params.demo_margin_weight > 0.0 {
-            // The demo samples are the first `from_demos` rows.
-            let k = from_demos as i64;
-            let q_demo = online.narrow(0, 0, k);
-            let demo_actions = actions.narrow(0, 0, k);
-            let margins = Tensor::full([k, self.n_actions as i64], self.params.demo_margin, (Kind::Float, Device::Cpu))
-                .scatter_value(1, &demo_actions, 0.0);
-            let best = (&q_demo + margins).max_dim(1, false).0;
-            let taken = q.narrow(0, 0, k);
-            td_loss + (best - taken).sum(Kind::Float) * (self.params.demo_margin_weight / b as f64)
-        } else {
-            td_loss
-        };
-        self.optimizer.step(&loss);
+        let online_rows = if self.params.double { 2 * b } else { b };
+        let online = self.q.forward(&both.narrow(0, 0, online_rows as i64));
+        let a = self.n_actions;
+        let mut online_q = vec![0f32; online_rows * a];
+        online.copy_data(&mut online_q, online_rows * a);
+        let mut next_q = vec![0f32; b * a];
+        tch::no_grad(|| self.target.forward(&both.narrow(0, b as i64, b as i64))).copy_data(&mut next_q, b * a);
+
+        let bound = self.return_bound.as_ref().filter(|_| self.params.bound_targets);
+        let samples: Vec<LossSample> = batch
+            .iter()
+            .enumerate()
+            .map(|(i, s)| LossSample {
+                action: s.start.action,
+                reward: s.reward as f32,
+                discount: s.discount as f32,
+                cap: bound.map(|bound| bound(s.next_observation) as f32),
+                from_demos: i < from_demos,
+            })
+            .collect();
+        let margin = (self.params.demo_margin as f32, self.params.demo_margin_weight as f32);
+        let grad = loss_gradient(&online_q, &next_q, &samples, a, self.params.double, margin);
+        let grad = Tensor::from_slice(&grad).view([online_rows as i64, a as i64]);
+        self.optimizer.step(&(online * grad).sum(Kind::Float));
     }
 
     /// The learner's own steps so far.
@@ -461,6 +509,56 @@ mod tests {
         }
         assert_eq!(differs, 0);
         assert!(seen_differs > 0, "a network that sees lives acts on it (so the check above can fail)");
+    }
+
+    /// The same loss written as libtorch operations (as learn() once did) and differentiated
+    /// by autograd: Huber on the TD errors with double or plain targets, caps, a terminal
+    /// sample, and the margin loss on the first three samples.
+    #[test]
+    fn the_loss_gradient_is_autograds_of_the_huber_and_margin_loss() {
+        use tch::Reduction;
+        let (b, a) = (6usize, 5usize);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for double in [false, true] {
+            let rows = if double { 2 * b } else { b };
+            let online_q: Vec<f32> = (0..rows * a).map(|_| rng.gen_range(-3.0..3.0)).collect();
+            let next_q: Vec<f32> = (0..b * a).map(|_| rng.gen_range(-3.0..3.0)).collect();
+            let samples: Vec<LossSample> = (0..b)
+                .map(|i| LossSample {
+                    action: rng.gen_range(0..a),
+                    reward: rng.gen_range(-2.0..2.0),
+                    discount: if i == 2 { 0.0 } else { 0.9 },
+                    cap: (i % 2 == 0).then_some(0.5),
+                    from_demos: i < 3,
+                })
+                .collect();
+            let grad = loss_gradient(&online_q, &next_q, &samples, a, double, (0.8, 1.5));
+
+            let (bi, ai) = (b as i64, a as i64);
+            let q = Tensor::from_slice(&online_q).view([rows as i64, ai]).set_requires_grad(true);
+            let next = Tensor::from_slice(&next_q).view([bi, ai]);
+            let next_value = if double {
+                next.gather(1, &q.narrow(0, bi, bi).detach().argmax(1, true), false).squeeze_dim(1)
+            } else {
+                next.max_dim(1, false).0
+            };
+            let column = |f: &dyn Fn(&LossSample) -> f32| Tensor::from_slice(&samples.iter().map(f).collect::<Vec<_>>());
+            let caps = column(&|s| s.cap.unwrap_or(f32::INFINITY));
+            let target = column(&|s| s.reward) + column(&|s| s.discount) * next_value.minimum(&caps);
+            let actions = Tensor::from_slice(&samples.iter().map(|s| s.action as i64).collect::<Vec<_>>()).unsqueeze(1);
+            let taken = q.narrow(0, 0, bi).gather(1, &actions, false).squeeze_dim(1);
+            let huber = taken.huber_loss(&target, Reduction::Mean, 1.0);
+            let margins = Tensor::full([bi, ai], 0.8, (Kind::Float, Device::Cpu)).scatter_value(1, &actions, 0.0);
+            let best = (q.narrow(0, 0, bi) + margins).max_dim(1, false).0;
+            let demo = column(&|s| f32::from(u8::from(s.from_demos)));
+            let loss = huber + ((best - &taken) * demo).sum(Kind::Float) * (1.5 / b as f64);
+            let want = Vec::<f32>::try_from(&Tensor::run_backward(&[loss], &[&q], false, false)[0].view([-1])).unwrap();
+            assert_eq!(grad.len(), want.len());
+            for (k, (g, w)) in grad.iter().zip(&want).enumerate() {
+                assert!((g - w).abs() < 1e-6, "double {double}, entry {k}: {g} vs autograd's {w}");
+            }
+            assert!(want.iter().any(|w| w.abs() > 0.1), "the loss has a gradient to compare");
+        }
     }
 
     /// Twenty states, each a one-step episode of reward 0 whatever the action: TD targets rank no

@@ -39,6 +39,17 @@ impl QNetwork {
     }
 }
 
+/// The index of the largest value, the first of equals (as libtorch's `argmax`).
+pub(crate) fn first_argmax(values: &[f32]) -> usize {
+    let mut best = 0;
+    for (k, v) in values.iter().enumerate() {
+        if *v > values[best] {
+            best = k;
+        }
+    }
+    best
+}
+
 /// One layer's weights, row-major `[outputs, inputs]`, and biases.
 #[derive(Debug, Clone, Default)]
 struct PlainLayer {
@@ -99,14 +110,7 @@ impl PlainCopy {
 
     /// The action of the largest Q-value (the first of equals, as `argmax` takes).
     pub fn greedy(&self, input: &[f32]) -> usize {
-        let q = self.q_values(input);
-        let mut best = 0;
-        for (a, v) in q.iter().enumerate() {
-            if *v > q[best] {
-                best = a;
-            }
-        }
-        best
+        first_argmax(&self.q_values(input))
     }
 }
 
