@@ -81,6 +81,20 @@ fn a_config_with_an_unknown_key_or_a_wrong_type_names_file_and_key() {
     assert!(e.contains("bad.toml:dqn.n_step") && e.contains("at least 1"), "{e}");
     let e = write(&format!("{base}[dqn]\ndemo_margin_weight = -1.0\n"));
     assert!(e.contains("bad.toml:dqn.demo_margin_weight"), "{e}");
+    // Regression: a zero train_freq or target_update panicked mid-run (remainder by zero).
+    for (table, key, value) in [
+        ("dqn", "train_freq", "0"),
+        ("dqn", "target_update", "0"),
+        ("dqn", "batch_size", "0"),
+        ("dqn", "hidden", "[]"),
+        ("dqn", "learning_rate", "0.0"),
+        ("dqn", "gamma", "1.5"),
+        ("meta_params", "epsilon", "-0.1"),
+        ("policy_reuse", "start", "2.0"),
+    ] {
+        let e = write(&format!("{base}[{table}]\n{key} = {value}\n"));
+        assert!(e.contains(&format!("bad.toml:{table}.{key}")), "{e}");
+    }
     let e = write(&format!("demos = \"no/such/folder\"\n{base}"));
     assert!(e.contains("bad.toml:demos") && e.contains("no/such/folder"), "{e}");
     let e = write(&format!("{base}[dqn]\nignore_features = [\"lives\", \"livez\"]\n"));

@@ -130,6 +130,34 @@ impl Default for DqnParams {
 }
 
 impl DqnParams {
+    /// Checks the parameters before any learner is made: `Err((key, what is wrong))` names the
+    /// first bad one. (A zero `train_freq` or `target_update` used to panic mid-run.)
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        let unit = |x: f64| (0.0..=1.0).contains(&x);
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let at_least_zero = |x: f64| x.is_finite() && x >= 0.0;
+        let checks: [(&'static str, bool, &str); 14] = [
+            ("hidden", !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0), "must list one or more widths > 0"),
+            ("learning_rate", positive(self.learning_rate), "must be a number > 0"),
+            ("gamma", unit(self.gamma), "must lie in [0, 1]"),
+            ("batch_size", self.batch_size > 0, "must be at least 1"),
+            ("buffer_size", self.buffer_size > 0, "must be at least 1"),
+            ("train_freq", self.train_freq > 0, "must be at least 1"),
+            ("target_update", self.target_update > 0, "must be at least 1"),
+            ("epsilon_start", unit(self.epsilon_start), "must lie in [0, 1]"),
+            ("epsilon_end", unit(self.epsilon_end), "must lie in [0, 1]"),
+            ("max_grad_norm", positive(self.max_grad_norm), "must be a number > 0"),
+            ("demo_fraction", unit(self.demo_fraction), "must lie in [0, 1]"),
+            ("demo_margin_weight", at_least_zero(self.demo_margin_weight), "must be a number >= 0"),
+            ("demo_margin", at_least_zero(self.demo_margin), "must be a number >= 0"),
+            ("n_step", self.n_step > 0, "must be at least 1 (1: one-step targets)"),
+        ];
+        match checks.into_iter().find(|(_, ok, _)| !ok) {
+            Some((key, _, message)) => Err((key, message.to_owned())),
+            None => Ok(()),
+        }
+    }
+
     /// Exploration after `steps` of the learner's own steps.
     pub fn epsilon(&self, steps: u64) -> f64 {
         let f = (steps as f64 / self.epsilon_steps.max(1) as f64).min(1.0);
@@ -296,11 +324,11 @@ impl Dqn {
     pub fn observe(&mut self, experience: Experience, rng: &mut impl Rng) {
         self.buffer.push(experience);
         self.steps += 1;
-        if self.steps >= self.params.learning_starts && self.steps % self.params.train_freq == 0 {
+        if self.steps >= self.params.learning_starts && self.steps.is_multiple_of(self.params.train_freq) {
             self.learn(rng);
             self.acting.refresh(&self.q);
         }
-        if self.steps % self.params.target_update == 0 {
+        if self.steps.is_multiple_of(self.params.target_update) {
             // Copying between two stores of the same layout cannot fail.
             let _ = self.target_vs.copy(&self.vs);
         }

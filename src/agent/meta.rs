@@ -26,6 +26,18 @@ pub struct MetaParams {
     pub gamma: f64,
 }
 
+impl MetaParams {
+    /// Checks the parameters: `Err((key, what is wrong))` names the first bad one.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        for (key, value) in [("epsilon", self.epsilon), ("learning_rate", self.learning_rate), ("gamma", self.gamma)] {
+            if !(0.0..=1.0).contains(&value) {
+                return Err((key, "must lie in [0, 1]".to_owned()));
+            }
+        }
+        Ok(())
+    }
+}
+
 impl Default for MetaParams {
     fn default() -> Self {
         MetaParams { epsilon: 0.1, learning_rate: 0.2, gamma: 0.99 }

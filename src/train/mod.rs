@@ -129,16 +129,10 @@ impl TrainConfig {
                 format!("unknown simulator \"{}\"; expected \"room\"", config.env),
             ));
         }
-        if !(0.0..=1.0).contains(&config.dqn.demo_fraction) {
-            return Err(Error::malformed(path, "dqn.demo_fraction", "must lie in [0, 1]"));
-        }
-        if config.dqn.n_step == 0 {
-            return Err(Error::malformed(path, "dqn.n_step", "must be at least 1 (1: one-step targets)"));
-        }
-        for (key, value) in [("demo_margin_weight", config.dqn.demo_margin_weight), ("demo_margin", config.dqn.demo_margin)] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(Error::malformed(path, format!("dqn.{key}"), "must be a number >= 0"));
-            }
+        config.dqn.check().map_err(|(key, message)| Error::malformed(path, format!("dqn.{key}"), message))?;
+        config.meta_params.check().map_err(|(key, message)| Error::malformed(path, format!("meta_params.{key}"), message))?;
+        if !(0.0..=1.0).contains(&config.policy_reuse.start) {
+            return Err(Error::malformed(path, "policy_reuse.start", "must lie in [0, 1]"));
         }
         if let Some(folder) = &config.demos {
             demos::demo_files(path, folder)?;
