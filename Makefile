@@ -1,7 +1,7 @@
 # hsg: build, run the main job, test, benchmark.
 #
 #   make run     build, then the room pipeline on the shipped demos (demos/room): segment, draw, build the
-#                abstract MDP (out/room/), a short hierarchical training run and its evaluation (runs/room-short/)
+#                abstract MDP (out/room/), a short hierarchical training run (600k steps) and its evaluation (runs/room-short/)
 #   make test    every test: unit, integration, CLI (cli-tests/)
 #   make run-antmaze  segment the shipped ant demos (demos/antmaze), draw them, build the abstract MDP (out/antmaze/)
 #   make bench   criterion benchmarks, hsg against sklearn-based TSC on the same files, MuJoCo's Ant
