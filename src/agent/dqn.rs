@@ -235,9 +235,10 @@ fn loss_gradient(
         let taken = sample.action;
         grad[i * a + taken] += (row[taken] - target).clamp(-1.0, 1.0) / b;
         if sample.from_demos && margin.1 > 0.0 {
-            let with_margins: Vec<f32> =
-                row.iter().enumerate().map(|(k, q)| if k == taken { *q } else { q + margin.0 }).collect();
-            grad[i * a + first_argmax(&with_margins)] += margin.1 / b;
+            // The first action of the largest q(a) + margin (a != demo's).
+            let with_margin = |k: usize| if k == taken { row[k] } else { row[k] + margin.0 };
+            let best = (1..a).fold(0, |best, k| if with_margin(k) > with_margin(best) { k } else { best });
+            grad[i * a + best] += margin.1 / b;
             grad[i * a + taken] -= margin.1 / b;
         }
     }
@@ -355,7 +356,7 @@ impl Dqn {
         let b = self.params.batch_size;
         let from_demos =
             if self.demonstrations.is_empty() { 0 } else { (self.params.demo_fraction * b as f64).round() as usize };
-        let (steps, gamma) = (self.params.n_step.max(1), self.params.gamma);
+        let (steps, gamma) = (self.params.n_step, self.params.gamma);
         let demos = &self.demonstrations;
         let batch: Vec<MultiStep> = (0..b)
             .filter_map(|j| {
@@ -408,7 +409,7 @@ impl Dqn {
         self.steps
     }
 
-    /// Loads the online (and target) network saved by [`save`](Self::save).
+    /// Loads the online (and target) network written by [`save_weights`](Self::save_weights).
     pub fn load(&mut self, path: &std::path::Path) -> Result<(), tch::TchError> {
         self.vs.load(path)?;
         self.acting.refresh(&self.q);
@@ -439,11 +440,6 @@ impl Dqn {
     /// Reads weights written by [`Self::save_weights`] (to keep them aside again on resume).
     pub fn read_weights(path: &Path) -> Result<Vec<(String, Tensor)>, tch::TchError> {
         Tensor::read_safetensors(path)
-    }
-
-    /// Saves the online network as safetensors.
-    pub fn save(&self, path: &Path) -> Result<(), tch::TchError> {
-        Self::save_weights(&self.weights(), path)
     }
 
     /// Writes everything the learner's future depends on to one safetensors file: both

@@ -402,7 +402,7 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         crate::io::write_json(&config.run_dir.join("meta.json"), &table.to_entries())?;
     }
     for (dqn, name) in learners.iter().zip(&names) {
-        save(dqn, &config.run_dir.join("options").join(format!("{name}.safetensors")))?;
+        write_weights(&dqn.weights(), &config.run_dir.join("options").join(format!("{name}.safetensors")))?;
     }
     // Each option's best network ([`best`]), for `hsg eval --best`.
     if let Some(h) = &hierarchy {
@@ -680,20 +680,19 @@ fn share(segment: &mut SharedSegment, to: &[usize], amdp: &AbstractMdp, options:
     }
 }
 
-fn save(dqn: &Dqn, path: &Path) -> Result<()> {
+/// Writes `weights` ([`Dqn::weights`]) as a safetensors file at `path`, making its folder.
+fn write_weights(weights: &[(String, tch::Tensor)], path: &Path) -> Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_path_buf(), source })?;
     }
-    dqn.save(path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))
+    Dqn::save_weights(weights, path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))
 }
 
 /// Writes each option's best network kept so far as `dir/NAME{suffix}.safetensors`.
 fn write_best(hierarchy: &Hierarchy, names: &[String], dir: &Path, suffix: &str) -> Result<()> {
     for (kept, name) in hierarchy.kept.iter().zip(names) {
         if let Some(weights) = kept {
-            std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_path_buf(), source })?;
-            let path = dir.join(format!("{name}{suffix}.safetensors"));
-            Dqn::save_weights(weights, &path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
+            write_weights(weights, &dir.join(format!("{name}{suffix}.safetensors")))?;
         }
     }
     Ok(())
