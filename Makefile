@@ -8,10 +8,13 @@
 #   make rom     fetch Montezuma's Revenge's ROM from the ale-py wheel into ~/.cache/hsg/roms/
 #   make test-ale  build with feature `ale` (the real game) and compare it with the built-in room
 #
-# hsg is built with feature `torch` (DQN options, hsg train/eval): the first build fetches a CPU
-# libtorch from PyPI's torch wheel into ~/.cache/hsg/ (scripts/get-libtorch.sh).
+#   make build-torch / test-torch  the libtorch backend of the option learners (feature `torch`,
+#                `backend = "torch"` in a config: CUDA): fetches a CPU libtorch from PyPI's torch
+#                wheel into ~/.cache/hsg/ (scripts/get-libtorch.sh). The default build needs none.
+#
 # The cargo target directory and the Python environment (benchmarks and fixtures only) are
 # cached outside the clone, so a fresh clone on a machine that built before starts warm.
+# `make run` and `make test` share one release build (the test profile would be a second one).
 
 CACHE            ?= $(HOME)/.cache/hsg
 export CARGO_TARGET_DIR ?= $(CACHE)/target
@@ -22,11 +25,14 @@ VENV             := $(CACHE)/venv
 PYTHON           := $(VENV)/bin/python
 OUT              ?= out
 
-.PHONY: all build run room-amdp run-waypoints run-antmaze test bench fixtures rom build-ale test-ale clean
+.PHONY: all build build-torch run room-amdp run-waypoints run-antmaze test test-torch bench fixtures rom build-ale test-ale clean
 
 all: build
 
-build: $(LIBTORCH_DIR)/.complete
+build:
+	cargo build --release --locked
+
+build-torch: $(LIBTORCH_DIR)/.complete
 	cargo build --release --locked --features torch
 
 run: room-amdp
@@ -53,7 +59,11 @@ run-antmaze: build
 	$(HSG) build $(OUT)/antmaze/subgoals.json --env antmaze -o $(OUT)/antmaze/amdp.json
 	@echo "antmaze: subgoals in $(OUT)/antmaze/subgoals.json, picture in $(OUT)/antmaze/maze.png, abstract MDP in $(OUT)/antmaze/amdp.json"
 
-test: $(LIBTORCH_DIR)/.complete
+test:
+	cargo test --release --locked
+
+# The same suite with the libtorch backend compiled in: its passes checked against the plain ones.
+test-torch: $(LIBTORCH_DIR)/.complete
 	cargo test --release --locked --features torch
 
 # Python tools in a cached venv: numpy + scikit-learn (benchmark, fixtures), gymnasium +
@@ -78,7 +88,7 @@ $(VENV)/.torch: $(PYTHON)
 	touch $@
 
 bench: room-amdp $(VENV)/.sklearn $(VENV)/.mujoco $(VENV)/.torch
-	cargo bench --locked --features torch --bench segment --bench room --bench antmaze --bench dqn
+	cargo bench --locked --bench segment --bench room --bench antmaze --bench dqn
 	$(PYTHON) scripts/bench_segment.py --hsg $(HSG) --work $(CACHE)/bench
 	$(PYTHON) scripts/bench_ant_mujoco.py
 	$(PYTHON) scripts/bench_dqn_torch.py --hsg $(HSG)
@@ -101,11 +111,11 @@ $(ROM):
 $(LIBTORCH_DIR)/.complete:
 	scripts/get-libtorch.sh $(LIBTORCH_DIR)
 
-build-ale: $(VENV)/.cmake $(LIBTORCH_DIR)/.complete
-	PATH="$(VENV)/bin:$$PATH" cargo build --release --locked --features torch,ale
+build-ale: $(VENV)/.cmake
+	PATH="$(VENV)/bin:$$PATH" cargo build --release --locked --features ale
 
 test-ale: build-ale $(ROM)
-	PATH="$(VENV)/bin:$$PATH" HSG_ROM=$(ROM) cargo test --release --locked --features torch,ale --test ale_fidelity -- --nocapture
+	PATH="$(VENV)/bin:$$PATH" HSG_ROM=$(ROM) cargo test --release --locked --features ale --test ale_fidelity -- --nocapture
 
 clean:
 	rm -rf $(OUT)

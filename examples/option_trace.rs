@@ -3,7 +3,7 @@
 //! issue 4 were found (an option stopping one step short of its subgoal; the door option
 //! jumping too early).
 //!
-//!     cargo run --release --features torch --example option_trace -- \
+//!     cargo run --release --example option_trace -- \
 //!         runs/room-fixed-seed0/options/x+y_9.safetensors STEPS SEED [--key] [--ignore FEATURE]
 //!
 //! `--key` shows the network an observation that holds the key (the door options only run with
@@ -25,8 +25,8 @@ fn main() {
     let ignore: Vec<String> = args.windows(2).filter(|w| w[0] == "--ignore").map(|w| w[1].clone()).collect();
     let mut env = Room::new(RoomConfig::default());
     let space = env.observation_space();
-    let mut dqn =
-        Dqn::new(DqnParams { ignore_features: ignore, ..DqnParams::default() }, &space, 18).expect("libtorch");
+    let mut init = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
+    let mut dqn = Dqn::new(DqnParams { ignore_features: ignore, ..DqnParams::default() }, &space, 18, &mut init);
     dqn.load(std::path::Path::new(path)).expect("the network");
     env.reset(seed);
     for t in 0..steps {

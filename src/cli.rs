@@ -260,6 +260,10 @@ pub struct TrainArgs {
     /// with one; one is also written every `checkpoint_every` steps).
     #[arg(long, value_name = "RUN")]
     pub resume: Option<PathBuf>,
+    /// Train into the config's `run_dir` even when it holds files (they are removed first);
+    /// without it a non-empty `run_dir` is refused, so an old run's networks never mix in.
+    #[arg(long, conflicts_with = "resume")]
+    pub force: bool,
 }
 
 /// `hsg eval`.
@@ -268,15 +272,15 @@ pub struct EvalArgs {
     /// The run directory `hsg train` wrote.
     #[arg(value_name = "RUN")]
     pub run: PathBuf,
-    /// Episodes to play.
-    #[arg(long, default_value_t = 100)]
-    pub episodes: usize,
+    /// Episodes to play (at least 1).
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    pub episodes: u64,
     /// Seed of the episodes.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
     /// Exploration of the options' policies (0.05, as DQN's Atari evaluations use: a greedy
     /// policy can stand still forever where training's exploration moved it on).
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.05, value_parser = unit_interval)]
     pub epsilon: f64,
     /// Instead of --epsilon, each option explores as it did at the end of training.
     #[arg(long, conflicts_with = "epsilon")]
@@ -347,4 +351,14 @@ pub struct RenderArgs {
     /// Output PNG (or folder of PNG frames with --actions).
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
+}
+
+/// Parses a probability: a number in [0, 1].
+fn unit_interval(text: &str) -> Result<f64, String> {
+    let x: f64 = text.parse().map_err(|_| format!("\"{text}\" is not a number"))?;
+    if (0.0..=1.0).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!("{x} is outside [0, 1]"))
+    }
 }

@@ -14,7 +14,6 @@ pub mod features;
 pub mod io;
 pub mod progress;
 pub mod report;
-#[cfg(feature = "torch")]
 pub mod train;
 pub mod tsc;
 

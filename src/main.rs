@@ -32,17 +32,17 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let reporter = StageReporter { show: !cli.quiet && std::io::stderr().is_terminal() };
     let result = match cli.command {
-        Command::Extract(args) => extract(args, cli.quiet),
-        Command::Segment(args) => segment(args, cli.quiet, &reporter),
-        Command::Build(args) => build(args, cli.quiet),
+        Command::Extract(args) => extract(args, cli.quiet).map(|()| ExitCode::SUCCESS),
+        Command::Segment(args) => segment(args, cli.quiet, &reporter).map(|()| ExitCode::SUCCESS),
+        Command::Build(args) => build(args, cli.quiet).map(|()| ExitCode::SUCCESS),
         Command::Train(args) => train(args, cli.quiet),
-        Command::Eval(args) => eval(args, cli.quiet),
-        Command::Demos(args) => demos(args, cli.quiet),
-        Command::Replay(args) => replay(args, cli.quiet),
-        Command::Render(args) => render(args, cli.quiet),
+        Command::Eval(args) => eval(args, cli.quiet).map(|()| ExitCode::SUCCESS),
+        Command::Demos(args) => demos(args, cli.quiet).map(|()| ExitCode::SUCCESS),
+        Command::Replay(args) => replay(args, cli.quiet).map(|()| ExitCode::SUCCESS),
+        Command::Render(args) => render(args, cli.quiet).map(|()| ExitCode::SUCCESS),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("hsg: error: {e}");
             ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
@@ -240,8 +240,8 @@ fn build(args: BuildArgs, quiet: bool) -> Result<(), Error> {
     Ok(())
 }
 
-#[cfg(feature = "torch")]
-fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
+/// Trains (or resumes); a run stopped by Ctrl-C exits 130, as an interrupted command does.
+fn train(args: TrainArgs, quiet: bool) -> Result<ExitCode, Error> {
     use std::cell::RefCell;
     use std::collections::VecDeque;
     use std::time::Instant;
@@ -313,7 +313,7 @@ fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
     };
     let outcome = match &args.resume {
         Some(run) => hsg::train::resume(run, &report)?,
-        None => hsg::train::train(&config, &report)?,
+        None => hsg::train::train(&config, args.force, &report)?,
     };
     if let Some(bar) = &report.bar {
         bar.finish_and_clear();
@@ -323,9 +323,9 @@ fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
         eprintln!(
             "hsg: stopped at step {}; continue with: hsg train --resume {}",
             records.last().map_or(0, |r| r.step),
-            config.run_dir.display()
+            args.resume.as_ref().unwrap_or(&config.run_dir).display()
         );
-        return Ok(());
+        return Ok(ExitCode::from(130));
     }
     if !quiet {
         let last: Vec<_> = records.iter().rev().take(20).collect();
@@ -337,13 +337,12 @@ fn train(args: TrainArgs, quiet: bool) -> Result<(), Error> {
             records.len(),
             last.len(),
             steps as f64 / seconds.max(1e-9),
-            config.run_dir.display()
+            args.resume.as_ref().unwrap_or(&config.run_dir).display()
         );
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }
 
-#[cfg(feature = "torch")]
 fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
     let exploration = if args.as_trained {
         hsg::train::Exploration::AsTrained
@@ -351,7 +350,7 @@ fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
         hsg::train::Exploration::Epsilon(args.epsilon)
     };
     let networks = if args.best { hsg::train::Networks::Best } else { hsg::train::Networks::Final };
-    let evaluation = hsg::train::evaluate(&args.run, args.episodes, args.seed, exploration, networks)?;
+    let evaluation = hsg::train::evaluate(&args.run, args.episodes as usize, args.seed, exploration, networks)?;
     let path = args.output.clone().unwrap_or_else(|| args.run.join("eval.json"));
     hsg::io::write_json(&path, &evaluation)?;
     if args.json {
@@ -367,18 +366,6 @@ fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
         );
     }
     Ok(())
-}
-
-#[cfg(not(feature = "torch"))]
-fn eval(args: EvalArgs, _quiet: bool) -> Result<(), Error> {
-    let _ = args.run;
-    Err(Error::Usage("hsg eval needs hsg built with the `torch` feature (`make build` builds it so)".into()))
-}
-
-#[cfg(not(feature = "torch"))]
-fn train(args: TrainArgs, _quiet: bool) -> Result<(), Error> {
-    let _ = (args.config, args.resume);
-    Err(Error::Usage("hsg train needs hsg built with the `torch` feature (`make build` builds it so)".into()))
 }
 
 fn simulator(env: SimEnv, rom: Option<&Path>) -> Result<Box<dyn Env>, Error> {

@@ -207,7 +207,8 @@ fn segment_finds_the_room_route_subgoals_and_render_draws_them() {
     let info = reader.next_frame(&mut buf).unwrap();
     assert_eq!((info.width, info.height), (640, 840));
     // A subgoal is drawn as a red disc: the pixel at the key subgoal's centre is red.
-    let (x, y) = ((13.0 + 3.0 + 0.5) * 4.0, (328.0 - (192.0 + 10.0) + 0.5) * 4.0);
+    let &(kx, ky) = centres.iter().find(|&&(x, y)| (x - 13.0).abs() < 8.0 && (188.0..=215.0).contains(&y)).unwrap();
+    let (x, y) = ((kx + 3.0 + 0.5) * 4.0, (328.0 - (ky + 10.0) + 0.5) * 4.0);
     let reddish = (-12..=12).flat_map(|dx| (-12..=12).map(move |dy| (dx, dy))).any(|(dx, dy)| {
         let i = 3 * (((y as i64 + dy) as usize) * 640 + (x as i64 + dx) as usize);
         buf[i] > 200 && buf[i + 1] < 60

@@ -132,3 +132,64 @@ fn rare_detours_are_pruned_by_rho() {
     let out = segment(&set, &factors, &low, &Silent).unwrap();
     assert!(out.factors[0].subgoals.iter().any(|s| (s.center[0] - 40.0).hypot(s.center[1] + 30.0) < 5.0));
 }
+
+/// Each subgoal's `center` is the mean of the transition states listed for it in
+/// `demos[].transitions`, and its `radius` their RMS distance from it (README's definition).
+/// Regression: both came from every member of the subgoal's state cluster, so on some sets the
+/// centre lay several units from all ten transitions listed for it and an option aimed there.
+fn assert_centred_on_listed_transitions(out: &SubgoalsFile, demos: &[hsg::demo::Demonstration], label: &str) {
+    for factor in &out.factors {
+        let columns: Vec<Vec<usize>> =
+            demos.iter().map(|d| factor.features.iter().map(|f| d.column_index(f).unwrap()).collect()).collect();
+        for s in &factor.subgoals {
+            let states: Vec<Vec<f64>> = out
+                .demos
+                .iter()
+                .enumerate()
+                .flat_map(|(d, demo)| {
+                    let columns = &columns[d];
+                    demo.transitions
+                        .iter()
+                        .filter(|x| x.subgoal == s.id)
+                        .map(|x| columns.iter().map(|&c| demos[d].row(x.t)[c]).collect::<Vec<f64>>())
+                        .collect::<Vec<_>>()
+                })
+                .collect();
+            assert!(!states.is_empty(), "{label}: {} lists no transition", s.id);
+            let p = factor.features.len();
+            let mean: Vec<f64> =
+                (0..p).map(|j| states.iter().map(|x| x[j]).sum::<f64>() / states.len() as f64).collect();
+            let rms = (states.iter().map(|x| (0..p).map(|j| (x[j] - mean[j]).powi(2)).sum::<f64>()).sum::<f64>()
+                / states.len() as f64)
+                .sqrt();
+            for j in 0..p {
+                assert!(
+                    (s.center[j] - mean[j]).abs() < 1e-9,
+                    "{label}: {} centre {:?}, its transitions' mean {mean:?}",
+                    s.id,
+                    s.center
+                );
+            }
+            assert!((s.radius - rms).abs() < 1e-9, "{label}: {} radius {}, its transitions' RMS {rms}", s.id, s.radius);
+        }
+    }
+}
+
+#[test]
+fn every_subgoal_is_centred_on_its_listed_transition_states() {
+    for seed in 0..12u64 {
+        let gen = WaypointParams { n: 10, seed, noise: 0.1 + 0.05 * (seed % 4) as f64, ..WaypointParams::default() };
+        let demos: Vec<_> = generate(&gen).into_iter().map(|(d, _)| d).collect();
+        let set = FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
+        let factors = identify_factors(&set, &FactorParams::default()).unwrap();
+        let out = segment(&set, &factors, &TscParams::default(), &Silent).unwrap();
+        assert_centred_on_listed_transitions(&out, &demos, &format!("waypoints seed {seed}"));
+    }
+    let mut files: Vec<_> = std::fs::read_dir("demos/room").unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    let demos = hsg::demo::read_all(&files).unwrap();
+    let set = FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
+    let factors = identify_factors(&set, &FactorParams::default()).unwrap();
+    let out = segment(&set, &factors, &TscParams::default(), &Silent).unwrap();
+    assert_centred_on_listed_transitions(&out, &demos, "demos/room");
+}

@@ -1,7 +1,6 @@
-//! Hierarchical training on the room (cargo feature `torch`, on in `make test`): a short run
+//! Hierarchical training on the room: a short run
 //! reaches a return a random policy never reaches, a stopped and resumed run matches an
 //! uninterrupted one exactly, and bad configs name the file and key.
-#![cfg(feature = "torch")]
 
 use std::path::Path;
 
@@ -30,7 +29,7 @@ fn options_following_the_demos_collect_the_key_within_sixty_thousand_steps() {
     let config_path = dir.path().join("c.toml");
     std::fs::write(&config_path, &text).unwrap();
     let config = TrainConfig::read(&config_path).unwrap();
-    let records = train(&config, &Quiet).unwrap().records;
+    let records = train(&config, false, &Quiet).unwrap().records;
     let best = records.iter().map(|r| r.ret).fold(0.0, f64::max);
     // A random policy scores 0 in 100 episodes of 1000 steps (tests/room.rs); the key is +100.
     assert!(best >= 100.0, "best return {best} over {} episodes", records.len());
@@ -42,7 +41,9 @@ fn options_following_the_demos_collect_the_key_within_sixty_thousand_steps() {
     assert_eq!(rows.len() as u64, records.iter().map(|r| r.options_run).sum::<u64>());
     let reached = rows.iter().filter(|r| r[3] == "reached").count() as u64;
     assert_eq!(reached, records.iter().map(|r| r.subgoals_reached).sum::<u64>());
-    assert!(rows.iter().any(|r| r[2] == "has_key/0" && r[3] == "reached"), "the key option's success is listed");
+    let ids: Vec<String> = common::room_amdp().options.iter().map(|o| o.id.clone()).collect();
+    assert!(rows.iter().all(|r| ids.iter().any(|id| id == r[2])), "rows name the amdp's options");
+    assert!(rows.iter().any(|r| r[3] == "reached"), "options' successes are listed");
     assert!(rows.iter().all(|r| ["reached", "timed_out", "lost_life", "episode_over", "budget"].contains(&r[3])));
     // eval reads the run back: the saved networks, the config and the abstract MDP.
     let (final_networks, best) = (hsg::train::Networks::Final, hsg::train::Networks::Best);
@@ -115,12 +116,8 @@ impl TrainProgress for StopAt {
     }
 }
 
-fn tensors(path: &Path) -> std::collections::BTreeMap<String, Vec<f32>> {
-    tch::Tensor::read_safetensors(path)
-        .unwrap()
-        .into_iter()
-        .map(|(name, t)| (name, Vec::<f32>::try_from(t.flatten(0, -1)).unwrap()))
-        .collect()
+fn tensors(path: &Path) -> hsg::agent::tensors::TensorFile {
+    hsg::agent::tensors::TensorFile::read(path).unwrap()
 }
 
 #[test]
@@ -141,10 +138,10 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
             TrainConfig::read(&path).unwrap()
         };
         let whole = config_for(&format!("{meta}-whole"));
-        let straight = train(&whole, &Quiet).unwrap();
+        let straight = train(&whole, false, &Quiet).unwrap();
         assert!(!straight.stopped);
         let parts = config_for(&format!("{meta}-parts"));
-        let first = train(&parts, &StopAt { at: 5_000, seen: Default::default() }).unwrap();
+        let first = train(&parts, false, &StopAt { at: 5_000, seen: Default::default() }).unwrap();
         assert!(first.stopped && first.records.len() < straight.records.len());
         assert!(checkpoint_dir(&parts.run_dir).join("state.json").exists());
         // The replay buffer (3,000) has wrapped by then, and Adam has taken steps.
@@ -223,10 +220,11 @@ fn runs_in_parallel_threads_start_from_the_same_weights_as_alone() {
         std::fs::write(&path, text).unwrap();
         TrainConfig::read(&path).unwrap()
     };
-    let alone = train(&config_for("alone"), &Quiet).unwrap().records;
+    let alone = train(&config_for("alone"), false, &Quiet).unwrap().records;
     let configs: Vec<TrainConfig> = (0..4).map(|i| config_for(&format!("thread{i}"))).collect();
     let parallel: Vec<Vec<EpisodeRecord>> = std::thread::scope(|s| {
-        let handles: Vec<_> = configs.iter().map(|c| s.spawn(move || train(c, &Quiet).unwrap().records)).collect();
+        let handles: Vec<_> =
+            configs.iter().map(|c| s.spawn(move || train(c, false, &Quiet).unwrap().records)).collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
     for records in parallel {
@@ -240,7 +238,7 @@ fn the_demonstrations_become_experiences_of_the_options_they_reach() {
     let files = hsg::train::demos::demo_files(Path::new("c.toml"), Path::new("demos/room")).unwrap();
     let demos = hsg::demo::read_all(&files).unwrap();
     let room = hsg::env::room::Room::new(hsg::env::room::RoomConfig::default());
-    let per_option = hsg::train::demos::option_experiences(&demos, &amdp, &room).unwrap();
+    let per_option = hsg::train::demos::option_experiences(&demos, &amdp, &room, Default::default()).unwrap();
     // Every option of the demos' sequences gets segments that end on its subgoal, with the bonus.
     for (o, option) in amdp.options.iter().enumerate() {
         let used = amdp.demo_options.iter().flatten().filter(|id| **id == option.id).count();
@@ -262,4 +260,135 @@ fn the_demonstrations_become_experiences_of_the_options_they_reach() {
     let empty = tempfile::tempdir().unwrap();
     let e = hsg::train::demos::demo_files(Path::new("c.toml"), empty.path()).unwrap_err().to_string();
     assert!(e.contains("c.toml:demos") && e.contains("no .csv files"), "{e}");
+}
+
+/// A short flat run's config in `dir`, training into `dir/NAME`.
+fn flat_config(dir: &Path, name: &str, extra: &str) -> TrainConfig {
+    let text = format!(
+        "env = \"room\"\nmeta = \"flat\"\nsteps = 3_000\nseed = 2\nrun_dir = {:?}\ncheckpoint_every = 0\n{extra}\
+         [dqn]\nlearning_starts = 500\nbuffer_size = 2000\n",
+        dir.join(name)
+    );
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    TrainConfig::read(&path).unwrap()
+}
+
+#[test]
+fn a_run_dir_holding_a_run_is_refused_unless_forced() {
+    // Regression: training into an old run's folder kept its options/best/*, which eval --best
+    // then loaded as the new run's.
+    let dir = tempfile::tempdir().unwrap();
+    let config = flat_config(dir.path(), "run", "");
+    train(&config, false, &Quiet).unwrap();
+    let stale = config.run_dir.join("options/best/stale.safetensors");
+    std::fs::create_dir_all(stale.parent().unwrap()).unwrap();
+    std::fs::write(&stale, b"old").unwrap();
+    let e = train(&config, false, &Quiet).unwrap_err();
+    assert!(
+        e.is_bad_input() && e.to_string().contains("already holds a run") && e.to_string().contains("--force"),
+        "{e}"
+    );
+    // A job's own files (a log beside the run) are no run: left alone, also by --force.
+    std::fs::write(config.run_dir.join("log.txt"), b"job log").unwrap();
+    train(&config, true, &Quiet).unwrap();
+    assert!(!stale.exists(), "--force removed the old run's files");
+    assert!(config.run_dir.join("metrics.csv").exists() && config.run_dir.join("log.txt").exists());
+    // A folder with no run in it is fine.
+    let fresh = flat_config(dir.path(), "fresh", "");
+    std::fs::create_dir_all(&fresh.run_dir).unwrap();
+    std::fs::write(fresh.run_dir.join("log.txt"), b"").unwrap();
+    train(&fresh, false, &Quiet).unwrap();
+}
+
+#[test]
+fn resume_reads_and_writes_the_run_it_is_given_and_refuses_an_edited_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = flat_config(dir.path(), "run", "");
+    let first = train(&config, false, &StopAt { at: 1_000, seen: Default::default() }).unwrap();
+    assert!(first.stopped);
+    // Moved after it stopped: --resume MOVED continues there, not in the config's run_dir.
+    let moved = dir.path().join("moved");
+    std::fs::rename(&config.run_dir, &moved).unwrap();
+    let edited = |from: &str, to: &str| {
+        let text = std::fs::read_to_string(moved.join("config.toml")).unwrap();
+        assert!(text.contains(from), "{text}");
+        std::fs::write(moved.join("config.toml"), text.replace(from, to)).unwrap();
+    };
+    // Regression: an edited hidden or ignore_features panicked inside the network code.
+    edited("hidden = [64, 64]", "hidden = [32]");
+    let e = resume(&moved, &Quiet).unwrap_err().to_string();
+    assert!(e.contains("config.toml:dqn.hidden") && e.contains("changed since the checkpoint"), "{e}");
+    edited("hidden = [32]", "hidden = [64, 64]");
+    edited("ignore_features = []", "ignore_features = [\"lives\"]");
+    let e = resume(&moved, &Quiet).unwrap_err().to_string();
+    assert!(e.contains("config.toml:dqn.ignore_features"), "{e}");
+    edited("ignore_features = [\"lives\"]", "ignore_features = []");
+    let rest = resume(&moved, &Quiet).unwrap();
+    assert!(!rest.stopped);
+    assert!(moved.join("metrics.csv").exists() && moved.join("options/flat.safetensors").exists());
+    assert!(!config.run_dir.exists(), "nothing written to the config's old run_dir");
+    // The whole run equals an uninterrupted one.
+    let whole = flat_config(dir.path(), "whole", "");
+    let straight = train(&whole, false, &Quiet).unwrap();
+    assert_eq!(rest.records, straight.records);
+}
+
+#[test]
+fn demonstrations_with_actions_outside_the_action_set_name_file_and_line() {
+    // Regression: with the margin loss on, an action past the network's outputs panicked.
+    let dir = tempfile::tempdir().unwrap();
+    let amdp = room_amdp(dir.path());
+    let config = |actions: &str| {
+        let text = format!(
+            "env = \"room\"\namdp = {amdp:?}\nmeta = \"fixed\"\nsteps = 2_000\nseed = 0\nrun_dir = {:?}\n\
+             demos = \"demos/room\"\n[room]\nactions = \"{actions}\"\n[dqn]\ndemo_fraction = 0.25\ndemo_margin_weight = 1.0\n",
+            dir.path().join(actions)
+        );
+        let path = dir.path().join(format!("{actions}.toml"));
+        std::fs::write(&path, text).unwrap();
+        TrainConfig::read(&path).unwrap()
+    };
+    // The shipped demos record Atari numbers, all of them in the minimal set too (RIGHTFIRE is
+    // 11 there, index 6 of "minimal": it used to index past the 8-action network's outputs).
+    for actions in ["full", "minimal"] {
+        let run = train(&config(actions), false, &Quiet);
+        assert!(run.is_ok(), "{actions}: {:?}", run.err());
+    }
+    let demos = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("demos/room/demo_00.csv").unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "action").unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    let mut cells: Vec<String> = lines[5].split(',').map(str::to_owned).collect();
+    cells[col] = "6".into(); // UPRIGHT: not in the minimal set
+    lines[5] = cells.join(",");
+    std::fs::write(demos.path().join("demo_00.csv"), lines.join("\n") + "\n").unwrap();
+    let mut minimal = config("minimal");
+    minimal.run_dir = dir.path().join("minimal-bad");
+    minimal.demos = Some(demos.path().to_path_buf());
+    let e = train(&minimal, false, &Quiet).unwrap_err().to_string();
+    assert!(
+        e.contains("demo_00.csv:line 6, column \"action\"") && e.contains("UPRIGHT") && e.contains("minimal"),
+        "{e}"
+    );
+}
+
+#[test]
+fn eval_does_not_need_the_demos_folder_training_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let demos = dir.path().join("demos");
+    std::fs::create_dir_all(&demos).unwrap();
+    std::fs::copy("demos/room/demo_00.csv", demos.join("demo_00.csv")).unwrap();
+    let config = flat_config(dir.path(), "run", &format!("demos = {demos:?}\n"));
+    train(&config, false, &Quiet).unwrap();
+    std::fs::remove_dir_all(&demos).unwrap();
+    let e = hsg::train::evaluate(
+        &config.run_dir,
+        2,
+        0,
+        hsg::train::Exploration::Epsilon(0.05),
+        hsg::train::Networks::Final,
+    );
+    assert!(e.is_ok(), "{:?}", e.err());
 }

@@ -1,57 +1,28 @@
-//! DQN, one per option (cargo feature `torch`): an MLP on the simulator's feature observation,
-//! its own replay buffer and target network; Huber loss, gradient-norm clipping, optional
-//! double DQN. Defaults are the paper's (OpenAI baselines with lr 1e-3, target update 10,000,
-//! replay 200,000, epsilon 1 -> 0.1 over 75,000 of the option's own steps, gamma 0.99).
+//! DQN, one per option: an MLP on the simulator's feature observation, its own replay buffer
+//! and target network; Huber loss, gradient-norm clipping, optional double DQN, and DQfD's demo
+//! terms. Defaults are the paper's (OpenAI baselines with lr 1e-3, target update 10,000, replay
+//! 200,000, epsilon 1 -> 0.1 over 75,000 of the option's own steps, gamma 0.99). The network and
+//! Adam are plain Rust ([`super::mlp`], [`super::adam`]); `backend = "torch"` runs the training
+//! passes on libtorch instead.
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
 use std::path::Path;
 
-use tch::nn;
-use tch::{Device, Kind, Tensor};
-
 use super::adam::Adam;
-use super::qnet::{first_argmax, PlainCopy, QNetwork};
+use super::backend::{Backend, Device, Passes};
+use super::mlp::{first_argmax, Activation, Mlp};
 use super::replay::{multi_step, Experience, MultiStep, ReplayBuffer};
+use super::tensors::{Array, TensorFile};
 use crate::env::ObservationSpace;
-
-/// Guards libtorch's global RNG, which initialises every network's weights.
-static TORCH_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-/// Seeds libtorch's global RNG with `seed` and runs `f`, which creates networks, with no other
-/// thread of the process creating networks in between: the initial weights then depend on the
-/// seed alone, even when several runs share a process (the tests do).
-pub fn with_seeded_init<T>(seed: u64, f: impl FnOnce() -> T) -> T {
-    let _guard = TORCH_RNG.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-    tch::manual_seed(seed as i64);
-    f()
-}
-
-/// Tells glibc's malloc to keep freed memory instead of returning it to the system.
-///
-/// Why: the replay buffers grow the heap for most of a run, so the small tensors libtorch
-/// allocates and frees on every step sit at its top; glibc then trims the top after each free
-/// and the next allocation faults fresh zeroed pages back in: 15-20% of a training run's time
-/// (perf: `clear_page_erms`). Called by [`crate::train`]; process-wide and harmless to call
-/// again. A no-op off glibc, and moot in the `hsg` binary, whose malloc is mimalloc's
-/// (src/main.rs); it still serves the tests and other users of the library.
-pub fn keep_freed_memory() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: mallopt only changes allocator thresholds; any value is valid for these two.
-    unsafe {
-        libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
-        // The largest threshold glibc takes on 64-bit (32 MiB): tensors are never mmapped.
-        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
-    }
-}
+use crate::error::{Error, Result};
 
 /// Hyperparameters of one DQN.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DqnParams {
     /// Widths of the hidden layers.
-    pub hidden: Vec<i64>,
+    pub hidden: Vec<usize>,
     /// Adam learning rate.
     pub learning_rate: f64,
     /// Discount.
@@ -101,6 +72,10 @@ pub struct DqnParams {
     /// Observation features the network does not see (say, `lives`: a count that has no
     /// bearing on reaching a subgoal, but whose distribution shifts as other options improve).
     pub ignore_features: Vec<String>,
+    /// Where the training passes run: `rust` (default) or `torch` (feature `torch`).
+    pub backend: Backend,
+    /// `cpu` or, with the torch backend, `cuda`.
+    pub device: Device,
 }
 
 impl Default for DqnParams {
@@ -125,6 +100,8 @@ impl Default for DqnParams {
             demo_margin: 0.8,
             n_step: 1,
             ignore_features: Vec::new(),
+            backend: Backend::Rust,
+            device: Device::Cpu,
         }
     }
 }
@@ -137,7 +114,11 @@ impl DqnParams {
         let positive = |x: f64| x.is_finite() && x > 0.0;
         let at_least_zero = |x: f64| x.is_finite() && x >= 0.0;
         let checks: [(&'static str, bool, &str); 14] = [
-            ("hidden", !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0), "must list one or more widths > 0"),
+            (
+                "hidden",
+                !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0),
+                "must list one or more widths > 0",
+            ),
             ("learning_rate", positive(self.learning_rate), "must be a number > 0"),
             ("gamma", unit(self.gamma), "must lie in [0, 1]"),
             ("batch_size", self.batch_size > 0, "must be at least 1"),
@@ -154,7 +135,7 @@ impl DqnParams {
         ];
         match checks.into_iter().find(|(_, ok, _)| !ok) {
             Some((key, _, message)) => Err((key, message.to_owned())),
-            None => Ok(()),
+            None => super::backend::check(self.backend, self.device),
         }
     }
 
@@ -169,17 +150,18 @@ impl DqnParams {
 pub struct Dqn {
     params: DqnParams,
     n_actions: usize,
+    /// The observation space's feature names and ranges (inputs are scaled to [-1, 1]).
+    names: Vec<String>,
     low: Vec<f64>,
     span: Vec<f64>,
     /// Indices of the features the network sees.
     seen: Vec<usize>,
-    vs: nn::VarStore,
-    q: QNetwork,
-    /// The online network's weights, for choosing actions.
-    acting: PlainCopy,
-    target_vs: nn::VarStore,
-    target: QNetwork,
+    online: Mlp,
+    target: Mlp,
+    passes: Passes,
     optimizer: Adam,
+    /// The gradient of the last step (kept: one allocation per run, not per step).
+    gradient: Vec<f32>,
     buffer: ReplayBuffer,
     steps: u64,
     /// An upper bound on the return from an observation on (used with `bound_targets`).
@@ -248,37 +230,60 @@ fn loss_gradient(
 /// An upper bound on a learner's discounted return from an observation on.
 pub type ReturnBound = Box<dyn Fn(&[f64]) -> f64 + Send>;
 
+/// A copy of a learner's online network (to keep aside, or to write as a weights file).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Weights {
+    network: Mlp,
+    metadata: std::collections::BTreeMap<String, String>,
+}
+
+impl Weights {
+    /// Writes the network as a safetensors file (`l0.weight`, `l0.bias`, .., `out.bias`, as
+    /// PyTorch's `nn.Linear` layers name them) with metadata that says how to use it outside hsg:
+    /// the input features in order, their ranges (inputs are scaled as 2 (x - low) / (high - low)
+    /// - 1), the activation, the layer widths and what the outputs are.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let mut file = TensorFile { metadata: self.metadata.clone(), ..TensorFile::default() };
+        for t in self.network.tensors() {
+            file.insert(t.name, Array::f32(self.network.parameters()[t.range].to_vec()).shaped(t.shape));
+        }
+        file.write(path)
+    }
+
+    /// The network's parameters.
+    pub fn parameters(&self) -> &[f32] {
+        self.network.parameters()
+    }
+}
+
 impl Dqn {
-    /// A fresh learner over `space` with `n_actions` actions; its initial weights come from
-    /// libtorch's global RNG (create learners inside [`with_seeded_init`]).
-    pub fn new(params: DqnParams, space: &ObservationSpace, n_actions: usize) -> Result<Self, tch::TchError> {
+    /// A fresh learner over `space` with `n_actions` actions, its initial weights drawn from
+    /// `rng` (PyTorch's default initialisation of `nn.Linear`).
+    pub fn new(params: DqnParams, space: &ObservationSpace, n_actions: usize, rng: &mut impl Rng) -> Self {
         let seen: Vec<usize> =
             (0..space.names.len()).filter(|&i| !params.ignore_features.iter().any(|n| n == space.names[i])).collect();
-        let inputs = seen.len() as i64;
-        let vs = nn::VarStore::new(Device::Cpu);
-        let q = QNetwork::new(&vs.root(), inputs, &params.hidden, n_actions as i64);
-        let mut target_vs = nn::VarStore::new(Device::Cpu);
-        let target = QNetwork::new(&target_vs.root(), inputs, &params.hidden, n_actions as i64);
-        target_vs.copy(&vs)?;
-        let optimizer = Adam::new(&vs, params.learning_rate, params.max_grad_norm);
+        let mut sizes = vec![seen.len()];
+        sizes.extend(&params.hidden);
+        sizes.push(n_actions);
+        let online = Mlp::new(&sizes, Activation::Relu, rng);
         let span = space.low.iter().zip(&space.high).map(|(l, h)| (h - l).max(1e-9)).collect();
-        Ok(Dqn {
+        Dqn {
             buffer: ReplayBuffer::new(params.buffer_size),
+            passes: Passes::new(params.backend, params.device, &online),
+            optimizer: Adam::new(online.parameters().len(), params.learning_rate, params.max_grad_norm),
+            gradient: vec![0.0; online.parameters().len()],
             params,
             n_actions,
+            names: space.names.iter().map(|n| n.to_string()).collect(),
             low: space.low.clone(),
             span,
             seen,
-            vs,
-            acting: PlainCopy::of(&q),
-            q,
-            target_vs,
-            target,
-            optimizer,
+            target: online.clone(),
+            online,
             steps: 0,
             return_bound: None,
             demonstrations: Vec::new(),
-        })
+        }
     }
 
     /// Keeps `experiences` (from the demonstrations) for the whole run: each minibatch draws
@@ -298,23 +303,26 @@ impl Dqn {
         out.extend(self.seen.iter().map(|&i| (2.0 * (observation[i] - self.low[i]) / self.span[i] - 1.0) as f32));
     }
 
-    /// The greedy action (computed on the plain copy of the online network).
+    /// The greedy action.
     pub fn greedy(&self, observation: &[f64]) -> usize {
-        let mut x = Vec::with_capacity(observation.len());
-        self.scale_into(observation, &mut x);
-        self.acting.greedy(&x)
+        first_argmax(&self.q_values(observation))
     }
 
     /// The online network's Q-values of one observation.
     pub fn q_values(&self, observation: &[f64]) -> Vec<f32> {
         let mut x = Vec::with_capacity(observation.len());
         self.scale_into(observation, &mut x);
-        self.acting.q_values(&x)
+        self.online.forward(&x, 1)
     }
 
     /// Epsilon-greedy with the learner's own schedule.
     pub fn act(&self, observation: &[f64], rng: &mut impl Rng) -> usize {
-        if rng.gen::<f64>() < self.params.epsilon(self.steps) {
+        self.act_with(observation, self.params.epsilon(self.steps), rng)
+    }
+
+    /// Epsilon-greedy with a fixed epsilon (evaluation).
+    pub fn act_with(&self, observation: &[f64], epsilon: f64, rng: &mut impl Rng) -> usize {
+        if rng.gen::<f64>() < epsilon {
             rng.gen_range(0..self.n_actions)
         } else {
             self.greedy(observation)
@@ -327,11 +335,9 @@ impl Dqn {
         self.steps += 1;
         if self.steps >= self.params.learning_starts && self.steps.is_multiple_of(self.params.train_freq) {
             self.learn(rng);
-            self.acting.refresh(&self.q);
         }
         if self.steps.is_multiple_of(self.params.target_update) {
-            // Copying between two stores of the same layout cannot fail.
-            let _ = self.target_vs.copy(&self.vs);
+            self.target.parameters_mut().copy_from_slice(self.online.parameters());
         }
     }
 
@@ -343,11 +349,8 @@ impl Dqn {
     /// One gradient step on a minibatch.
     ///
     /// The loss (Huber on the TD errors, mean over the minibatch, plus the margin loss on the
-    /// demo samples) and its gradient with respect to the Q-values are computed in plain Rust
-    /// on the Q-values copied out of libtorch; the gradient goes back in as `sum(Q * dL/dQ)`,
-    /// so that autograd runs through the network alone. Why: written as tensor operations, the
-    /// loss was some thirty libtorch calls forward and backward, each a few microseconds of
-    /// dispatch on a 32 x 18 tensor, and most of a gradient step.
+    /// demo samples) and its gradient with respect to the Q-values are computed directly
+    /// ([`loss_gradient`]); backpropagation takes it through the network.
     fn learn(&mut self, rng: &mut impl Rng) {
         let n = self.buffer.len();
         if n < self.params.batch_size {
@@ -367,8 +370,8 @@ impl Dqn {
                 }
             })
             .collect();
-        // The observations, then the bootstrap observations: one tensor [2b, d], so that double
-        // DQN evaluates the online network on both in one pass (fewer libtorch calls).
+        // The observations, then the bootstrap observations, so that double DQN evaluates the
+        // online network on both in one pass.
         let d = self.seen.len();
         let mut rows = Vec::with_capacity(2 * b * d);
         for sample in &batch {
@@ -377,14 +380,9 @@ impl Dqn {
         for sample in &batch {
             self.scale_into(sample.next_observation, &mut rows);
         }
-        let both = Tensor::from_slice(&rows).view([2 * b as i64, d as i64]);
         let online_rows = if self.params.double { 2 * b } else { b };
-        let online = self.q.forward(&both.narrow(0, 0, online_rows as i64));
-        let a = self.n_actions;
-        let mut online_q = vec![0f32; online_rows * a];
-        online.copy_data(&mut online_q, online_rows * a);
-        let mut next_q = vec![0f32; b * a];
-        tch::no_grad(|| self.target.forward(&both.narrow(0, b as i64, b as i64))).copy_data(&mut next_q, b * a);
+        let online_q = self.passes.forward(&self.online, &rows[..online_rows * d], online_rows);
+        let next_q = self.target.forward(&rows[b * d..], b);
 
         let bound = self.return_bound.as_ref().filter(|_| self.params.bound_targets);
         let samples: Vec<LossSample> = batch
@@ -399,9 +397,9 @@ impl Dqn {
             })
             .collect();
         let margin = (self.params.demo_margin as f32, self.params.demo_margin_weight as f32);
-        let grad = loss_gradient(&online_q, &next_q, &samples, a, self.params.double, margin);
-        let grad = Tensor::from_slice(&grad).view([online_rows as i64, a as i64]);
-        self.optimizer.step(&(online * grad).sum(Kind::Float));
+        let q_gradient = loss_gradient(&online_q, &next_q, &samples, self.n_actions, self.params.double, margin);
+        self.passes.backward(&self.online, &q_gradient, &mut self.gradient);
+        self.optimizer.step(self.online.parameters_mut(), &mut self.gradient);
     }
 
     /// The learner's own steps so far.
@@ -409,89 +407,127 @@ impl Dqn {
         self.steps
     }
 
-    /// Loads the online (and target) network written by [`save_weights`](Self::save_weights).
-    pub fn load(&mut self, path: &std::path::Path) -> Result<(), tch::TchError> {
-        self.vs.load(path)?;
-        self.acting.refresh(&self.q);
-        self.target_vs.copy(&self.vs)
-    }
-
-    /// Epsilon-greedy with a fixed epsilon (evaluation).
-    pub fn act_with(&self, observation: &[f64], epsilon: f64, rng: &mut impl Rng) -> usize {
-        if rng.gen::<f64>() < epsilon {
-            rng.gen_range(0..self.n_actions)
-        } else {
-            self.greedy(observation)
+    /// A copy of the online network, with what a user of its weights file needs to know.
+    pub fn weights(&self) -> Weights {
+        let sizes: Vec<String> = self.online.sizes().iter().map(ToString::to_string).collect();
+        let seen = |values: &[f64]| self.seen.iter().map(|&i| values[i].to_string()).collect::<Vec<_>>().join(",");
+        let high: Vec<f64> = self.low.iter().zip(&self.span).map(|(l, s)| l + s).collect();
+        let metadata = [
+            ("format", "hsg DQN option network: an MLP from scaled features to Q-values".to_owned()),
+            ("inputs", self.seen.iter().map(|&i| self.names[i].as_str()).collect::<Vec<_>>().join(",")),
+            ("input_low", seen(&self.low)),
+            ("input_high", seen(&high)),
+            ("input_scaling", "2 * (x - input_low) / (input_high - input_low) - 1".to_owned()),
+            ("activation", self.online.activation().name().to_owned()),
+            ("sizes", sizes.join(",")),
+            ("outputs", format!("Q-values of the {} actions, by action index", self.n_actions)),
+        ];
+        Weights {
+            network: self.online.clone(),
+            metadata: metadata.into_iter().map(|(k, v)| (k.to_owned(), v)).collect(),
         }
     }
 
-    /// A copy of the online network's weights, by variable name (to keep aside).
-    pub fn weights(&self) -> Vec<(String, Tensor)> {
-        let mut named: Vec<(String, Tensor)> = self.vs.variables().into_iter().map(|(n, t)| (n, t.copy())).collect();
-        named.sort_by(|a, b| a.0.cmp(&b.0));
-        named
+    /// Loads the online (and target) network from a weights file ([`Weights::write`]); the
+    /// file must hold a network of this learner's shape.
+    pub fn load(&mut self, path: &Path) -> Result<()> {
+        let parameters = self.read_parameters(path)?;
+        self.online.parameters_mut().copy_from_slice(&parameters);
+        self.target.parameters_mut().copy_from_slice(&parameters);
+        Ok(())
     }
 
-    /// Writes weights from [`Self::weights`] as a safetensors file that [`Self::load`] reads.
-    pub fn save_weights(weights: &[(String, Tensor)], path: &Path) -> Result<(), tch::TchError> {
-        Tensor::write_safetensors(weights, path)
+    /// Reads a weights file as a network of this learner's (to keep aside again on resume).
+    pub fn read_weights(&self, path: &Path) -> Result<Weights> {
+        let mut weights = self.weights();
+        weights.network.parameters_mut().copy_from_slice(&self.read_parameters(path)?);
+        Ok(weights)
     }
 
-    /// Reads weights written by [`Self::save_weights`] (to keep them aside again on resume).
-    pub fn read_weights(path: &Path) -> Result<Vec<(String, Tensor)>, tch::TchError> {
-        Tensor::read_safetensors(path)
+    /// The parameters in a weights file, checked against this learner's network's shapes.
+    fn read_parameters(&self, path: &Path) -> Result<Vec<f32>> {
+        let file = TensorFile::read(path)?;
+        let mut parameters = Vec::with_capacity(self.online.parameters().len());
+        for t in self.online.tensors() {
+            let values = file.f32(&t.name).map_err(|e| Error::unusable(path, e))?;
+            let shape = &file.arrays[&t.name].shape;
+            if *shape != t.shape {
+                return Err(Error::unusable(
+                    path,
+                    format!(
+                        "{} is {shape:?}; this learner's network needs {:?} (the run's hidden and ignore_features?)",
+                        t.name, t.shape
+                    ),
+                ));
+            }
+            parameters.extend_from_slice(values);
+        }
+        Ok(parameters)
     }
 
     /// Writes everything the learner's future depends on to one safetensors file: both
     /// networks, Adam's state, the replay buffer and the step count.
-    pub fn checkpoint(&self, path: &Path) -> Result<(), tch::TchError> {
-        let mut tensors: Vec<(String, Tensor)> = Vec::new();
-        for (prefix, vs) in [("online", &self.vs), ("target", &self.target_vs)] {
-            // Copies: the online variables are views into the optimizer's flat tensor.
-            tensors.extend(vs.variables().into_iter().map(|(name, t)| (format!("{prefix}.{name}"), t.copy())));
-        }
-        tensors.extend(self.optimizer.state());
+    pub fn checkpoint(&self, path: &Path) -> Result<()> {
+        let mut file = TensorFile::default();
+        file.insert("online", Array::f32(self.online.parameters().to_vec()));
+        file.insert("target", Array::f32(self.target.parameters().to_vec()));
+        let (m, v, t) = self.optimizer.state();
+        file.insert("adam.m", Array::f32(m.to_vec()));
+        file.insert("adam.v", Array::f32(v.to_vec()));
+        file.insert("adam.t", Array::i64(vec![t as i64]));
         let n = self.buffer.len();
         let d = self.low.len();
-        let column = |f: &dyn Fn(&Experience) -> Vec<f64>| -> Vec<f64> {
-            (0..n).flat_map(|i| f(self.buffer.get(i).expect("i < len"))).collect()
-        };
-        let rows = [n as i64, d as i64];
-        tensors.push(("buffer.observation".into(), Tensor::from_slice(&column(&|e| e.observation.clone())).view(rows)));
-        tensors.push((
-            "buffer.next_observation".into(),
-            Tensor::from_slice(&column(&|e| e.next_observation.clone())).view(rows),
-        ));
-        tensors.push(("buffer.reward".into(), Tensor::from_slice(&column(&|e| vec![e.reward]))));
-        let actions: Vec<i64> = (0..n).map(|i| self.buffer.get(i).expect("i < len").action as i64).collect();
-        let done: Vec<i64> = (0..n).map(|i| i64::from(self.buffer.get(i).expect("i < len").done)).collect();
-        tensors.push(("buffer.action".into(), Tensor::from_slice(&actions)));
-        tensors.push(("buffer.done".into(), Tensor::from_slice(&done)));
-        tensors.push(("steps".into(), Tensor::from_slice(&[self.steps as i64])));
-        Tensor::write_safetensors(&tensors, path)
+        let experiences = || (0..n).map(|i| self.buffer.get(i).expect("i < len"));
+        let rows = vec![n, d];
+        file.insert(
+            "buffer.observation",
+            Array::f64(experiences().flat_map(|e| e.observation.clone()).collect()).shaped(rows.clone()),
+        );
+        file.insert(
+            "buffer.next_observation",
+            Array::f64(experiences().flat_map(|e| e.next_observation.clone()).collect()).shaped(rows),
+        );
+        file.insert("buffer.reward", Array::f64(experiences().map(|e| e.reward).collect()));
+        file.insert("buffer.action", Array::i64(experiences().map(|e| e.action as i64).collect()));
+        file.insert("buffer.done", Array::i64(experiences().map(|e| i64::from(e.done)).collect()));
+        file.insert("steps", Array::i64(vec![self.steps as i64]));
+        file.metadata
+            .insert("sizes".into(), self.online.sizes().iter().map(ToString::to_string).collect::<Vec<_>>().join(","));
+        file.write(path)
     }
 
     /// Restores a learner written by [`Self::checkpoint`] (same parameters and spaces).
-    pub fn restore(&mut self, path: &Path) -> Result<(), String> {
-        let tensors: HashMap<String, Tensor> =
-            Tensor::read_safetensors(path).map_err(|e| e.to_string())?.into_iter().collect();
-        let get = |key: &str| tensors.get(key).ok_or_else(|| format!("no tensor \"{key}\""));
-        tch::no_grad(|| -> Result<(), String> {
-            for (prefix, vs) in [("online", &self.vs), ("target", &self.target_vs)] {
-                for (name, mut var) in vs.variables() {
-                    var.copy_(get(&format!("{prefix}.{name}"))?);
-                }
-            }
-            Ok(())
-        })?;
-        self.acting.refresh(&self.q);
-        self.optimizer.restore(&tensors)?;
-        let obs = Vec::<f64>::try_from(get("buffer.observation")?.flatten(0, -1)).map_err(|e| e.to_string())?;
-        let next = Vec::<f64>::try_from(get("buffer.next_observation")?.flatten(0, -1)).map_err(|e| e.to_string())?;
-        let reward = Vec::<f64>::try_from(get("buffer.reward")?).map_err(|e| e.to_string())?;
-        let action = Vec::<i64>::try_from(get("buffer.action")?).map_err(|e| e.to_string())?;
-        let done = Vec::<i64>::try_from(get("buffer.done")?).map_err(|e| e.to_string())?;
+    pub fn restore(&mut self, path: &Path) -> Result<()> {
+        let file = TensorFile::read(path)?;
+        let bad = |e: String| Error::unusable(path, format!("cannot restore the learner: {e}"));
+        let count = self.online.parameters().len();
+        let online = file.f32("online").map_err(bad)?;
+        let target = file.f32("target").map_err(bad)?;
+        if online.len() != count || target.len() != count {
+            return Err(bad(format!(
+                "its networks have {} parameters, this learner's {count} (the config's hidden or ignore_features changed?)",
+                online.len()
+            )));
+        }
+        self.online.parameters_mut().copy_from_slice(online);
+        self.target.parameters_mut().copy_from_slice(target);
+        let t = file.i64("adam.t").map_err(bad)?.first().copied().unwrap_or(0);
+        self.optimizer
+            .restore(file.f32("adam.m").map_err(bad)?.to_vec(), file.f32("adam.v").map_err(bad)?.to_vec(), t as u64)
+            .map_err(bad)?;
+        let obs = file.f64("buffer.observation").map_err(bad)?;
+        let next = file.f64("buffer.next_observation").map_err(bad)?;
+        let reward = file.f64("buffer.reward").map_err(bad)?;
+        let action = file.i64("buffer.action").map_err(bad)?;
+        let done = file.i64("buffer.done").map_err(bad)?;
         let d = self.low.len();
+        if obs.len() != action.len() * d
+            || next.len() != obs.len()
+            || reward.len() != action.len()
+            || done.len() != action.len()
+        {
+            return Err(bad("its replay buffer's arrays disagree in length".into()));
+        }
         self.buffer = ReplayBuffer::new(self.params.buffer_size);
         for i in 0..action.len() {
             self.buffer.push(Experience {
@@ -502,7 +538,7 @@ impl Dqn {
                 done: done[i] != 0,
             });
         }
-        self.steps = get("steps")?.int64_value(&[0]) as u64;
+        self.steps = file.i64("steps").map_err(bad)?.first().copied().unwrap_or(0) as u64;
         Ok(())
     }
 }
@@ -519,8 +555,8 @@ mod tests {
         let space = Room::new(RoomConfig::default()).observation_space();
         let lives = space.names.iter().position(|n| *n == "lives").unwrap();
         let params = DqnParams { ignore_features: vec!["lives".into()], ..DqnParams::default() };
-        let dqn = with_seeded_init(5, || Dqn::new(params, &space, 18)).unwrap();
-        let seeing = with_seeded_init(5, || Dqn::new(DqnParams::default(), &space, 18)).unwrap();
+        let dqn = Dqn::new(params, &space, 18, &mut rand_chacha::ChaCha8Rng::seed_from_u64(5));
+        let seeing = Dqn::new(DqnParams::default(), &space, 18, &mut rand_chacha::ChaCha8Rng::seed_from_u64(5));
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let (mut differs, mut seen_differs) = (0, 0);
         for _ in 0..200 {
@@ -535,12 +571,48 @@ mod tests {
         assert!(seen_differs > 0, "a network that sees lives acts on it (so the check above can fail)");
     }
 
-    /// The same loss written as libtorch operations (as learn() once did) and differentiated
-    /// by autograd: Huber on the TD errors with double or plain targets, caps, a terminal
-    /// sample, and the margin loss on the first three samples.
+    /// The loss written out in f64 (Huber on the TD errors with double or plain targets and
+    /// caps, mean over the minibatch, plus the margin loss of the demo samples), for checking
+    /// [`loss_gradient`] by finite differences.
+    fn loss_value(
+        online_q: &[f64],
+        next_q: &[f64],
+        samples: &[LossSample],
+        a: usize,
+        double: bool,
+        margin: (f64, f64),
+    ) -> f64 {
+        let b = samples.len();
+        let mut loss = 0.0;
+        for (i, s) in samples.iter().enumerate() {
+            let next = &next_q[i * a..(i + 1) * a];
+            let mut value = if double {
+                let row: Vec<f32> = online_q[(b + i) * a..(b + i + 1) * a].iter().map(|&v| v as f32).collect();
+                next[first_argmax(&row)]
+            } else {
+                next.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            };
+            if let Some(cap) = s.cap {
+                value = value.min(f64::from(cap));
+            }
+            let target = f64::from(s.reward) + f64::from(s.discount) * value;
+            let row = &online_q[i * a..(i + 1) * a];
+            let e = row[s.action] - target;
+            loss += if e.abs() <= 1.0 { 0.5 * e * e } else { e.abs() - 0.5 } / b as f64;
+            if s.from_demos {
+                let best = (0..a)
+                    .map(|k| row[k] + if k == s.action { 0.0 } else { margin.0 })
+                    .fold(f64::NEG_INFINITY, f64::max);
+                loss += margin.1 * (best - row[s.action]) / b as f64;
+            }
+        }
+        loss
+    }
+
+    /// [`loss_gradient`] against central differences of the loss: plain and double targets,
+    /// caps, a terminal sample, and the margin loss on the first three samples.
     #[test]
-    fn the_loss_gradient_is_autograds_of_the_huber_and_margin_loss() {
-        use tch::Reduction;
+    fn the_loss_gradient_is_the_finite_difference_gradient_of_the_loss() {
         let (b, a) = (6usize, 5usize);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         for double in [false, true] {
@@ -557,31 +629,24 @@ mod tests {
                 })
                 .collect();
             let grad = loss_gradient(&online_q, &next_q, &samples, a, double, (0.8, 1.5));
-
-            let (bi, ai) = (b as i64, a as i64);
-            let q = Tensor::from_slice(&online_q).view([rows as i64, ai]).set_requires_grad(true);
-            let next = Tensor::from_slice(&next_q).view([bi, ai]);
-            let next_value = if double {
-                next.gather(1, &q.narrow(0, bi, bi).detach().argmax(1, true), false).squeeze_dim(1)
-            } else {
-                next.max_dim(1, false).0
-            };
-            let column = |f: &dyn Fn(&LossSample) -> f32| Tensor::from_slice(&samples.iter().map(f).collect::<Vec<_>>());
-            let caps = column(&|s| s.cap.unwrap_or(f32::INFINITY));
-            let target = column(&|s| s.reward) + column(&|s| s.discount) * next_value.minimum(&caps);
-            let actions = Tensor::from_slice(&samples.iter().map(|s| s.action as i64).collect::<Vec<_>>()).unsqueeze(1);
-            let taken = q.narrow(0, 0, bi).gather(1, &actions, false).squeeze_dim(1);
-            let huber = taken.huber_loss(&target, Reduction::Mean, 1.0);
-            let margins = Tensor::full([bi, ai], 0.8, (Kind::Float, Device::Cpu)).scatter_value(1, &actions, 0.0);
-            let best = (q.narrow(0, 0, bi) + margins).max_dim(1, false).0;
-            let demo = column(&|s| f32::from(u8::from(s.from_demos)));
-            let loss = huber + ((best - &taken) * demo).sum(Kind::Float) * (1.5 / b as f64);
-            let want = Vec::<f32>::try_from(&Tensor::run_backward(&[loss], &[&q], false, false)[0].view([-1])).unwrap();
-            assert_eq!(grad.len(), want.len());
-            for (k, (g, w)) in grad.iter().zip(&want).enumerate() {
-                assert!((g - w).abs() < 1e-6, "double {double}, entry {k}: {g} vs autograd's {w}");
+            let q64: Vec<f64> = online_q.iter().map(|&v| f64::from(v)).collect();
+            let n64: Vec<f64> = next_q.iter().map(|&v| f64::from(v)).collect();
+            assert_eq!(grad.len(), online_q.len());
+            for k in 0..online_q.len() {
+                let h = 1e-4;
+                let (mut up, mut down) = (q64.clone(), q64.clone());
+                up[k] += h;
+                down[k] -= h;
+                let numeric = (loss_value(&up, &n64, &samples, a, double, (0.8, 1.5))
+                    - loss_value(&down, &n64, &samples, a, double, (0.8, 1.5)))
+                    / (2.0 * h);
+                assert!(
+                    (f64::from(grad[k]) - numeric).abs() < 1e-4,
+                    "double {double}, entry {k}: {} vs {numeric}",
+                    grad[k]
+                );
             }
-            assert!(want.iter().any(|w| w.abs() > 0.1), "the loss has a gradient to compare");
+            assert!(grad.iter().any(|g| g.abs() > 0.1), "the loss has a gradient to compare");
         }
     }
 
@@ -591,7 +656,7 @@ mod tests {
     fn demo_actions_taken(demo_margin_weight: f64) -> usize {
         let space = Room::new(RoomConfig::default()).observation_space();
         let params = DqnParams { learning_starts: 100, demo_fraction: 0.5, demo_margin_weight, ..DqnParams::default() };
-        let mut dqn = with_seeded_init(4, || Dqn::new(params, &space, 18)).unwrap();
+        let mut dqn = Dqn::new(params, &space, 18, &mut rand_chacha::ChaCha8Rng::seed_from_u64(4));
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let states: Vec<(Vec<f64>, usize)> = (0..20)
             .map(|_| {
@@ -619,7 +684,10 @@ mod tests {
     fn the_margin_loss_makes_the_demos_actions_greedy() {
         assert_eq!(demo_actions_taken(1.0), 20);
         let without = demo_actions_taken(0.0);
-        assert!(without < 10, "TD alone took the demo's action in {without} of 20 states (so the check above can fail)");
+        assert!(
+            without < 10,
+            "TD alone took the demo's action in {without} of 20 states (so the check above can fail)"
+        );
     }
 
     /// Reward 1 on every step of an endless loop: the values head for 1 / (1 - gamma) = 10;
@@ -634,7 +702,7 @@ mod tests {
             bound_targets,
             ..DqnParams::default()
         };
-        let mut dqn = with_seeded_init(2, || Dqn::new(params, &space, 18)).unwrap();
+        let mut dqn = Dqn::new(params, &space, 18, &mut rand_chacha::ChaCha8Rng::seed_from_u64(2));
         dqn.set_return_bound(Box::new(|_| 2.0));
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let obs: Vec<f64> = space.low.iter().zip(&space.high).map(|(l, h)| (l + h) / 2.0).collect();

@@ -1,12 +1,14 @@
-//! Learners: the meta-controllers over abstract states ([`meta`]), the option learners'
-//! replay memory with the paper's experience sharing ([`replay`]), and (feature `torch`) the
-//! option learners themselves: DQN ([`dqn`]), its Q-network ([`qnet`]) and Adam ([`adam`]).
+//! Learners: the meta-controllers over abstract states ([`meta`]), the option learners' replay
+//! memory with the paper's experience sharing ([`replay`]), and the option learners themselves:
+//! DQN ([`dqn`]) on plain-Rust networks ([`mlp`], [`adam`]) whose training passes may run on
+//! libtorch instead ([`backend`]; cargo feature `torch`), saved as safetensors ([`tensors`]).
 
-#[cfg(feature = "torch")]
 pub mod adam;
-#[cfg(feature = "torch")]
+pub mod backend;
 pub mod dqn;
 pub mod meta;
-#[cfg(feature = "torch")]
-pub mod qnet;
+pub mod mlp;
 pub mod replay;
+pub mod tensors;
+#[cfg(feature = "torch")]
+pub mod torch_mlp;

@@ -79,7 +79,12 @@ pub struct MultiStep<'a> {
 /// continues the last (its observation is the last one's next observation: the buffers hold
 /// an option's own calls and other options' shared segments one after another) and none ended
 /// the option; `n = 1` is the one-step target.
-pub fn multi_step<'a>(get: impl Fn(usize) -> Option<&'a Experience>, i: usize, n: usize, gamma: f64) -> Option<MultiStep<'a>> {
+pub fn multi_step<'a>(
+    get: impl Fn(usize) -> Option<&'a Experience>,
+    i: usize,
+    n: usize,
+    gamma: f64,
+) -> Option<MultiStep<'a>> {
     let first = get(i)?;
     let (mut reward, mut discount, mut last) = (first.reward, gamma, first);
     for k in 1..n {
@@ -95,7 +100,12 @@ pub fn multi_step<'a>(get: impl Fn(usize) -> Option<&'a Experience>, i: usize, n
             _ => break,
         }
     }
-    Some(MultiStep { start: first, reward, next_observation: &last.next_observation, discount: if last.done { 0.0 } else { discount } })
+    Some(MultiStep {
+        start: first,
+        reward,
+        next_observation: &last.next_observation,
+        discount: if last.done { 0.0 } else { discount },
+    })
 }
 
 /// A raw step, before an option's reward is attached.
@@ -217,7 +227,10 @@ mod tests {
     fn multi_step_sums_discounted_rewards_up_to_n_steps() {
         let b = chain();
         let three = b.multi_step(0, 3, 0.5).unwrap();
-        assert_eq!((three.reward, three.next_observation, three.discount), (1.0 + 0.5 * 2.0 + 0.25 * 4.0, &[3.0][..], 0.125));
+        assert_eq!(
+            (three.reward, three.next_observation, three.discount),
+            (1.0 + 0.5 * 2.0 + 0.25 * 4.0, &[3.0][..], 0.125)
+        );
         let one = b.multi_step(1, 1, 0.5).unwrap();
         assert_eq!((one.reward, one.next_observation, one.discount), (2.0, &[2.0][..], 0.5));
     }

@@ -32,8 +32,16 @@ pub fn demo_files(config: &Path, folder: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// Per option (in the amdp's order), its experiences from `demos`.
-pub fn option_experiences(demos: &[Demonstration], amdp: &AbstractMdp, env: &dyn Env) -> Result<Vec<Vec<Experience>>> {
+/// Per option (in the amdp's order), its experiences from `demos`, whose `action` column holds
+/// Atari action numbers, taken as indices of the room's configured action set `actions`. An
+/// action the set lacks is an error naming the file and line (it would mean nothing to the
+/// learner, or lie outside its network's outputs).
+pub fn option_experiences(
+    demos: &[Demonstration],
+    amdp: &AbstractMdp,
+    env: &dyn Env,
+    actions: crate::env::room::actions::ActionSet,
+) -> Result<Vec<Vec<Experience>>> {
     let mut out = vec![Vec::new(); amdp.options.len()];
     for demo in demos {
         let file = &demo.source.file;
@@ -52,7 +60,25 @@ pub fn option_experiences(demos: &[Demonstration], amdp: &AbstractMdp, env: &dyn
                 })
             })
             .collect::<Result<Vec<usize>>>()?;
-        let actions = crate::env::discrete_actions(demo)?;
+        let numbers = crate::env::discrete_actions(demo)?;
+        let actions = numbers
+            .iter()
+            .enumerate()
+            .map(|(t, &a)| {
+                actions.index_of(a).ok_or_else(|| {
+                    let name = crate::env::room::actions::ATARI_ACTIONS.get(a).copied().unwrap_or("no Atari action");
+                    Error::malformed(
+                        file,
+                        format!("line {}, column \"action\"", t + 2),
+                        format!(
+                            "action {a} ({name}) is not in the room's action set ({}: {})",
+                            serde_json::to_string(&actions).unwrap_or_default(),
+                            actions.names().join(", ")
+                        ),
+                    )
+                })
+            })
+            .collect::<Result<Vec<usize>>>()?;
         crate::env::every_step(demo, "training on demonstrations")?;
         let observation = |t: usize| -> Vec<f64> { columns.iter().map(|&c| demo.row(t)[c]).collect() };
         let mut segment = SharedSegment::default();

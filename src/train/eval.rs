@@ -60,7 +60,7 @@ pub fn evaluate(
     exploration: Exploration,
     networks: Networks,
 ) -> Result<Evaluation> {
-    let config = TrainConfig::read(&run_dir.join("config.toml"))?;
+    let config = TrainConfig::read_run(&run_dir.join("config.toml"))?;
     let steps_path = run_dir.join("options").join("steps.json");
     let own_steps: Option<std::collections::BTreeMap<String, u64>> = match exploration {
         Exploration::Epsilon(_) => None,
@@ -81,15 +81,10 @@ pub fn evaluate(
     let mut env = Room::new(config.room.clone());
     let space = env.observation_space();
     let ActionSpace::Discrete(names) = env.action_space() else { unreachable!("the room is discrete") };
-    // The weights are loaded; the lock only keeps this from disturbing a training run's seeded
-    // initialisation in the same process.
-    let fresh = || {
-        crate::agent::dqn::with_seeded_init(seed, || Dqn::new(config.dqn.clone(), &space, names.len()))
-            .map_err(|e| Error::Failed(format!("libtorch: {e}")))
-    };
-    let load = |dqn: &mut Dqn, path: &Path| {
-        dqn.load(path).map_err(|e| Error::unusable(path, format!("cannot load the network: {e}")))
-    };
+    // Initial weights only until the run's are loaded.
+    let mut init = ChaCha8Rng::seed_from_u64(seed);
+    let mut fresh = || -> Result<Dqn> { Ok(Dqn::new(config.dqn.clone(), &space, names.len(), &mut init)) };
+    let load = |dqn: &mut Dqn, path: &Path| dqn.load(path);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut returns = Vec::with_capacity(episodes);
     let (mut successes, mut lengths) = (0usize, 0usize);

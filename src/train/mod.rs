@@ -1,4 +1,4 @@
-//! Algorithm 1 of the paper (cargo feature `torch`): a meta-controller over abstract states and
+//! Algorithm 1 of the paper: a meta-controller over abstract states and
 //! one DQN per option, trained together, call-and-return, against the `room` simulator; and the
 //! flat DQN baseline through the same loop.
 //!
@@ -27,7 +27,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::agent::dqn::{Dqn, DqnParams};
+use crate::agent::dqn::{Dqn, DqnParams, Weights};
 use crate::agent::meta::{DemoChoices, FixedController, MetaParams, OptionOutcome, PolicyReuse, QTable};
 use crate::agent::replay::{Experience, SharedSegment};
 use crate::amdp::{AbstractMdp, SubgoalOption};
@@ -109,8 +109,18 @@ fn default_death_penalty() -> f64 {
 }
 
 impl TrainConfig {
-    /// Reads a TOML config; an unknown key or a wrong type names the file and key.
+    /// Reads a TOML config; an unknown key, a wrong type or a bad value names the file and key.
     pub fn read(path: &Path) -> Result<Self> {
+        Self::read_with(path, true)
+    }
+
+    /// Reads a finished or stopped run's config.toml, for using its networks: as [`Self::read`]
+    /// but without checking the `demos` folder, which only training reads.
+    pub fn read_run(path: &Path) -> Result<Self> {
+        Self::read_with(path, false)
+    }
+
+    fn read_with(path: &Path, check_demos: bool) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
         let config: TrainConfig = toml::from_str(&text).map_err(|e| {
             let line = e.span().map_or(1, |s| text[..s.start].matches('\n').count() + 1);
@@ -130,11 +140,14 @@ impl TrainConfig {
             ));
         }
         config.dqn.check().map_err(|(key, message)| Error::malformed(path, format!("dqn.{key}"), message))?;
-        config.meta_params.check().map_err(|(key, message)| Error::malformed(path, format!("meta_params.{key}"), message))?;
+        config
+            .meta_params
+            .check()
+            .map_err(|(key, message)| Error::malformed(path, format!("meta_params.{key}"), message))?;
         if !(0.0..=1.0).contains(&config.policy_reuse.start) {
             return Err(Error::malformed(path, "policy_reuse.start", "must lie in [0, 1]"));
         }
-        if let Some(folder) = &config.demos {
+        if let (Some(folder), true) = (&config.demos, check_demos) {
             demos::demo_files(path, folder)?;
         }
         let features = crate::env::room::FEATURES;
@@ -292,41 +305,111 @@ struct StateFile<S> {
     q_table: Vec<crate::agent::meta::QEntry>,
 }
 
-/// Trains from scratch as `config` says and writes the run directory.
-pub fn train(config: &TrainConfig, progress: &dyn TrainProgress) -> Result<TrainReport> {
+/// What `hsg train` writes into a run directory (eval's outputs included).
+const RUN_FILES: [&str; 8] =
+    ["config.toml", "metrics.csv", "options.csv", "meta.json", "eval.json", "options", "checkpoint", "checkpoint.tmp"];
+
+/// Trains from scratch as `config` says and writes the run directory. A `run_dir` that already
+/// holds a run's files is refused unless `force` (then those files are removed first, and other
+/// files, a job's log say, are left): an old run's files, its best networks say, would
+/// otherwise mix with the new run's.
+pub fn train(config: &TrainConfig, force: bool, progress: &dyn TrainProgress) -> Result<TrainReport> {
+    let dir = &config.run_dir;
+    let old: Vec<PathBuf> = RUN_FILES.iter().map(|f| dir.join(f)).filter(|p| p.exists()).collect();
+    if let Some(first) = old.first() {
+        if !force {
+            return Err(Error::unusable(
+                dir,
+                format!(
+                    "run_dir already holds a run ({} exists); choose another run_dir, continue it with --resume, or replace it with --force",
+                    first.display()
+                ),
+            ));
+        }
+        for path in &old {
+            let removed = if path.is_dir() { std::fs::remove_dir_all(path) } else { std::fs::remove_file(path) };
+            removed.map_err(|source| Error::Write { path: path.clone(), source })?;
+        }
+    }
     run(config, None, progress)
 }
 
-/// Continues the run in `run_dir` from its checkpoint, exactly as if it had not stopped.
+/// Continues the run in `run_dir` from its checkpoint, exactly as if it had not stopped; the
+/// run is read from and written to `run_dir`, wherever its config's `run_dir` points.
 pub fn resume(run_dir: &Path, progress: &dyn TrainProgress) -> Result<TrainReport> {
-    let config = TrainConfig::read(&run_dir.join("config.toml"))?;
+    let config_path = run_dir.join("config.toml");
+    let mut config = TrainConfig::read(&config_path)?;
     let state = checkpoint_dir(run_dir).join("state.json");
     if !state.exists() {
         let why = if run_dir.join("metrics.csv").exists() { "the run has finished" } else { "no checkpoint" };
         return Err(Error::unusable(run_dir, format!("cannot resume: {why} ({} is missing)", state.display())));
     }
+    config.run_dir = run_dir.to_path_buf();
+    let saved = checkpoint_dir(run_dir).join("config.toml");
+    if saved.exists() {
+        let before = TrainConfig::read_run(&saved)?;
+        if let Some((key, was, now)) = changed_key(&before, &config)? {
+            return Err(Error::malformed(
+                &config_path,
+                key,
+                format!("changed since the checkpoint (was {was}, now {now}); a resumed run needs the config it stopped with"),
+            ));
+        }
+    }
     run(&config, Some(&checkpoint_dir(run_dir)), progress)
 }
 
+/// The first key (dotted, `dqn.hidden`) whose value differs between two configs, other than
+/// `run_dir`, with both values.
+fn changed_key(a: &TrainConfig, b: &TrainConfig) -> Result<Option<(String, String, String)>> {
+    fn flatten(prefix: &str, value: &toml::Value, out: &mut std::collections::BTreeMap<String, String>) {
+        match value {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                    flatten(&key, v, out);
+                }
+            }
+            other => {
+                out.insert(prefix.to_owned(), other.to_string());
+            }
+        }
+    }
+    let table = |c: &TrainConfig| -> Result<std::collections::BTreeMap<String, String>> {
+        let value = toml::Value::try_from(c).map_err(|e| Error::Failed(format!("cannot compare configs: {e}")))?;
+        let mut out = std::collections::BTreeMap::new();
+        flatten("", &value, &mut out);
+        out.remove("run_dir");
+        Ok(out)
+    };
+    let (before, after) = (table(a)?, table(b)?);
+    let keys: std::collections::BTreeSet<&String> = before.keys().chain(after.keys()).collect();
+    let none = || "(unset)".to_owned();
+    let changed = keys
+        .into_iter()
+        .find(|k| before.get(*k) != after.get(*k))
+        .map(|k| (k.clone(), before.get(k).cloned().unwrap_or_else(none), after.get(k).cloned().unwrap_or_else(none)));
+    Ok(changed)
+}
+
 fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) -> Result<TrainReport> {
-    tch::set_num_threads(1);
-    crate::agent::dqn::keep_freed_memory();
     let mut env = Room::new(config.room.clone());
     let space = env.observation_space();
     let n_actions = match env.action_space() {
         crate::env::ActionSpace::Discrete(names) => names.len(),
         crate::env::ActionSpace::Continuous { .. } => unreachable!("the room is discrete"),
     };
-    let learner =
-        || Dqn::new(config.dqn.clone(), &space, n_actions).map_err(|e| Error::Failed(format!("libtorch: {e}")));
     let mut hierarchy = config.abstract_mdp(&env)?.map(Hierarchy::new);
     // One learner per option, or the flat one; named as their weight files are.
     let names: Vec<String> = match &hierarchy {
         None => vec!["flat".to_owned()],
         Some(h) => h.amdp.options.iter().map(learner_name).collect(),
     };
+    // The networks' initial weights, from their own stream of the seed.
+    let mut init = ChaCha8Rng::seed_from_u64(config.seed);
+    init.set_stream(1);
     let mut learners: Vec<Dqn> =
-        crate::agent::dqn::with_seeded_init(config.seed, || names.iter().map(|_| learner()).collect::<Result<_>>())?;
+        names.iter().map(|_| Dqn::new(config.dqn.clone(), &space, n_actions, &mut init)).collect();
     if let Some(h) = &hierarchy {
         let amdp = std::sync::Arc::new(h.amdp.clone());
         for (o, dqn) in learners.iter_mut().enumerate() {
@@ -336,7 +419,8 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         // Read again on resume: the demonstrations are not part of the checkpoint.
         if let Some(folder) = &config.demos {
             let files = demos::demo_files(&config.run_dir.join("config.toml"), folder)?;
-            let experiences = demos::option_experiences(&crate::demo::read_all(&files)?, &h.amdp, &env)?;
+            let experiences =
+                demos::option_experiences(&crate::demo::read_all(&files)?, &h.amdp, &env, config.room.actions)?;
             for (dqn, e) in learners.iter_mut().zip(experiences) {
                 dqn.add_demonstrations(e);
             }
@@ -356,18 +440,16 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         table = QTable::from_entries(names.len(), saved.q_table);
         for (dqn, name) in learners.iter_mut().zip(&names) {
             let path = dir.join("learners").join(format!("{name}.safetensors"));
-            dqn.restore(&path).map_err(|e| Error::unusable(&path, format!("cannot restore the learner: {e}")))?;
+            dqn.restore(&path)?;
         }
         if let Some(h) = &mut hierarchy {
             for call in state.option_calls.iter().filter(|c| !c.acting_only) {
                 h.best.record(call.option, call.end == OptionEnd::Reached);
             }
-            for (kept, name) in h.kept.iter_mut().zip(&names) {
+            for ((kept, name), dqn) in h.kept.iter_mut().zip(&names).zip(&learners) {
                 let path = dir.join("learners").join(format!("{name}.best.safetensors"));
                 if path.exists() {
-                    let weights = Dqn::read_weights(&path)
-                        .map_err(|e| Error::unusable(&path, format!("cannot read the best network: {e}")))?;
-                    *kept = Some(weights);
+                    *kept = Some(dqn.read_weights(&path)?);
                 }
             }
         }
@@ -402,7 +484,7 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         crate::io::write_json(&config.run_dir.join("meta.json"), &table.to_entries())?;
     }
     for (dqn, name) in learners.iter().zip(&names) {
-        write_weights(&dqn.weights(), &config.run_dir.join("options").join(format!("{name}.safetensors")))?;
+        dqn.weights().write(&config.run_dir.join("options").join(format!("{name}.safetensors")))?;
     }
     // Each option's best network ([`best`]), for `hsg eval --best`.
     if let Some(h) = &hierarchy {
@@ -460,7 +542,7 @@ struct Hierarchy {
     fixed: FixedController,
     best: best::BestNetworks,
     /// Each option's best network so far ([`best`]), once it has one.
-    kept: Vec<Option<Vec<(String, tch::Tensor)>>>,
+    kept: Vec<Option<Weights>>,
 }
 
 impl Hierarchy {
@@ -645,12 +727,14 @@ fn write_checkpoint(
     std::fs::create_dir_all(fresh.join("learners")).map_err(io(&fresh))?;
     for (dqn, name) in learners.iter().zip(names) {
         let path = fresh.join("learners").join(format!("{name}.safetensors"));
-        dqn.checkpoint(&path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
+        dqn.checkpoint(&path)?;
     }
     if let Some(h) = hierarchy {
         write_best(h, names, &fresh.join("learners"), ".best")?;
     }
     crate::io::write_json(&fresh.join("state.json"), &StateFile { run: state, q_table: table.to_entries() })?;
+    // The config the checkpoint belongs to: resume refuses a config.toml edited since.
+    write_atomic(&fresh.join("config.toml"), resolved(config)?.as_bytes())?;
     if dir.exists() {
         std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
     }
@@ -680,19 +764,11 @@ fn share(segment: &mut SharedSegment, to: &[usize], amdp: &AbstractMdp, options:
     }
 }
 
-/// Writes `weights` ([`Dqn::weights`]) as a safetensors file at `path`, making its folder.
-fn write_weights(weights: &[(String, tch::Tensor)], path: &Path) -> Result<()> {
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_path_buf(), source })?;
-    }
-    Dqn::save_weights(weights, path).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))
-}
-
 /// Writes each option's best network kept so far as `dir/NAME{suffix}.safetensors`.
 fn write_best(hierarchy: &Hierarchy, names: &[String], dir: &Path, suffix: &str) -> Result<()> {
     for (kept, name) in hierarchy.kept.iter().zip(names) {
         if let Some(weights) = kept {
-            write_weights(weights, &dir.join(format!("{name}{suffix}.safetensors")))?;
+            weights.write(&dir.join(format!("{name}{suffix}.safetensors")))?;
         }
     }
     Ok(())

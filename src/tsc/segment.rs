@@ -468,7 +468,11 @@ fn cluster_transitions(
         if survivors.is_empty() || support(&survivors) < params.rho {
             continue;
         }
-        let states: Vec<Vec<f64>> = survivors.iter().map(|&i| points.row(i).to_vec()).collect();
+        // Centre and radius of the transition states listed for the subgoal (one per demo and
+        // visit): the group's other members can lie far away (a component merged in by single
+        // linkage, a demo's other transitions in the same time cluster), and an option aims at
+        // the centre. (Regression: a centre 5 units from all ten listed transitions.)
+        let states: Vec<Vec<f64>> = visits.iter().map(|&(demo, t)| state(set, cols, demo, t)).collect();
         let center: Vec<f64> = (0..p).map(|j| states.iter().map(|s| s[j]).sum::<f64>() / states.len() as f64).collect();
         let radius =
             (states.iter().map(|s| s.iter().zip(&center).map(|(a, b)| (a - b).powi(2)).sum::<f64>()).sum::<f64>()

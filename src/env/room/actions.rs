@@ -70,6 +70,12 @@ impl ActionSet {
             ActionSet::Minimal => MINIMAL_ACTIONS.get(index).copied(),
         }
     }
+
+    /// The index in this set of Atari action number `atari` (the numbers demonstrations record);
+    /// `None` when the set lacks it.
+    pub fn index_of(self, atari: usize) -> Option<usize> {
+        (0..self.names().len()).find(|&i| self.atari(i) == Some(atari))
+    }
 }
 
 /// What an Atari action asks for: horizontal direction (-1, 0, 1), vertical (-1 down, 0, 1 up)
@@ -116,6 +122,10 @@ mod tests {
         assert_eq!(controls(11), Controls { horizontal: 1, vertical: 0, fire: true });
         assert_eq!(controls(17), Controls { horizontal: -1, vertical: -1, fire: true });
         assert_eq!(controls(6), Controls { horizontal: 1, vertical: 1, fire: false });
+        assert_eq!(ActionSet::Minimal.index_of(11), Some(6));
+        assert_eq!(ActionSet::Minimal.index_of(6), None);
+        assert_eq!(ActionSet::Full.index_of(17), Some(17));
+        assert_eq!(ActionSet::Full.index_of(18), None);
         assert_eq!(
             ActionSet::Minimal.names(),
             ["NOOP", "FIRE", "UP", "RIGHT", "LEFT", "DOWN", "RIGHTFIRE", "LEFTFIRE"]
