@@ -89,7 +89,7 @@ $(VENV)/.torch: $(PYTHON)
 
 bench: room-amdp $(VENV)/.sklearn $(VENV)/.mujoco $(VENV)/.torch
 	cargo bench --locked --bench segment --bench room --bench antmaze --bench dqn
-	$(PYTHON) scripts/bench_segment.py --hsg $(HSG) --work $(CACHE)/bench
+	$(PYTHON) scripts/bench_segment.py --hsg $(HSG) --work $(CACHE)/bench --shipped demos/waypoints
 	$(PYTHON) scripts/bench_ant_mujoco.py
 	$(PYTHON) scripts/bench_dqn_torch.py --hsg $(HSG)
 

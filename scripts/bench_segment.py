@@ -9,13 +9,18 @@ components), 0.95 mass cut, a,b,a smoothing, transitions, a DP-GMM over transiti
 rho pruning, a DP-GMM over times (5) per state cluster. sklearn's defaults otherwise (tol 1e-3,
 max_iter 100, k-means init). Prints a table and writes it as JSON.
 
-    python3 scripts/bench_segment.py --hsg target/release/hsg --work /tmp/hsg-bench
+Start-up (--shipped DIR, the 10 shipped waypoint demos): whole commands as a user runs them,
+process start included, best of --repeat-startup runs: `hsg --version`, `hsg segment DIR/*.csv`,
+and the sklearn TSC as its own Python process (interpreter, imports and all) as well as in-process.
+
+    python3 scripts/bench_segment.py --hsg target/release/hsg --work /tmp/hsg-bench --shipped demos/waypoints
 """
 import argparse
 import glob
 import json
 import os
 import subprocess
+import sys
 import time
 import warnings
 
@@ -96,13 +101,46 @@ def best_of(fn, repeat):
     return best
 
 
+def startup(args):
+    """Whole-command times on the shipped demos; returns the rows printed."""
+    files = sorted(glob.glob(os.path.join(args.shipped, "demo_*.csv")))
+    out = os.path.join(args.work, "shipped-subgoals.json")
+    run = lambda cmd: subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    version = best_of(lambda: run([args.hsg, "--version"]), args.repeat_startup)
+    segment = best_of(lambda: run([args.hsg, "segment", *files, "--features", "x,y,has_key", "-q", "-o", out]),
+                      args.repeat_startup)
+    python_process = best_of(lambda: run([sys.executable, os.path.abspath(__file__), "--sklearn-only", *files]),
+                             max(1, args.repeat_startup // 4))
+    in_process = best_of(lambda: sklearn_tsc(files), max(1, args.repeat_startup // 4))
+    rows = {"demos": len(files), "hsg_version_s": version, "hsg_segment_s": segment,
+            "sklearn_process_s": python_process, "sklearn_in_process_s": in_process,
+            "speedup_process": python_process / segment, "speedup_in_process": in_process / segment}
+    print(f"start-up, {len(files)} shipped demos: hsg --version {1e3 * version:.1f} ms (goal < 10), "
+          f"hsg segment {1e3 * segment:.1f} ms (goal < 50); sklearn TSC as a process {1e3 * python_process:.0f} ms "
+          f"(x{rows['speedup_process']:.0f}), in-process {1e3 * in_process:.0f} ms (x{rows['speedup_in_process']:.0f}; goal x20)",
+          flush=True)
+    with open(os.path.join(args.work, "bench_startup.json"), "w") as f:
+        json.dump(rows, f, indent=2)
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--hsg", required=True)
-    ap.add_argument("--work", required=True)
+    ap.add_argument("--hsg")
+    ap.add_argument("--work")
     ap.add_argument("--sizes", default="10,100,1000")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--shipped", help="a folder of demos for the start-up measurements")
+    ap.add_argument("--repeat-startup", type=int, default=20)
+    ap.add_argument("--sklearn-only", nargs="+", metavar="CSV", help="run the sklearn TSC on these files and exit")
     args = ap.parse_args()
+    if args.sklearn_only:
+        sklearn_tsc(args.sklearn_only)
+        return
+    if not (args.hsg and args.work):
+        ap.error("--hsg and --work are needed")
+    os.makedirs(args.work, exist_ok=True)
+    if args.shipped:
+        startup(args)
     rows = []
     for n in [int(s) for s in args.sizes.split(",")]:
         d = os.path.join(args.work, f"demos{n}")

@@ -7,13 +7,12 @@ use clap::{Args, Parser, Subcommand};
 /// hsg: hierarchical reinforcement learning from demonstrations.
 ///
 /// A few demonstrations go in; Transition State Clustering finds the subgoals hidden in them.
-/// Every stage reads files and writes files, so stages chain in shell scripts, for example:
+/// Every stage reads files and writes files, so stages chain in shell scripts; a stage that
+/// writes one file writes it to stdout without -o (or with -o -), and `-` reads stdin:
+///
+///     hsg segment demos/room/*.csv --features x,y,has_key | hsg build - --env room > amdp.json
 ///
 ///     hsg extract demos/room/*.csv --features x,y,has_key -o features/
-///
-///     hsg segment features/*.csv --factors features/factors.json -o subgoals.json
-///
-///     hsg build subgoals.json --env room -o amdp.json
 ///
 ///     hsg train --config configs/room.toml     (then: hsg eval runs/room)
 #[derive(Debug, Parser)]
@@ -88,6 +87,18 @@ pub enum Command {
     /// With DEMOS (and --subgoals): one PNG of the room with each demo's x/y path and the
     /// position subgoals. With --actions: the episode those actions play, as PNG frames.
     Render(RenderArgs),
+    /// Print a shell completion script: `hsg completions bash > ~/.local/share/bash-completion/completions/hsg`.
+    Completions(CompletionsArgs),
+    /// Print the man page (roff): `hsg man > ~/.local/share/man/man1/hsg.1`.
+    Man,
+}
+
+/// `hsg completions`.
+#[derive(Debug, Args)]
+pub struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
 }
 
 /// How features are chosen and grouped into factors.
@@ -96,7 +107,7 @@ pub struct FactorArgs {
     /// Feature columns, comma-separated (default: every column but t, episode, action*, reward).
     #[arg(long, value_delimiter = ',', value_name = "A,B,...")]
     pub features: Option<Vec<String>>,
-    /// Use the factors in this factors.json instead of identifying them.
+    /// Use the factors in this factors.json (`-`: stdin) instead of identifying them.
     #[arg(long, value_name = "FILE", conflicts_with = "features")]
     pub factors: Option<PathBuf>,
     /// Half-width in steps of a feature's activity around each change.
@@ -128,8 +139,8 @@ pub struct SegmentArgs {
     pub demos: Vec<PathBuf>,
     #[command(flatten)]
     pub factors: FactorArgs,
-    /// Output subgoals.json.
-    #[arg(short, long, value_name = "FILE")]
+    /// Output subgoals.json [default: stdout].
+    #[arg(short, long, value_name = "FILE", default_value = "-", hide_default_value = true)]
     pub output: PathBuf,
     /// Least fraction of demonstrations that must reach a subgoal.
     #[arg(long, default_value_t = 0.8)]
@@ -167,7 +178,7 @@ pub struct SegmentArgs {
     /// Do not make the demonstrations' final states (where the task is done) subgoals.
     #[arg(long)]
     pub no_goals: bool,
-    /// Print the subgoals as JSON on stdout as well.
+    /// Print the subgoals as JSON on stdout as well (when -o names a file).
     #[arg(long)]
     pub json: bool,
 }
@@ -225,7 +236,7 @@ pub enum SimEnv {
 /// `hsg build`.
 #[derive(Debug, Args)]
 pub struct BuildArgs {
-    /// The subgoals.json written by `hsg segment`.
+    /// The subgoals.json written by `hsg segment` (`-`: stdin).
     #[arg(value_name = "SUBGOALS")]
     pub subgoals: PathBuf,
     /// The simulator the options will act in.
@@ -245,8 +256,8 @@ pub struct BuildArgs {
     /// The Montezuma's Revenge ROM (ale:montezuma_revenge).
     #[arg(long, value_name = "FILE")]
     pub rom: Option<PathBuf>,
-    /// Output amdp.json.
-    #[arg(short, long, value_name = "FILE")]
+    /// Output amdp.json [default: stdout].
+    #[arg(short, long, value_name = "FILE", default_value = "-", hide_default_value = true)]
     pub output: PathBuf,
 }
 
@@ -289,7 +300,7 @@ pub struct EvalArgs {
     /// (RUN/options/best/), instead of the networks the run ended with.
     #[arg(long)]
     pub best: bool,
-    /// Where to write the summary [default: RUN/eval.json].
+    /// Where to write the summary (`-`: stdout) [default: RUN/eval.json].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Print eval.json on stdout too.
@@ -303,7 +314,7 @@ pub struct ReplayArgs {
     /// The simulator.
     #[arg(long, value_enum)]
     pub env: SimEnv,
-    /// A CSV with an `action` column (a demonstration).
+    /// A CSV with an `action` column (a demonstration; `-`: stdin).
     #[arg(long, value_name = "FILE")]
     pub actions: PathBuf,
     /// Seed of the simulator's reset.
@@ -313,8 +324,8 @@ pub struct ReplayArgs {
     /// ale_py package, or ~/.cache/hsg/roms/).
     #[arg(long, value_name = "FILE")]
     pub rom: Option<PathBuf>,
-    /// Output trajectory CSV.
-    #[arg(short, long, value_name = "OUT.csv")]
+    /// Output trajectory CSV [default: stdout].
+    #[arg(short, long, value_name = "OUT.csv", default_value = "-", hide_default_value = true)]
     pub output: PathBuf,
 }
 

@@ -1,15 +1,46 @@
 //! File I/O shared by the stages: JSON files read with errors that say where and what, and
 //! atomic writes (a temporary file beside the target, then a rename), so a killed run never
-//! leaves a half-written output.
+//! leaves a half-written output. A path of `-` is standard input or output, as Unix tools take
+//! it, so that stages chain in pipes.
 
 use std::io::Write;
 use std::path::Path;
 
 use crate::error::{Error, Result};
 
-/// Reads a JSON file into `T`; a syntax or shape error names the line and column.
+/// True for `-`: standard input (read) or standard output (written) instead of a file.
+pub fn is_stdio(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// How errors name a path: `-` is `<stdin>`.
+pub fn input_name(path: &Path) -> &Path {
+    if is_stdio(path) {
+        Path::new("<stdin>")
+    } else {
+        path
+    }
+}
+
+/// The whole content of a file, or of standard input for `-`.
+pub fn read_input(path: &Path) -> Result<Vec<u8>> {
+    let read_err = |source| Error::Read { path: input_name(path).to_path_buf(), source };
+    if is_stdio(path) {
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut bytes).map_err(read_err)?;
+        Ok(bytes)
+    } else {
+        std::fs::read(path).map_err(read_err)
+    }
+}
+
+/// Reads a JSON file (or standard input for `-`) into `T`; a syntax or shape error names the
+/// line and column.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+    let bytes = read_input(path)?;
+    let text =
+        String::from_utf8(bytes).map_err(|_| Error::malformed(input_name(path), "line 1", "not valid UTF-8 text"))?;
+    let path = input_name(path);
     serde_json::from_str(&text).map_err(|e| {
         let what = match e.classify() {
             serde_json::error::Category::Eof => "the file ends early (truncated?)".to_owned(),
@@ -31,8 +62,14 @@ pub fn to_json<T: serde::Serialize>(value: &T) -> String {
     s
 }
 
-/// Writes `bytes` to `path` atomically, creating missing parent folders.
+/// Writes `bytes` to `path` atomically, creating missing parent folders; `-` writes them to
+/// standard output.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    if is_stdio(path) {
+        let mut out = std::io::stdout().lock();
+        let stdout_err = |source| Error::Write { path: "<stdout>".into(), source };
+        return out.write_all(bytes).and_then(|()| out.flush()).map_err(stdout_err);
+    }
     let write_err = |source| Error::Write { path: path.to_path_buf(), source };
     let parent = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,

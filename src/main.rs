@@ -7,7 +7,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, ValueEnum};
+use clap::{CommandFactory, Parser, ValueEnum};
 use hsg::demo::{self, waypoints, Demonstration};
 use hsg::env::{self, antmaze, room, Env};
 use hsg::features::{identify_factors, Factor, FactorParams, FactorSet, FeatureSet};
@@ -40,9 +40,13 @@ fn main() -> ExitCode {
         Command::Demos(args) => demos(args, cli.quiet).map(|()| ExitCode::SUCCESS),
         Command::Replay(args) => replay(args, cli.quiet).map(|()| ExitCode::SUCCESS),
         Command::Render(args) => render(args, cli.quiet).map(|()| ExitCode::SUCCESS),
+        Command::Completions(args) => completions(args.shell).map(|()| ExitCode::SUCCESS),
+        Command::Man => man().map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,
+        // A reader that closed the pipe (`hsg segment ... | head`) wants no more: end quietly.
+        Err(Error::Write { source, .. }) if source.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("hsg: error: {e}");
             ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
@@ -100,7 +104,7 @@ fn extract(args: ExtractArgs, quiet: bool) -> Result<(), Error> {
     FactorSet::new(factors.clone()).write(&factors_path)?;
     if !quiet {
         let groups: Vec<String> = factors.iter().map(|f| format!("({})", f.features.join(", "))).collect();
-        println!(
+        eprintln!(
             "{} demonstrations -> {}; factors {} -> {}",
             demos.len(),
             args.output.display(),
@@ -140,18 +144,18 @@ fn segment(args: SegmentArgs, quiet: bool, progress: &dyn Progress) -> Result<()
     let (_, features, factors) = load(&args.demos, &args.factors)?;
     let subgoals = tsc::segment(&features, &factors, &params, progress)?;
     subgoals.write(&args.output)?;
-    if args.json {
+    if args.json && !hsg::io::is_stdio(&args.output) {
         print!("{}", subgoals.to_json());
     } else if !quiet {
         let per_factor: Vec<String> =
             subgoals.factors.iter().map(|f| format!("{} {}", f.subgoals.len(), f.name)).collect();
-        println!(
+        eprintln!(
             "{} demonstrations, {} factors: {} subgoals ({}) -> {}",
             subgoals.demos.len(),
             subgoals.factors.len(),
             subgoals.subgoals().count(),
             per_factor.join(", "),
-            args.output.display()
+            output_name(&args.output)
         );
     }
     Ok(())
@@ -210,7 +214,7 @@ fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
         }
     };
     if !quiet {
-        println!("{written} demonstrations -> {}", args.output.display());
+        eprintln!("{written} demonstrations -> {}", args.output.display());
     }
     Ok(())
 }
@@ -228,13 +232,13 @@ fn build(args: BuildArgs, quiet: bool) -> Result<(), Error> {
     let amdp = hsg::amdp::build(&subgoals, &args.subgoals, sim.as_mut(), &name, &params)?;
     amdp.write(&args.output)?;
     if !quiet {
-        println!(
+        eprintln!(
             "{} factors, {} abstract states, {} options, {} demo option sequences -> {}",
             amdp.factors.len(),
             amdp.n_states(),
             amdp.options.len(),
             amdp.demo_options.len(),
-            args.output.display()
+            output_name(&args.output)
         );
     }
     Ok(())
@@ -332,7 +336,7 @@ fn train(args: TrainArgs, quiet: bool) -> Result<ExitCode, Error> {
         let mean = last.iter().map(|r| r.ret).sum::<f64>() / last.len().max(1) as f64;
         let seconds = report.started.elapsed().as_secs_f64();
         let steps = records.last().map_or(0, |r| r.step) - report.first_step.get().unwrap_or(0);
-        println!(
+        eprintln!(
             "{} episodes, mean return of the last {}: {mean:.1}; {steps} steps in {seconds:.1} s ({:.0} steps/s) -> {}",
             records.len(),
             last.len(),
@@ -353,19 +357,44 @@ fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
     let evaluation = hsg::train::evaluate(&args.run, args.episodes as usize, args.seed, exploration, networks)?;
     let path = args.output.clone().unwrap_or_else(|| args.run.join("eval.json"));
     hsg::io::write_json(&path, &evaluation)?;
-    if args.json {
+    if args.json && !hsg::io::is_stdio(&path) {
         print!("{}", hsg::io::to_json(&evaluation));
     } else if !quiet {
-        println!(
+        eprintln!(
             "{} episodes: mean return {:.1} +- {:.1}, success {:.0}% -> {}",
             evaluation.episodes,
             evaluation.mean_return,
             evaluation.stderr_return,
             100.0 * evaluation.success_rate,
-            path.display()
+            output_name(&path)
         );
     }
     Ok(())
+}
+
+/// The completion script for `shell`, generated from the clap definitions, on stdout.
+fn completions(shell: clap_complete::Shell) -> Result<(), Error> {
+    let mut script = Vec::new();
+    clap_complete::generate(shell, &mut Cli::command(), "hsg", &mut script);
+    hsg::io::write_atomic(Path::new("-"), &script)
+}
+
+/// The man page, generated from the clap definitions, on stdout.
+fn man() -> Result<(), Error> {
+    let mut page = Vec::new();
+    clap_mangen::Man::new(Cli::command())
+        .render(&mut page)
+        .map_err(|source| Error::Write { path: "<stdout>".into(), source })?;
+    hsg::io::write_atomic(Path::new("-"), &page)
+}
+
+/// How a summary names an output: `-` is stdout.
+fn output_name(path: &Path) -> String {
+    if hsg::io::is_stdio(path) {
+        "stdout".to_owned()
+    } else {
+        path.display().to_string()
+    }
 }
 
 fn simulator(env: SimEnv, rom: Option<&Path>) -> Result<Box<dyn Env>, Error> {
@@ -395,14 +424,14 @@ fn recorded_actions(path: &Path, space: &env::ActionSpace) -> Result<Vec<env::Ac
 fn replay(args: ReplayArgs, quiet: bool) -> Result<(), Error> {
     let mut sim = simulator(args.env, args.rom.as_deref())?;
     let actions = recorded_actions(&args.actions, &sim.action_space())?;
-    let source = demo::DemoSource { file: args.actions.clone(), episode: None };
+    let source = demo::DemoSource { file: hsg::io::input_name(&args.actions).to_path_buf(), episode: None };
     let (trajectory, left) = env::replay(sim.as_mut(), &actions, args.seed, source)?;
     trajectory.write(&args.output, None)?;
     if !quiet {
         let reward = trajectory
             .column_index("reward")
             .map_or(0.0, |c| (0..trajectory.len()).map(|t| trajectory.row(t)[c]).sum());
-        println!("{} steps, return {reward} -> {}", trajectory.len(), args.output.display());
+        eprintln!("{} steps, return {reward} -> {}", trajectory.len(), output_name(&args.output));
         if left > 0 {
             eprintln!("hsg: note: the episode ended with {left} recorded actions left unplayed");
         }
@@ -430,7 +459,7 @@ fn render(args: RenderArgs, quiet: bool) -> Result<(), Error> {
             })?
         };
         if !quiet {
-            println!("{written} frames -> {}", args.output.display());
+            eprintln!("{written} frames -> {}", args.output.display());
         }
         return Ok(());
     }
@@ -454,7 +483,7 @@ fn render(args: RenderArgs, quiet: bool) -> Result<(), Error> {
     }
     .save_png(&args.output)?;
     if !quiet {
-        println!("{} trajectories, {} subgoals -> {}", paths.len(), subgoals.len(), args.output.display());
+        eprintln!("{} trajectories, {} subgoals -> {}", paths.len(), subgoals.len(), args.output.display());
     }
     Ok(())
 }

@@ -163,3 +163,37 @@ fn demo_choices_and_the_fixed_controller_follow_the_demonstrations() {
     fixed.resync(&AbstractState(vec![Some(1), None]));
     assert_eq!(fixed.current(), Some(0), "a state the demo never was in starts over");
 }
+
+/// Regression: the room's key subgoal on the position factor is where the key is taken, so the
+/// key's own subgoal is reached at the same step; the key option may not start then, and the
+/// fixed controller ran the first allowed option instead, over and over (doors in training fell
+/// by two thirds). It moves past subgoals the state already holds.
+#[test]
+fn the_fixed_controller_moves_past_subgoals_already_held() {
+    use hsg::agent::meta::FixedController;
+    let amdp = common::room_amdp();
+    // The fixed controller follows the most common of the demos' sequences.
+    let count = |s: &Vec<String>| amdp.demo_options.iter().filter(|t| *t == s).count();
+    let sequence = amdp.demo_options.iter().max_by_key(|s| count(s)).unwrap();
+    let key_at = sequence.iter().position(|id| id == "has_key/0").unwrap();
+    let key = amdp.option("has_key/0").unwrap();
+    let mut fixed = FixedController::from_amdp(&amdp);
+    let mut state = amdp.start.clone();
+    let mut order = Vec::new();
+    fixed.skip_held(&state);
+    while let Some(o) = fixed.current() {
+        let option = &amdp.options[o];
+        order.push(option.id.clone());
+        state.0[option.factor] = Some(option.subgoal);
+        // The subgoal before the key's takes the key too.
+        if order.len() == key_at {
+            state.0[key.factor] = Some(key.subgoal);
+        }
+        fixed.finished(true);
+        fixed.skip_held(&state);
+        assert!(order.len() <= sequence.len(), "{order:?}");
+    }
+    assert!(fixed.done());
+    let expected: Vec<String> = sequence.iter().filter(|id| *id != "has_key/0").cloned().collect();
+    assert_eq!(order, expected, "the key option, held already, is skipped");
+}

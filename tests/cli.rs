@@ -7,9 +7,43 @@ use assert_cmd::Command;
 
 #[test]
 fn cli_transcripts() {
-    trycmd::TestCases::new()
-        .register_bin("hsg", std::path::PathBuf::from(env!("CARGO_BIN_EXE_hsg")))
-        .case("cli-tests/*.md");
+    let cases = trycmd::TestCases::new();
+    cases.register_bin("hsg", std::path::PathBuf::from(env!("CARGO_BIN_EXE_hsg"))).case("cli-tests/bad-input.md");
+    if cfg!(not(feature = "torch")) {
+        cases.case("cli-tests/no-torch.md");
+    }
+}
+
+/// Ctrl-C stops a training run at the end of its episode with a checkpoint, and the exit code
+/// says it was interrupted (130, as shells and scripts expect; it was 0).
+#[test]
+fn an_interrupted_run_exits_130_with_a_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("long.toml");
+    let run = dir.path().join("run");
+    std::fs::write(
+        &config,
+        format!("env = \"room\"\nmeta = \"flat\"\nsteps = 100_000_000\nseed = 0\nrun_dir = {run:?}\n[dqn]\nlearning_starts = 500\n"),
+    )
+    .unwrap();
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_hsg"))
+        .args(["train", "-q", "--config"])
+        .arg(&config)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until it is training (its config.toml is written before the first episode).
+    let started = std::time::Instant::now();
+    while !run.join("config.toml").exists() && started.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let kill = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("hsg train --resume"));
+    assert!(run.join("checkpoint/state.json").exists());
 }
 
 fn hsg() -> Command {
@@ -235,7 +269,7 @@ fn an_antmaze_demo_of_every_step_replays_to_the_goal_and_renders_frames() {
     let replayed = dir.path().join("replayed.csv");
     let out =
         hsg().args(["replay", "--env", "antmaze", "--actions"]).arg(&demo).arg("-o").arg(&replayed).assert().success();
-    let said = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    let said = String::from_utf8(out.get_output().stderr.clone()).unwrap();
     assert!(said.contains("return 1"), "{said}");
     let frames = dir.path().join("frames");
     hsg()
@@ -250,4 +284,109 @@ fn an_antmaze_demo_of_every_step_replays_to_the_goal_and_renders_frames() {
     let png = dir.path().join("maze.png");
     hsg().args(["render", "--env", "antmaze"]).arg(&demo).arg("-o").arg(&png).assert().success();
     assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+}
+
+/// The design card's pipeline as written: `hsg segment demos/room/*.csv --features x,y,has_key |
+/// hsg build - --env room > amdp.json` gives the bytes of the two-file route, and segment's
+/// stdout is the bytes of its `-o FILE`, with nothing else on stdout (it parses as JSON).
+#[test]
+fn stages_chain_through_pipes_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let subgoals = dir.path().join("subgoals.json");
+    let amdp = dir.path().join("amdp.json");
+    let features = ["--features", "x,y,has_key"];
+    hsg().arg("segment").args(room_demos()).args(features).arg("-o").arg(&subgoals).assert().success();
+    hsg().arg("build").arg(&subgoals).args(["--env", "room", "-o"]).arg(&amdp).assert().success();
+    let piped = hsg().arg("segment").args(room_demos()).args(features).output().unwrap();
+    assert!(piped.status.success());
+    assert_eq!(piped.stdout, std::fs::read(&subgoals).unwrap(), "segment's stdout is its -o file");
+    serde_json::from_slice::<serde_json::Value>(&piped.stdout).expect("stdout holds only the JSON");
+    assert!(String::from_utf8_lossy(&piped.stderr).contains("subgoals"), "the summary goes to stderr");
+    let dash = hsg().arg("segment").args(room_demos()).args(features).args(["-o", "-"]).output().unwrap();
+    assert_eq!(dash.stdout, piped.stdout, "-o - is stdout too");
+    let built = hsg().args(["build", "-", "--env", "room"]).write_stdin(piped.stdout.clone()).output().unwrap();
+    assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
+    assert_eq!(built.stdout, std::fs::read(&amdp).unwrap(), "the pipe gives the two-file route's amdp.json");
+    serde_json::from_slice::<serde_json::Value>(&built.stdout).expect("build's stdout holds only the JSON");
+    // Quiet means quiet: nothing on stderr either.
+    let quiet = hsg().arg("segment").args(room_demos()).args(features).arg("-q").output().unwrap();
+    assert!(quiet.stderr.is_empty() && quiet.stdout == piped.stdout);
+}
+
+#[test]
+fn factors_and_actions_read_stdin_for_a_dash() {
+    let dir = tempfile::tempdir().unwrap();
+    let features = dir.path().join("features");
+    hsg()
+        .arg("extract")
+        .args(shipped_demos())
+        .args(["--features", "x,y,has_key", "-o"])
+        .arg(&features)
+        .assert()
+        .success();
+    let factors = std::fs::read(features.join("factors.json")).unwrap();
+    let from_file = hsg()
+        .arg("segment")
+        .args(shipped_demos())
+        .arg("--factors")
+        .arg(features.join("factors.json"))
+        .output()
+        .unwrap();
+    let from_stdin =
+        hsg().arg("segment").args(shipped_demos()).args(["--factors", "-"]).write_stdin(factors).output().unwrap();
+    assert!(from_stdin.status.success(), "{}", String::from_utf8_lossy(&from_stdin.stderr));
+    assert_eq!(from_stdin.stdout, from_file.stdout);
+    // replay --actions -: the same trajectory as from the file.
+    let demo = &room_demos()[0];
+    let from_file = hsg().args(["replay", "--env", "room", "--actions", demo]).output().unwrap();
+    let from_stdin = hsg()
+        .args(["replay", "--env", "room", "--actions", "-"])
+        .write_stdin(std::fs::read(demo).unwrap())
+        .output()
+        .unwrap();
+    assert!(from_stdin.status.success(), "{}", String::from_utf8_lossy(&from_stdin.stderr));
+    assert_eq!(from_stdin.stdout, from_file.stdout);
+    assert_eq!(from_file.stdout, std::fs::read(demo).unwrap(), "the replay reproduces the demo");
+    // A bad stdin names <stdin>.
+    let bad = hsg().args(["build", "-", "--env", "room"]).write_stdin("{\"version\": 1").output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("<stdin>:line 1"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+}
+
+/// `hsg segment ... | head -c 10`: a reader that closes the pipe ends the command quietly, with
+/// no panic and no "broken pipe" message. (The read end is closed before segment writes, so the
+/// write does fail: a pipe's buffer would otherwise take all of a small output.)
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hsg"))
+        .arg("segment")
+        .args(room_demos())
+        .args(["--features", "x,y,has_key"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "status {:?}: {stderr}", out.status);
+    assert!(!stderr.contains("error") && !stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn completions_and_the_man_page_come_from_the_clap_definitions() {
+    for shell in ["bash", "zsh", "fish"] {
+        let out = hsg().args(["completions", shell]).output().unwrap();
+        assert!(out.status.success());
+        let script = String::from_utf8(out.stdout).unwrap();
+        assert!(script.contains("segment") && script.contains("factors"), "{shell}");
+    }
+    let man = hsg().arg("man").output().unwrap();
+    let page = String::from_utf8(man.stdout).unwrap();
+    assert!(page.starts_with(".ie") || page.contains(".TH hsg"), "{}", &page[..200.min(page.len())]);
+    assert!(page.contains("segment"));
 }

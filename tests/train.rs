@@ -392,3 +392,18 @@ fn eval_does_not_need_the_demos_folder_training_read() {
     );
     assert!(e.is_ok(), "{:?}", e.err());
 }
+
+/// The libtorch backend trains through the same loop (its passes are checked against the
+/// plain ones in src/agent/torch_mlp.rs) and writes weights the plain backend loads.
+#[cfg(feature = "torch")]
+#[test]
+fn the_torch_backend_trains_and_its_weights_load_in_plain_rust() {
+    let dir = tempfile::tempdir().unwrap();
+    let torch = flat_config(dir.path(), "torch", "").clone();
+    let mut torch = torch;
+    torch.dqn.backend = hsg::agent::backend::Backend::Torch;
+    train(&torch, false, &Quiet).unwrap();
+    let e =
+        hsg::train::evaluate(&torch.run_dir, 2, 0, hsg::train::Exploration::Epsilon(0.05), hsg::train::Networks::Final);
+    assert!(e.is_ok(), "{:?}", e.err());
+}

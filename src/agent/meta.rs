@@ -240,6 +240,8 @@ pub struct FixedController {
     sequence: Vec<usize>,
     /// The abstract state the demonstration was in before each option of `sequence`.
     states: Vec<AbstractState>,
+    /// Each option's (factor, subgoal).
+    targets: Vec<(usize, usize)>,
     next: usize,
 }
 
@@ -264,7 +266,20 @@ impl FixedController {
             let option = &amdp.options[o];
             state.0[option.factor] = Some(option.subgoal);
         }
-        FixedController { sequence, states, next: 0 }
+        let targets = sequence.iter().map(|&o| (amdp.options[o].factor, amdp.options[o].subgoal)).collect();
+        FixedController { sequence, states, targets, next: 0 }
+    }
+
+    /// Moves past the options whose subgoals `state` already holds: reaching one subgoal can
+    /// reach the next at the same step (the key subgoal is where the key is taken), and an option
+    /// whose subgoal holds may not start, so the sequence would otherwise wait on it forever.
+    pub fn skip_held(&mut self, state: &AbstractState) {
+        while let Some(&(factor, subgoal)) = self.targets.get(self.next) {
+            if state.0.get(factor).copied().flatten() != Some(subgoal) {
+                break;
+            }
+            self.next += 1;
+        }
     }
 
     /// Continues from the last point of the sequence where the demonstration was in `state`

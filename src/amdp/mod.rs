@@ -182,7 +182,7 @@ impl AbstractMdp {
     /// Reads and validates amdp.json.
     pub fn read(path: &Path) -> Result<Self> {
         let amdp: AbstractMdp = read_json(path)?;
-        amdp.validate().map_err(|(field, message)| Error::malformed(path, field, message))?;
+        amdp.validate().map_err(|(field, message)| Error::malformed(crate::io::input_name(path), field, message))?;
         Ok(amdp)
     }
 

@@ -6,11 +6,11 @@ use super::{DemoSource, Demonstration};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 
-/// Reads one CSV file: one demonstration, or one per value of its `episode` column (in order of
-/// first appearance).
+/// Reads one CSV file (standard input for `-`): one demonstration, or one per value of its
+/// `episode` column (in order of first appearance).
 pub fn read_demonstrations(path: &Path) -> Result<Vec<Demonstration>> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
-    parse(path, &bytes)
+    let bytes = crate::io::read_input(path)?;
+    parse(crate::io::input_name(path), &bytes)
 }
 
 fn parse(path: &Path, bytes: &[u8]) -> Result<Vec<Demonstration>> {

@@ -43,7 +43,7 @@ impl FactorSet {
     /// Reads and validates factors.json (version, non-empty names, no feature in two factors).
     pub fn read(path: &Path) -> Result<Self> {
         let set: FactorSet = read_json(path)?;
-        set.validate(path)?;
+        set.validate(crate::io::input_name(path))?;
         Ok(set)
     }
 

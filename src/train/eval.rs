@@ -140,6 +140,7 @@ pub fn evaluate(
             while !over {
                 let allowed = amdp.allowed(&state);
                 // As in training: after the sequence, its last option acts on.
+                fixed.skip_held(&state);
                 let finishing = config.meta == MetaKind::Fixed && fixed.done();
                 let choice = match config.meta {
                     MetaKind::Fixed if finishing => fixed.finisher(),

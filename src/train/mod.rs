@@ -581,6 +581,7 @@ fn options_episode(
         let allowed = amdp.allowed(&state);
         // After the fixed sequence's last subgoal its option acts on, without learning (its
         // subgoal holds, so its reward would pay the bonus every step), till the episode ends.
+        fixed.skip_held(&state);
         let finishing = config.meta == MetaKind::Fixed && fixed.done();
         let choice = match config.meta {
             MetaKind::Fixed if finishing => fixed.finisher(),

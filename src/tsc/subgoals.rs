@@ -94,16 +94,20 @@ impl SubgoalsFile {
         to_json(self)
     }
 
-    /// Writes subgoals.json atomically.
+    /// Writes subgoals.json atomically (`-`: to standard output).
     pub fn write(&self, path: &Path) -> Result<()> {
         write_json(path, self)
     }
 
-    /// Reads subgoals.json, checking its version.
+    /// Reads subgoals.json (`-`: standard input), checking its version.
     pub fn read(path: &Path) -> Result<Self> {
         let file: SubgoalsFile = read_json(path)?;
         if file.version != SUBGOALS_VERSION {
-            return Err(Error::malformed(path, "version", format!("version {} is not supported", file.version)));
+            return Err(Error::malformed(
+                crate::io::input_name(path),
+                "version",
+                format!("version {} is not supported", file.version),
+            ));
         }
         Ok(file)
     }
