@@ -91,10 +91,12 @@ def python_steps_per_second(steps):
 
 
 def hsg_steps_per_second(hsg, config, steps, work):
+    """The whole `hsg train` command, process start included, in a fresh run directory."""
+    run = tempfile.mkdtemp(dir=work)
     text = open(config).read()
     text = re.sub(r"(?m)^steps = .*$", f"steps = {steps}", text)
-    text = re.sub(r"(?m)^run_dir = .*$", f'run_dir = "{work}/run"', text)
-    path = os.path.join(work, "config.toml")
+    text = re.sub(r"(?m)^run_dir = .*$", f'run_dir = "{run}/run"', text)
+    path = os.path.join(run, "config.toml")
     with open(path, "w") as f:
         f.write(text)
     start = time.perf_counter()
@@ -106,13 +108,16 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hsg", default="target/release/hsg")
     parser.add_argument("--steps", type=int, default=100_000)
+    parser.add_argument("--anchor", help="another hsg binary (an earlier build) to time the same way, in the same run")
     args = parser.parse_args()
     py = python_steps_per_second(args.steps)
     print(f"Python + PyTorch {torch.__version__} DQN (stand-in env): {py:,.0f} steps/s")
+    binaries = [("hsg", args.hsg)] + ([("anchor", args.anchor)] if args.anchor else [])
     with tempfile.TemporaryDirectory() as work:
         for name, config in [("flat DQN", "configs/room-dqn.toml"), ("hierarchical", "configs/room.toml")]:
-            rate = hsg_steps_per_second(args.hsg, config, args.steps, work)
-            print(f"hsg train, {name} on the room: {rate:,.0f} steps/s ({rate / py:.1f}x)")
+            for label, binary in binaries:
+                rate = hsg_steps_per_second(binary, config, args.steps, work)
+                print(f"{label} train, {name} on the room: {rate:,.0f} steps/s ({rate / py:.1f}x)", flush=True)
 
 
 if __name__ == "__main__":

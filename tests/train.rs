@@ -127,8 +127,8 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
     for (meta, weights) in [("policy_reuse", "x+y_0"), ("flat", "flat")] {
         let config_for = |name: &str| {
             let text = format!(
-                "env = \"room\"\namdp = {amdp:?}\nmeta = \"{meta}\"\nsteps = 12_000\nseed = 3\nrun_dir = {:?}\n\
-                 option_timeout = 300\ncheckpoint_every = 0\ndemos = \"demos/room\"\n[policy_reuse]\ndecay_steps = 8000\n\
+                "env = \"room\"\namdp = {amdp:?}\nmeta = \"{meta}\"\nsteps = 24_000\nseed = 3\nrun_dir = {:?}\n\
+                 option_timeout = 100\ncheckpoint_every = 0\ndemos = \"demos/room\"\n[policy_reuse]\ndecay_steps = 40000\n\
                  [dqn]\nlearning_starts = 500\ntarget_update = 1000\nepsilon_steps = 4000\nbuffer_size = 3000\n\
                  demo_fraction = 0.25\nbound_targets = true\ndemo_margin_weight = 1.0\nn_step = 5\n",
                 dir.path().join(name)
@@ -141,7 +141,7 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
         let straight = train(&whole, false, &Quiet).unwrap();
         assert!(!straight.stopped);
         let parts = config_for(&format!("{meta}-parts"));
-        let first = train(&parts, false, &StopAt { at: 5_000, seen: Default::default() }).unwrap();
+        let first = train(&parts, false, &StopAt { at: 9_000, seen: Default::default() }).unwrap();
         assert!(first.stopped && first.records.len() < straight.records.len());
         assert!(checkpoint_dir(&parts.run_dir).join("state.json").exists());
         // The replay buffer (3,000) has wrapped by then, and Adam has taken steps.

@@ -101,12 +101,22 @@ impl QTable {
         td
     }
 
-    /// The best option among `allowed` (ties: the lowest index); `None` if none is allowed.
-    pub fn greedy(&self, state: &AbstractState, allowed: &[usize]) -> Option<usize> {
-        allowed.iter().copied().reduce(|best, o| if self.value(state, o) > self.value(state, best) { o } else { best })
+    /// The best option among `allowed`, ties broken uniformly at random (`None` if none is
+    /// allowed). Why not the lowest index: before the first reward every value is 0, and a fixed
+    /// tie-break makes the greedy 90% of choices repeat one option per state, so the table only
+    /// explores through epsilon (configs/room.toml, seed 5, 2M steps: 34k of 72k option calls went
+    /// to one option, 28k to another, every other about 700; no key in three of five seeds).
+    pub fn greedy_random_ties(&self, state: &AbstractState, allowed: &[usize], rng: &mut impl Rng) -> Option<usize> {
+        let best = allowed.iter().map(|&o| self.value(state, o)).fold(f64::NEG_INFINITY, f64::max);
+        let ties: Vec<usize> = allowed.iter().copied().filter(|&o| self.value(state, o) == best).collect();
+        match ties.len() {
+            0 => None,
+            1 => Some(ties[0]),
+            n => Some(ties[rng.gen_range(0..n)]),
+        }
     }
 
-    /// Epsilon-greedy among `allowed`.
+    /// Epsilon-greedy among `allowed` (greedy ties broken at random).
     pub fn choose(
         &self,
         params: &MetaParams,
@@ -120,7 +130,7 @@ impl QTable {
         if rng.gen::<f64>() < params.epsilon {
             return Some(allowed[rng.gen_range(0..allowed.len())]);
         }
-        self.greedy(state, allowed)
+        self.greedy_random_ties(state, allowed, rng)
     }
 
     /// Number of abstract states with a learned value.
@@ -374,17 +384,49 @@ mod tests {
         let params = MetaParams { epsilon: 0.0, ..MetaParams::default() };
         let mut q = QTable::new(3);
         let s = state(&[None]);
-        assert_eq!(q.greedy(&s, &[2, 1]), Some(2), "all zero: the first allowed");
-        q.update(&params, &outcome(&s, 1, 1.0, 1, &s, true, &[]));
         let mut rng = ChaCha8Rng::seed_from_u64(0);
+        assert!(matches!(q.greedy_random_ties(&s, &[2, 1], &mut rng), Some(1 | 2)), "all zero: one of the allowed");
+        q.update(&params, &outcome(&s, 1, 1.0, 1, &s, true, &[]));
         assert_eq!(q.choose(&params, &s, &[0, 1, 2], &mut rng), Some(1));
-        assert_eq!(q.choose(&params, &s, &[0, 2], &mut rng), Some(0), "only allowed options");
+        assert!(matches!(q.choose(&params, &s, &[0, 2], &mut rng), Some(0 | 2)), "only allowed options");
         assert_eq!(q.choose(&params, &s, &[], &mut rng), None);
         // epsilon 1: uniform among the allowed.
         let all_random = MetaParams { epsilon: 1.0, ..MetaParams::default() };
         let picks: std::collections::BTreeSet<_> =
             (0..200).map(|_| q.choose(&all_random, &s, &[0, 2], &mut rng).unwrap()).collect();
         assert_eq!(picks.into_iter().collect::<Vec<_>>(), [0, 2]);
+    }
+
+    /// Regression (issue 13): the greedy choice among equal values was always the lowest index.
+    #[test]
+    fn greedy_ties_are_broken_uniformly_at_random_and_a_larger_value_always_wins() {
+        let params = MetaParams { epsilon: 0.0, ..MetaParams::default() };
+        let mut q = QTable::new(4);
+        let s = state(&[None]);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut counts = [0usize; 4];
+        for _ in 0..3000 {
+            counts[q.choose(&params, &s, &[1, 2, 3], &mut rng).unwrap()] += 1;
+        }
+        assert_eq!(counts[0], 0, "only allowed options");
+        for c in &counts[1..] {
+            assert!((900..=1100).contains(c), "uniform over the three tied options: {counts:?}");
+        }
+        // The same seed gives the same choices.
+        let picks = |seed| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            (0..20).map(|_| q.choose(&params, &s, &[1, 2, 3], &mut rng).unwrap()).collect::<Vec<_>>()
+        };
+        assert_eq!(picks(9), picks(9));
+        // Q(s, 2) = 0.2 after one update of reward 1: then 2, always.
+        q.update(&params, &outcome(&s, 2, 1.0, 1, &s, true, &[]));
+        assert_eq!(q.value(&s, 2), 0.2);
+        assert!((0..200).all(|_| q.choose(&params, &s, &[1, 2, 3], &mut rng) == Some(2)));
+        // Two options tied at the top, one below: the two, half each.
+        q.update(&params, &outcome(&s, 3, 1.0, 1, &s, true, &[]));
+        let threes = (0..2000).filter(|_| q.choose(&params, &s, &[1, 2, 3], &mut rng) == Some(3)).count();
+        assert!((900..=1100).contains(&threes), "{threes}");
+        assert_eq!(q.greedy_random_ties(&s, &[], &mut rng), None);
     }
 
     #[test]

@@ -88,6 +88,38 @@ impl Mlp {
         net
     }
 
+    /// A network with orthogonal weights (OpenAI baselines' `ortho_init`: the orthonormal
+    /// factor of a Gaussian matrix, times a gain) and zero biases; `gains` has one entry per
+    /// layer (baselines' PPO: sqrt(2) for hidden layers, 0.01 for the policy's output, 1 for
+    /// the value's).
+    pub fn orthogonal(sizes: &[usize], activation: Activation, gains: &[f32], rng: &mut impl Rng) -> Self {
+        assert_eq!(gains.len(), sizes.len() - 1, "one gain per layer");
+        let mut net = Mlp { sizes: sizes.to_vec(), activation, parameters: vec![0.0; Self::count(sizes)] };
+        let normal = rand_distr::StandardNormal;
+        for (l, layer) in net.tensors().chunks(2).enumerate() {
+            let (inputs, outputs) = (sizes[l], sizes[l + 1]);
+            // QR of the taller orientation: its Q has orthonormal columns.
+            let (rows, cols) = (inputs.max(outputs), inputs.min(outputs));
+            let gaussian = nalgebra::DMatrix::<f64>::from_fn(rows, cols, |_, _| rng.sample::<f64, _>(normal));
+            let qr = gaussian.qr();
+            let (mut q, r) = (qr.q(), qr.r());
+            // Signs from R's diagonal, so the draw is uniform over orthogonal matrices.
+            for j in 0..cols {
+                if r[(j, j)] < 0.0 {
+                    q.column_mut(j).neg_mut();
+                }
+            }
+            let weights = &mut net.parameters[layer[0].range.clone()];
+            for o in 0..outputs {
+                for i in 0..inputs {
+                    let w = if outputs >= inputs { q[(o, i)] } else { q[(i, o)] };
+                    weights[o * inputs + i] = gains[l] * w as f32;
+                }
+            }
+        }
+        net
+    }
+
     /// A network with these parameters (in [`Self::tensors`] order).
     pub fn from_parameters(sizes: &[usize], activation: Activation, parameters: Vec<f32>) -> Option<Self> {
         (sizes.len() >= 2 && parameters.len() == Self::count(sizes)).then(|| Mlp {
@@ -305,6 +337,32 @@ mod tests {
 
     fn net(activation: Activation) -> Mlp {
         Mlp::new(&[3, 5, 4, 2], activation, &mut rand_chacha::ChaCha8Rng::seed_from_u64(1))
+    }
+
+    #[test]
+    fn orthogonal_weights_have_orthonormal_rows_or_columns_times_the_gain() {
+        let n = Mlp::orthogonal(
+            &[3, 5, 2],
+            Activation::Tanh,
+            &[2f32.sqrt(), 0.01],
+            &mut rand_chacha::ChaCha8Rng::seed_from_u64(4),
+        );
+        let t = n.tensors();
+        let w0 = &n.parameters()[t[0].range.clone()]; // [5, 3]: orthonormal columns
+        for a in 0..3 {
+            for b in 0..3 {
+                let dot: f32 = (0..5).map(|o| w0[o * 3 + a] * w0[o * 3 + b]).sum::<f32>() / 2.0;
+                assert!((dot - if a == b { 1.0 } else { 0.0 }).abs() < 1e-5, "columns {a},{b}: {dot}");
+            }
+        }
+        let w1 = &n.parameters()[t[2].range.clone()]; // [2, 5]: orthonormal rows
+        for a in 0..2 {
+            for b in 0..2 {
+                let dot: f32 = (0..5).map(|i| w1[a * 5 + i] * w1[b * 5 + i]).sum::<f32>() / 1e-4;
+                assert!((dot - if a == b { 1.0 } else { 0.0 }).abs() < 1e-3, "rows {a},{b}: {dot}");
+            }
+        }
+        assert!(n.parameters()[t[1].range.clone()].iter().all(|&b| b == 0.0), "zero biases");
     }
 
     #[test]

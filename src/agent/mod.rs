@@ -1,6 +1,6 @@
 //! Learners: the meta-controllers over abstract states ([`meta`]), the option learners' replay
 //! memory with the paper's experience sharing ([`replay`]), and the option learners themselves:
-//! DQN ([`dqn`]) on plain-Rust networks ([`mlp`], [`adam`]) whose training passes may run on
+//! DQN ([`dqn`]) and PPO ([`ppo`]) on plain-Rust networks ([`mlp`], [`adam`]) whose training passes may run on
 //! libtorch instead ([`backend`]; cargo feature `torch`), saved as safetensors ([`tensors`]).
 
 pub mod adam;
@@ -8,6 +8,7 @@ pub mod backend;
 pub mod dqn;
 pub mod meta;
 pub mod mlp;
+pub mod ppo;
 pub mod replay;
 pub mod tensors;
 #[cfg(feature = "torch")]

@@ -145,7 +145,7 @@ pub fn evaluate(
                 let choice = match config.meta {
                     MetaKind::Fixed if finishing => fixed.finisher(),
                     MetaKind::Fixed => fixed.choose(&allowed),
-                    _ => table.greedy(&state, &allowed),
+                    _ => table.greedy_random_ties(&state, &allowed, &mut rng),
                 };
                 let Some(o) = choice else { break };
                 let mut k = 0;

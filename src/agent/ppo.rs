@@ -1,0 +1,712 @@
+//! PPO (Schulman et al. 2017) for continuous actions, as OpenAI baselines' ppo2 runs MuJoCo, which
+//! the paper used for the ant's options; one learner per option.
+//!
+//! Read top to bottom: [`PpoParams`] (baselines' MuJoCo defaults and the paper's per-option
+//! learning-rate decay), [`RunningMeanStd`] (their VecNormalize: observations normalised, rewards
+//! scaled by the running spread of the discounted return), the learner [`Ppo`] (act, record,
+//! learn on each full rollout), and the two pieces with exact tests: [`gae`] and
+//! [`minibatch_gradient`] (the clipped surrogate, the clipped value loss and the entropy bonus,
+//! differentiated by hand with respect to the networks' outputs; backpropagation does the rest).
+//!
+//! A rollout is made of the learner's own steps, across its calls: each step says how it ended
+//! ([`StepEnd`]): a call that reached its subgoal or fell is terminal (no bootstrap); one that
+//! timed out, or a rollout that fills in the middle of a call, bootstraps from the value of the
+//! observation it stopped at.
+
+use rand::seq::SliceRandom;
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use super::adam::Adam;
+use super::backend::{Backend, Device, Passes};
+use super::mlp::{Activation, Mlp};
+
+/// Hyperparameters of one PPO learner. Defaults: baselines' ppo2 MuJoCo settings (Dhariwal et
+/// al. 2017), and the paper's decay of each option's learning rate from 1x to 0.1x over its
+/// first 2 million steps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PpoParams {
+    /// Widths of the hidden layers of the policy and of the value network (tanh).
+    pub hidden: Vec<usize>,
+    /// Own steps per rollout (baselines' nsteps x nenvs: 2,048).
+    pub rollout_steps: usize,
+    /// Passes over each rollout.
+    pub epochs: usize,
+    /// Minibatches per pass.
+    pub minibatches: usize,
+    /// Discount.
+    pub gamma: f64,
+    /// GAE's lambda.
+    pub gae_lambda: f64,
+    /// Clip range of the probability ratio (and of the value's change).
+    pub clip: f64,
+    /// Weight of the value loss.
+    pub value_coef: f64,
+    /// Weight of the entropy bonus (0 for MuJoCo).
+    pub entropy_coef: f64,
+    /// Adam's step size at the start.
+    pub learning_rate: f64,
+    /// Adam's epsilon (baselines: 1e-5).
+    pub adam_eps: f64,
+    /// Largest global L2 norm of a gradient.
+    pub max_grad_norm: f64,
+    /// Own steps over which the learning rate decays linearly to `lr_final_fraction` of its
+    /// start (the paper: each option over its first 2M steps).
+    pub lr_decay_steps: u64,
+    /// The learning rate's final multiplier.
+    pub lr_final_fraction: f64,
+    /// Normalise observations by their running mean and spread (VecNormalize's `ob`).
+    pub normalize_observations: bool,
+    /// Divide rewards by the running spread of the discounted return (VecNormalize's `ret`).
+    pub scale_rewards: bool,
+    /// Where the training passes run: `rust` (default) or `torch` (feature `torch`).
+    pub backend: Backend,
+    /// `cpu` or, with the torch backend, `cuda`.
+    pub device: Device,
+}
+
+impl Default for PpoParams {
+    fn default() -> Self {
+        PpoParams {
+            hidden: vec![64, 64],
+            rollout_steps: 2048,
+            epochs: 10,
+            minibatches: 32,
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            clip: 0.2,
+            value_coef: 0.5,
+            entropy_coef: 0.0,
+            learning_rate: 3e-4,
+            adam_eps: 1e-5,
+            max_grad_norm: 0.5,
+            lr_decay_steps: 2_000_000,
+            lr_final_fraction: 0.1,
+            normalize_observations: true,
+            scale_rewards: true,
+            backend: Backend::Rust,
+            device: Device::Cpu,
+        }
+    }
+}
+
+impl PpoParams {
+    /// Checks the parameters before any learner is made: `Err((key, what is wrong))` names the
+    /// first bad one.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        let unit = |x: f64| (0.0..=1.0).contains(&x);
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let at_least_zero = |x: f64| x.is_finite() && x >= 0.0;
+        let checks: [(&'static str, bool, &str); 14] = [
+            (
+                "hidden",
+                !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0),
+                "must list one or more widths > 0",
+            ),
+            ("rollout_steps", self.rollout_steps > 0, "must be at least 1"),
+            ("epochs", self.epochs > 0, "must be at least 1"),
+            (
+                "minibatches",
+                self.minibatches > 0 && self.minibatches <= self.rollout_steps,
+                "must lie in 1..=rollout_steps",
+            ),
+            ("gamma", unit(self.gamma), "must lie in [0, 1]"),
+            ("gae_lambda", unit(self.gae_lambda), "must lie in [0, 1]"),
+            ("clip", positive(self.clip), "must be a number > 0"),
+            ("value_coef", at_least_zero(self.value_coef), "must be a number >= 0"),
+            ("entropy_coef", at_least_zero(self.entropy_coef), "must be a number >= 0"),
+            ("learning_rate", positive(self.learning_rate), "must be a number > 0"),
+            ("adam_eps", positive(self.adam_eps), "must be a number > 0"),
+            ("max_grad_norm", positive(self.max_grad_norm), "must be a number > 0"),
+            ("lr_decay_steps", self.lr_decay_steps > 0, "must be at least 1"),
+            ("lr_final_fraction", unit(self.lr_final_fraction), "must lie in [0, 1]"),
+        ];
+        match checks.into_iter().find(|(_, ok, _)| !ok) {
+            Some((key, _, message)) => Err((key, message.to_owned())),
+            None => super::backend::check(self.backend, self.device),
+        }
+    }
+
+    /// The learning rate after `steps` of the learner's own steps.
+    pub fn learning_rate_at(&self, steps: u64) -> f64 {
+        let f = (steps as f64 / self.lr_decay_steps as f64).min(1.0);
+        self.learning_rate * (1.0 - f * (1.0 - self.lr_final_fraction))
+    }
+}
+
+/// A running mean and variance (Chan et al.'s parallel update), as baselines' RunningMeanStd:
+/// the count starts at 1e-4, so the first observation does not divide by zero.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunningMeanStd {
+    /// Per dimension, the mean.
+    pub mean: Vec<f64>,
+    /// Per dimension, the variance.
+    pub var: Vec<f64>,
+    /// Observations seen (plus 1e-4).
+    pub count: f64,
+}
+
+impl RunningMeanStd {
+    /// Zero mean, unit variance, over `dim` dimensions.
+    pub fn new(dim: usize) -> Self {
+        RunningMeanStd { mean: vec![0.0; dim], var: vec![1.0; dim], count: 1e-4 }
+    }
+
+    /// Adds one observation.
+    pub fn update(&mut self, x: &[f64]) {
+        let total = self.count + 1.0;
+        for ((m, v), &xi) in self.mean.iter_mut().zip(&mut self.var).zip(x) {
+            let delta = xi - *m;
+            let new_mean = *m + delta / total;
+            // M2 of both parts plus the shift between their means (the batch's own M2 is 0).
+            let m2 = *v * self.count + delta * delta * self.count / total;
+            *m = new_mean;
+            *v = m2 / total;
+        }
+        self.count = total;
+    }
+
+    /// `x` normalised and clipped to [-10, 10], as VecNormalize does.
+    pub fn normalize(&self, x: &[f64]) -> Vec<f32> {
+        x.iter()
+            .zip(&self.mean)
+            .zip(&self.var)
+            .map(|((xi, m), v)| ((xi - m) / (v + 1e-8).sqrt()).clamp(-10.0, 10.0) as f32)
+            .collect()
+    }
+}
+
+/// How a step of a learner's own trajectory ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepEnd {
+    /// The call goes on.
+    Continues,
+    /// The call ended in a terminal state (its subgoal reached, the robot fell): worth nothing after.
+    Terminal,
+    /// The call was cut short (timed out, the budget ran out): the rest is the value's guess.
+    Truncated,
+}
+
+/// Generalised advantage estimates and returns (advantage + value) of one rollout.
+///
+/// `bootstrap[t]` is the value of the observation after step `t`, used where the trajectory is
+/// cut there ([`StepEnd::Truncated`], or the rollout's last step when it [`StepEnd::Continues`]);
+/// within a trajectory the next step's value is used, and a terminal step has none.
+pub fn gae(
+    rewards: &[f64],
+    values: &[f64],
+    ends: &[StepEnd],
+    bootstrap: &[f64],
+    gamma: f64,
+    lambda: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = rewards.len();
+    let mut advantages = vec![0.0; n];
+    let mut next_advantage = 0.0;
+    for t in (0..n).rev() {
+        let last = t + 1 == n;
+        let (next_value, chained) = match ends[t] {
+            StepEnd::Terminal => (0.0, false),
+            StepEnd::Truncated => (bootstrap[t], false),
+            StepEnd::Continues if last => (bootstrap[t], false),
+            StepEnd::Continues => (values[t + 1], true),
+        };
+        let delta = rewards[t] + gamma * next_value - values[t];
+        advantages[t] = delta + if chained { gamma * lambda * next_advantage } else { 0.0 };
+        next_advantage = advantages[t];
+    }
+    let returns = advantages.iter().zip(values).map(|(a, v)| a + v).collect();
+    (advantages, returns)
+}
+
+/// One sample of a minibatch, as the loss needs it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// The action taken (before clipping to the simulator's range).
+    pub action: Vec<f32>,
+    /// Its log-probability under the policy that took it.
+    pub old_log_prob: f64,
+    /// The value the network gave the observation then.
+    pub old_value: f64,
+    /// The advantage, normalised over the minibatch.
+    pub advantage: f64,
+    /// The return target.
+    pub ret: f64,
+}
+
+/// The log-density of `action` under a diagonal Gaussian.
+pub fn log_prob(action: &[f32], mean: &[f32], log_std: &[f32]) -> f64 {
+    let half_log_two_pi = 0.5 * (2.0 * std::f64::consts::PI).ln();
+    action
+        .iter()
+        .zip(mean)
+        .zip(log_std)
+        .map(|((&a, &m), &s)| {
+            let z = (f64::from(a) - f64::from(m)) / f64::from(s).exp();
+            -0.5 * z * z - f64::from(s) - half_log_two_pi
+        })
+        .sum()
+}
+
+/// The loss of ppo2 on a minibatch and its gradient with respect to the policy's means
+/// (`[b, actions]`), the log standard deviations and the values (`[b]`):
+/// mean over samples of max(-A r, -A clip(r, 1 - c, 1 + c)) + value_coef x 0.5 max((v - R)^2,
+/// (v_clipped - R)^2) - entropy_coef x entropy, with r = exp(log p - old log p) and v_clipped =
+/// old v + clip(v - old v, -c, c). Returns (loss, d mean, d log_std, d value).
+pub fn minibatch_gradient(
+    means: &[f32],
+    log_std: &[f32],
+    values: &[f32],
+    samples: &[Sample],
+    params: &PpoParams,
+) -> (f64, Vec<f32>, Vec<f32>, Vec<f32>) {
+    let (b, k) = (samples.len(), log_std.len());
+    let inv_b = 1.0 / b as f64;
+    let clip = params.clip;
+    let mut loss = 0.0;
+    let mut d_mean = vec![0f32; b * k];
+    let mut d_log_std = vec![0f64; k];
+    let mut d_value = vec![0f32; b];
+    for (i, s) in samples.iter().enumerate() {
+        let mean = &means[i * k..(i + 1) * k];
+        let ratio = (log_prob(&s.action, mean, log_std) - s.old_log_prob).exp();
+        let (unclipped, clipped) = (-s.advantage * ratio, -s.advantage * ratio.clamp(1.0 - clip, 1.0 + clip));
+        // d/d ratio of the larger term: the clipped one is flat where it clips.
+        let d_ratio = if unclipped >= clipped { -s.advantage } else { 0.0 };
+        loss += unclipped.max(clipped) * inv_b;
+        // d ratio / d log p = ratio; d log p / d mean_j = z_j / std_j; / d log_std_j = z_j^2 - 1.
+        let g = d_ratio * ratio * inv_b;
+        for j in 0..k {
+            let std = f64::from(log_std[j]).exp();
+            let z = (f64::from(s.action[j]) - f64::from(mean[j])) / std;
+            d_mean[i * k + j] = (g * z / std) as f32;
+            d_log_std[j] += g * (z * z - 1.0);
+        }
+        let v = f64::from(values[i]);
+        let v_clipped = s.old_value + (v - s.old_value).clamp(-clip, clip);
+        let (plain, clipped) = ((v - s.ret).powi(2), (v_clipped - s.ret).powi(2));
+        loss += params.value_coef * 0.5 * plain.max(clipped) * inv_b;
+        let inside = (v - s.old_value).abs() < clip;
+        let dv = if plain >= clipped {
+            v - s.ret
+        } else if inside {
+            v_clipped - s.ret
+        } else {
+            0.0
+        };
+        d_value[i] = (params.value_coef * dv * inv_b) as f32;
+    }
+    // A diagonal Gaussian's entropy: sum_j log_std_j + 0.5 ln(2 pi e), the same for every sample.
+    let entropy: f64 =
+        log_std.iter().map(|&s| f64::from(s) + 0.5 * (2.0 * std::f64::consts::PI * std::f64::consts::E).ln()).sum();
+    loss -= params.entropy_coef * entropy;
+    let d_log_std = d_log_std.into_iter().map(|d| (d - params.entropy_coef) as f32).collect();
+    (loss, d_mean, d_log_std, d_value)
+}
+
+/// The steps of the current rollout.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Rollout {
+    /// Normalised observations, `[n, obs]`.
+    observations: Vec<f32>,
+    actions: Vec<f32>,
+    log_probs: Vec<f64>,
+    values: Vec<f64>,
+    /// Scaled rewards.
+    rewards: Vec<f64>,
+    ends: Vec<StepEnd>,
+    bootstrap: Vec<f64>,
+}
+
+impl Rollout {
+    fn len(&self) -> usize {
+        self.rewards.len()
+    }
+}
+
+/// The step [`Ppo::act`] took, waiting for its reward.
+#[derive(Debug, Clone, PartialEq)]
+struct Pending {
+    observation: Vec<f32>,
+    action: Vec<f32>,
+    log_prob: f64,
+    value: f64,
+}
+
+/// A PPO learner: a tanh policy network for the Gaussian's mean with a state-independent log
+/// standard deviation, a separate tanh value network, one Adam over all of them.
+pub struct Ppo {
+    params: PpoParams,
+    policy: Mlp,
+    log_std: Vec<f32>,
+    value: Mlp,
+    policy_passes: Passes,
+    value_passes: Passes,
+    optimizer: Adam,
+    observation_stats: RunningMeanStd,
+    return_stats: RunningMeanStd,
+    /// The discounted return so far of the current call, for reward scaling.
+    running_return: f64,
+    rollout: Rollout,
+    pending: Option<Pending>,
+    steps: u64,
+    updates: u64,
+}
+
+impl Ppo {
+    /// A fresh learner for `observation_dim` inputs and `action_dim` actions, with baselines'
+    /// orthogonal initialisation drawn from `rng` (gains sqrt 2 for hidden layers, 0.01 for the
+    /// policy's output, 1 for the value's; log std 0).
+    pub fn new(params: PpoParams, observation_dim: usize, action_dim: usize, rng: &mut impl Rng) -> Self {
+        let sizes = |out: usize| {
+            let mut s = vec![observation_dim];
+            s.extend(&params.hidden);
+            s.push(out);
+            s
+        };
+        let gains = |last: f32| {
+            let mut g = vec![std::f32::consts::SQRT_2; params.hidden.len()];
+            g.push(last);
+            g
+        };
+        let policy = Mlp::orthogonal(&sizes(action_dim), Activation::Tanh, &gains(0.01), rng);
+        let value = Mlp::orthogonal(&sizes(1), Activation::Tanh, &gains(1.0), rng);
+        let n = policy.parameters().len() + action_dim + value.parameters().len();
+        let mut optimizer = Adam::new(n, params.learning_rate, params.max_grad_norm);
+        optimizer.eps = params.adam_eps;
+        Ppo {
+            policy_passes: Passes::new(params.backend, params.device, &policy),
+            value_passes: Passes::new(params.backend, params.device, &value),
+            params,
+            log_std: vec![0.0; action_dim],
+            policy,
+            value,
+            optimizer,
+            observation_stats: RunningMeanStd::new(observation_dim),
+            return_stats: RunningMeanStd::new(1),
+            running_return: 0.0,
+            rollout: Rollout::default(),
+            pending: None,
+            steps: 0,
+            updates: 0,
+        }
+    }
+
+    fn normalized(&self, observation: &[f64]) -> Vec<f32> {
+        if self.params.normalize_observations {
+            self.observation_stats.normalize(observation)
+        } else {
+            observation.iter().map(|&x| x as f32).collect()
+        }
+    }
+
+    /// The policy's mean action for `observation` (deterministic; evaluation).
+    pub fn mean_action(&self, observation: &[f64]) -> Vec<f64> {
+        let x = self.normalized(observation);
+        self.policy.forward(&x, 1).into_iter().map(f64::from).collect()
+    }
+
+    /// A sampled action for `observation` without learning from it (evaluation).
+    pub fn sample_action(&self, observation: &[f64], rng: &mut impl Rng) -> Vec<f64> {
+        let mean = self.mean_action(observation);
+        mean.iter()
+            .zip(&self.log_std)
+            .map(|(m, s)| m + f64::from(*s).exp() * rng.sample::<f64, _>(rand_distr::StandardNormal))
+            .collect()
+    }
+
+    /// Samples an action for `observation` and remembers the step until [`Self::record`] gives
+    /// its reward. The action is the Gaussian's sample; the simulator clips it.
+    pub fn act(&mut self, observation: &[f64], rng: &mut impl Rng) -> Vec<f64> {
+        if self.params.normalize_observations {
+            self.observation_stats.update(observation);
+        }
+        let x = self.normalized(observation);
+        let mean = self.policy.forward(&x, 1);
+        let action: Vec<f32> = mean
+            .iter()
+            .zip(&self.log_std)
+            .map(|(m, s)| m + s.exp() * rng.sample::<f32, _>(rand_distr::StandardNormal))
+            .collect();
+        let log_prob = log_prob(&action, &mean, &self.log_std);
+        let value = f64::from(self.value.forward(&x, 1)[0]);
+        self.pending = Some(Pending { observation: x, action: action.clone(), log_prob, value });
+        action.into_iter().map(f64::from).collect()
+    }
+
+    /// The reward of the step [`Self::act`] took, how it ended, and the observation after it;
+    /// learns when the rollout is full.
+    pub fn record(&mut self, reward: f64, end: StepEnd, next_observation: &[f64], rng: &mut impl Rng) {
+        let Some(step) = self.pending.take() else { return };
+        let reward = if self.params.scale_rewards {
+            self.running_return = self.running_return * self.params.gamma + reward;
+            self.return_stats.update(&[self.running_return]);
+            (reward / (self.return_stats.var[0] + 1e-8).sqrt()).clamp(-10.0, 10.0)
+        } else {
+            reward
+        };
+        if end != StepEnd::Continues {
+            self.running_return = 0.0;
+        }
+        self.steps += 1;
+        let full = self.rollout.len() + 1 >= self.params.rollout_steps;
+        let bootstrap = match end {
+            StepEnd::Truncated => self.value_of(next_observation),
+            StepEnd::Continues if full => self.value_of(next_observation),
+            _ => 0.0,
+        };
+        let r = &mut self.rollout;
+        r.observations.extend(&step.observation);
+        r.actions.extend(&step.action);
+        r.log_probs.push(step.log_prob);
+        r.values.push(step.value);
+        r.rewards.push(reward);
+        r.ends.push(end);
+        r.bootstrap.push(bootstrap);
+        if full {
+            self.learn(rng);
+        }
+    }
+
+    fn value_of(&self, observation: &[f64]) -> f64 {
+        f64::from(self.value.forward(&self.normalized(observation), 1)[0])
+    }
+
+    /// Epochs of minibatch updates on the full rollout, then a fresh one.
+    fn learn(&mut self, rng: &mut impl Rng) {
+        let rollout = std::mem::take(&mut self.rollout);
+        let (advantages, returns) = gae(
+            &rollout.rewards,
+            &rollout.values,
+            &rollout.ends,
+            &rollout.bootstrap,
+            self.params.gamma,
+            self.params.gae_lambda,
+        );
+        let n = rollout.len();
+        let (d, k) = (self.policy.sizes()[0], self.log_std.len());
+        let size = (n / self.params.minibatches).max(1);
+        let learning_rate = self.params.learning_rate_at(self.steps);
+        let mut order: Vec<usize> = (0..n).collect();
+        for _ in 0..self.params.epochs {
+            order.shuffle(rng);
+            for batch in order.chunks(size) {
+                // Advantages normalised over the minibatch, as ppo2 does.
+                let mean = batch.iter().map(|&i| advantages[i]).sum::<f64>() / batch.len() as f64;
+                let var = batch.iter().map(|&i| (advantages[i] - mean).powi(2)).sum::<f64>() / batch.len() as f64;
+                let samples: Vec<Sample> = batch
+                    .iter()
+                    .map(|&i| Sample {
+                        action: rollout.actions[i * k..(i + 1) * k].to_vec(),
+                        old_log_prob: rollout.log_probs[i],
+                        old_value: rollout.values[i],
+                        advantage: (advantages[i] - mean) / (var.sqrt() + 1e-8),
+                        ret: returns[i],
+                    })
+                    .collect();
+                let x: Vec<f32> =
+                    batch.iter().flat_map(|&i| rollout.observations[i * d..(i + 1) * d].iter().copied()).collect();
+                let means = self.policy_passes.forward(&self.policy, &x, batch.len());
+                let values = self.value_passes.forward(&self.value, &x, batch.len());
+                let (_, d_mean, d_log_std, d_value) =
+                    minibatch_gradient(&means, &self.log_std, &values, &samples, &self.params);
+                self.step(&d_mean, &d_log_std, &d_value, learning_rate);
+            }
+        }
+        self.updates += 1;
+    }
+
+    /// One Adam step on all parameters, policy, log std and value end to end (one global norm
+    /// to clip, as one optimizer over the joint loss has).
+    fn step(&mut self, d_mean: &[f32], d_log_std: &[f32], d_value: &[f32], learning_rate: f64) {
+        let (np, nv) = (self.policy.parameters().len(), self.value.parameters().len());
+        let k = self.log_std.len();
+        let mut gradient = vec![0f32; np + k + nv];
+        self.policy_passes.backward(&self.policy, d_mean, &mut gradient[..np]);
+        gradient[np..np + k].copy_from_slice(d_log_std);
+        self.value_passes.backward(&self.value, d_value, &mut gradient[np + k..]);
+        let mut parameters = Vec::with_capacity(np + k + nv);
+        parameters.extend_from_slice(self.policy.parameters());
+        parameters.extend_from_slice(&self.log_std);
+        parameters.extend_from_slice(self.value.parameters());
+        self.optimizer.step_with(learning_rate, &mut parameters, &mut gradient);
+        self.policy.parameters_mut().copy_from_slice(&parameters[..np]);
+        self.log_std.copy_from_slice(&parameters[np..np + k]);
+        self.value.parameters_mut().copy_from_slice(&parameters[np + k..]);
+    }
+
+    /// The learner's own steps so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Rollouts learned from so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// The policy's log standard deviations.
+    pub fn log_std(&self) -> &[f32] {
+        &self.log_std
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// GAE worked out by hand: gamma 0.5, lambda 0.5, a terminal end at step 1, a truncated
+    /// one at step 3 and a rollout that stops mid-call at step 4.
+    #[test]
+    fn gae_by_hand() {
+        let rewards = [1.0, 2.0, 0.0, 1.0, 3.0];
+        let values = [0.5, 1.0, 2.0, 1.0, 0.0];
+        let ends = [StepEnd::Continues, StepEnd::Terminal, StepEnd::Continues, StepEnd::Truncated, StepEnd::Continues];
+        let bootstrap = [0.0, 0.0, 0.0, 4.0, 2.0];
+        let (adv, ret) = gae(&rewards, &values, &ends, &bootstrap, 0.5, 0.5);
+        // t4: 3 + 0.5 x 2 - 0 = 4 (bootstrap: the rollout stopped mid-call)
+        // t3: 1 + 0.5 x 4 - 1 = 2 (truncated: bootstrap, chain cut)
+        // t2: 0 + 0.5 x 1 - 2 = -1.5, + 0.25 x 2 = -1.0
+        // t1: 2 + 0 - 1 = 1 (terminal)
+        // t0: 1 + 0.5 x 1 - 0.5 = 1, + 0.25 x 1 = 1.25
+        let want = [1.25, 1.0, -1.0, 2.0, 4.0];
+        for (a, w) in adv.iter().zip(want) {
+            assert!((a - w).abs() < 1e-12, "{adv:?}");
+        }
+        for ((r, a), v) in ret.iter().zip(&adv).zip(values) {
+            assert!((r - (a + v)).abs() < 1e-12);
+        }
+    }
+
+    fn samples(rng: &mut impl Rng, b: usize, k: usize) -> Vec<Sample> {
+        (0..b)
+            .map(|i| Sample {
+                action: (0..k).map(|_| rng.gen_range(-1.5..1.5)).collect(),
+                // Old log-probabilities spread so that some ratios clip and some do not.
+                old_log_prob: rng.gen_range(-4.0..-1.0),
+                old_value: rng.gen_range(-1.0..1.0),
+                advantage: if i % 2 == 0 { rng.gen_range(0.1..2.0) } else { -rng.gen_range(0.1..2.0) },
+                ret: rng.gen_range(-2.0..2.0),
+            })
+            .collect()
+    }
+
+    /// The hand-written gradient of the clipped surrogate, the clipped value loss and the
+    /// entropy bonus against central differences of the loss itself.
+    #[test]
+    fn the_minibatch_gradient_is_the_finite_difference_gradient_of_the_loss() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (b, k) = (16, 3);
+        let params = PpoParams { entropy_coef: 0.01, ..PpoParams::default() };
+        let s = samples(&mut rng, b, k);
+        let means: Vec<f32> = (0..b * k).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        let log_std: Vec<f32> = (0..k).map(|_| rng.gen_range(-0.5..0.3)).collect();
+        let values: Vec<f32> = s.iter().map(|x| (x.old_value + rng.gen_range(-0.4..0.4)) as f32).collect();
+        let (_, d_mean, d_log_std, d_value) = minibatch_gradient(&means, &log_std, &values, &s, &params);
+        let loss = |m: &[f32], l: &[f32], v: &[f32]| minibatch_gradient(m, l, v, &s, &params).0;
+        let h = 1e-3f32;
+        let numeric = |f: &dyn Fn(f32) -> f64| (f(h) - f(-h)) / (2.0 * f64::from(h));
+        let mut clipped_ratios = 0;
+        for (i, x) in s.iter().enumerate() {
+            let r = (log_prob(&x.action, &means[i * k..(i + 1) * k], &log_std) - x.old_log_prob).exp();
+            clipped_ratios += usize::from(!(0.8..=1.2).contains(&r));
+        }
+        assert!(clipped_ratios > 0 && clipped_ratios < b, "both branches are exercised: {clipped_ratios}");
+        for j in 0..b * k {
+            let n = numeric(&|e| {
+                let mut m = means.clone();
+                m[j] += e;
+                loss(&m, &log_std, &values)
+            });
+            assert!((f64::from(d_mean[j]) - n).abs() < 2e-3, "mean {j}: {} vs {n}", d_mean[j]);
+        }
+        for j in 0..k {
+            let n = numeric(&|e| {
+                let mut l = log_std.clone();
+                l[j] += e;
+                loss(&means, &l, &values)
+            });
+            assert!((f64::from(d_log_std[j]) - n).abs() < 2e-3, "log std {j}: {} vs {n}", d_log_std[j]);
+        }
+        for i in 0..b {
+            let n = numeric(&|e| {
+                let mut v = values.clone();
+                v[i] += e;
+                loss(&means, &log_std, &v)
+            });
+            assert!((f64::from(d_value[i]) - n).abs() < 2e-3, "value {i}: {} vs {n}", d_value[i]);
+        }
+        assert!(d_mean.iter().any(|g| g.abs() > 0.01) && d_value.iter().any(|g| g.abs() > 0.01));
+    }
+
+    #[test]
+    fn running_mean_and_variance_match_the_batch_formulas() {
+        let xs = [[1.0, -2.0], [3.0, 0.0], [2.0, 4.0], [6.0, 1.0]];
+        let mut stats = RunningMeanStd::new(2);
+        for x in &xs {
+            stats.update(x);
+        }
+        for j in 0..2 {
+            let mean = xs.iter().map(|x| x[j]).sum::<f64>() / 4.0;
+            let var = xs.iter().map(|x| (x[j] - mean).powi(2)).sum::<f64>() / 4.0;
+            assert!((stats.mean[j] - mean).abs() < 1e-3 && (stats.var[j] - var).abs() < 1e-3, "{stats:?}");
+        }
+    }
+
+    /// A point mass on a line, pushed by the action (clipped to [-1, 1]) toward a target drawn
+    /// per episode; the reward is the distance gained. Returns the mean return over the last
+    /// `tail` episodes.
+    fn point_mass(learn: bool, steps: u64, seed: u64) -> f64 {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let params = PpoParams { rollout_steps: 512, minibatches: 8, lr_decay_steps: steps, ..PpoParams::default() };
+        let mut ppo = Ppo::new(params, 2, 1, &mut rng);
+        let (mut returns, mut taken) = (Vec::new(), 0u64);
+        while taken < steps {
+            let target = rng.gen_range(-1.0..1.0);
+            let mut position = rng.gen_range(-1.0..1.0);
+            let mut ret = 0.0;
+            for t in 0..40 {
+                let obs = [position, target];
+                let action = if learn { ppo.act(&obs, &mut rng)[0] } else { rng.gen_range(-1.0..1.0) };
+                let before = (position - target).abs();
+                position += 0.1 * action.clamp(-1.0, 1.0);
+                let reward = before - (position - target).abs();
+                ret += reward;
+                taken += 1;
+                if learn {
+                    let end = if t == 39 { StepEnd::Truncated } else { StepEnd::Continues };
+                    ppo.record(reward, end, &[position, target], &mut rng);
+                }
+            }
+            returns.push(ret);
+        }
+        let tail = &returns[returns.len() - 50..];
+        tail.iter().sum::<f64>() / tail.len() as f64
+    }
+
+    #[test]
+    fn ppo_drives_a_point_mass_to_its_target_where_random_actions_do_not() {
+        let random = point_mass(false, 20_000, 1);
+        let learned = point_mass(true, 40_000, 1);
+        // The best return is the starting distance, 0.67 on average; random actions drift away.
+        assert!(random < 0.05, "random actions: {random}");
+        eprintln!("point mass: PPO {learned:.3}, random {random:.3}");
+        assert!(learned > 0.45, "PPO: {learned} (random {random})");
+    }
+
+    #[test]
+    fn bad_parameters_name_their_key() {
+        let bad = PpoParams { minibatches: 0, ..PpoParams::default() };
+        assert_eq!(bad.check().unwrap_err().0, "minibatches");
+        let bad = PpoParams { clip: 0.0, ..PpoParams::default() };
+        assert_eq!(bad.check().unwrap_err().0, "clip");
+        assert!(PpoParams::default().check().is_ok());
+        let p = PpoParams::default();
+        assert!((p.learning_rate_at(0) - 3e-4).abs() < 1e-12);
+        assert!((p.learning_rate_at(1_000_000) - 3e-4 * 0.55).abs() < 1e-12);
+        assert!((p.learning_rate_at(5_000_000) - 3e-5).abs() < 1e-12);
+    }
+}
