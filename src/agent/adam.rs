@@ -52,6 +52,11 @@ impl Adam {
         for (((p, g), m), v) in parameters.iter_mut().zip(gradient.iter()).zip(&mut self.m).zip(&mut self.v) {
             *m = b1 * *m + (1.0 - b1) * g;
             *v = b2 * *v + (1.0 - b2) * g * g;
+            // Moments that decay toward 0 (a dead unit's weights get no gradient) pass through
+            // the subnormal floats, where each operation costs ~100 cycles: this loop was 61% of
+            // a flat room run (perf). Flushed to 0 there, they change the step by < 1e-11 of eps.
+            *m = if m.abs() < f32::MIN_POSITIVE { 0.0 } else { *m };
+            *v = if *v < f32::MIN_POSITIVE { 0.0 } else { *v };
             *p -= step * *m / (v.sqrt() / root2 + eps);
         }
     }
@@ -107,6 +112,23 @@ mod tests {
                 assert!((x[i] as f64 - want[i]).abs() < 1e-5, "step {t}: {x:?} vs {want:?}");
             }
         }
+    }
+
+    /// Regression: moments decaying through the subnormal floats made Adam 61% of a training
+    /// run; they are flushed to 0 instead.
+    #[test]
+    fn decayed_moments_are_flushed_to_zero_not_left_subnormal() {
+        let mut adam = Adam::new(2, 1e-3, 10.0);
+        let mut p = [0.5f32, -0.5];
+        adam.step(&mut p, &mut [1e-3, 1.0]);
+        // v starts at 1e-9 and decays by 0.999 a step: below the smallest normal float after
+        // ~66,600 steps, 0 only after ~83,000 without the flush.
+        for _ in 0..75_000 {
+            adam.step(&mut p, &mut [0.0, 1.0]);
+        }
+        let (m, v, _) = adam.state();
+        assert!(m.iter().chain(v).all(|x| *x == 0.0 || x.is_normal()), "m {m:?} v {v:?}");
+        assert_eq!(v[0], 0.0, "the first parameter's v decayed away");
     }
 
     #[test]

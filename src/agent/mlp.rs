@@ -201,29 +201,37 @@ impl Mlp {
             let x = if l == 0 { &trace.input } else { &done[l - 1] };
             let out = &mut rest[0];
             out.clear();
-            for _ in 0..rows {
-                out.extend_from_slice(biases);
+            if rows == 1 {
+                // One input (an action to choose): a dot product per output. sgemm would pack
+                // the whole weight matrix first, which cost more than the products (perf).
+                out.extend(weights.chunks_exact(inputs).zip(biases).map(|(row, b)| b + dot(row, x)));
+            } else {
+                for _ in 0..rows {
+                    out.extend_from_slice(biases);
+                }
             }
             // out[rows, outputs] += x[rows, inputs] . weights^T
             // SAFETY: the strides describe the slices' row-major shapes, checked above and by
             // construction of the flat parameter vector.
-            unsafe {
-                matrixmultiply::sgemm(
-                    rows,
-                    inputs,
-                    outputs,
-                    1.0,
-                    x.as_ptr(),
-                    inputs as isize,
-                    1,
-                    weights.as_ptr(),
-                    1,
-                    inputs as isize,
-                    1.0,
-                    out.as_mut_ptr(),
-                    outputs as isize,
-                    1,
-                );
+            if rows > 1 {
+                unsafe {
+                    matrixmultiply::sgemm(
+                        rows,
+                        inputs,
+                        outputs,
+                        1.0,
+                        x.as_ptr(),
+                        inputs as isize,
+                        1,
+                        weights.as_ptr(),
+                        1,
+                        inputs as isize,
+                        1.0,
+                        out.as_mut_ptr(),
+                        outputs as isize,
+                        1,
+                    );
+                }
             }
             if l + 1 < layers {
                 match self.activation {
@@ -319,6 +327,20 @@ impl Mlp {
     }
 }
 
+/// The dot product of two equal-length slices, in eight lanes (so that it vectorises; a plain
+/// sum's fixed order would not).
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut lanes = [0f32; 8];
+    let (chunks_a, chunks_b) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f32 = chunks_a.remainder().iter().zip(chunks_b.remainder()).map(|(x, y)| x * y).sum();
+    for (ca, cb) in chunks_a.zip(chunks_b) {
+        for l in 0..8 {
+            lanes[l] += ca[l] * cb[l];
+        }
+    }
+    lanes.iter().sum::<f32>() + tail
+}
+
 /// The index of the largest value, the first of equals (as libtorch's `argmax`).
 pub fn first_argmax(values: &[f32]) -> usize {
     let mut best = 0;
@@ -407,6 +429,21 @@ mod tests {
                 for (g, w) in got[r * 2..(r + 1) * 2].iter().zip(&h) {
                     assert!((g - w).abs() < 1e-6, "{activation:?} row {r}: {g} vs {w}");
                 }
+            }
+        }
+    }
+
+    /// One row (the acting path, dot products) gives the batch path's outputs (sgemm).
+    #[test]
+    fn one_row_and_a_batch_agree() {
+        let n = Mlp::new(&[12, 64, 64, 18], Activation::Relu, &mut rand_chacha::ChaCha8Rng::seed_from_u64(8));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let x: Vec<f32> = (0..5 * 12).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        let batch = n.forward(&x, 5);
+        for r in 0..5 {
+            let one = n.forward(&x[r * 12..(r + 1) * 12], 1);
+            for (a, b) in one.iter().zip(&batch[r * 18..(r + 1) * 18]) {
+                assert!((a - b).abs() < 1e-5, "row {r}: {a} vs {b}");
             }
         }
     }
