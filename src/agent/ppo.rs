@@ -17,9 +17,13 @@ use rand::seq::SliceRandom;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use std::path::Path;
+
 use super::adam::Adam;
 use super::backend::{Backend, Device, Passes};
 use super::mlp::{Activation, Mlp};
+use super::tensors::{Array, TensorFile};
+use crate::error::{Error, Result};
 
 /// Hyperparameters of one PPO learner. Defaults: baselines' ppo2 MuJoCo settings (Dhariwal et
 /// al. 2017), and the paper's decay of each option's learning rate from 1x to 0.1x over its
@@ -551,6 +555,129 @@ impl Ppo {
     pub fn log_std(&self) -> &[f32] {
         &self.log_std
     }
+
+    /// The networks as a safetensors file a user can run outside hsg: the policy (`policy.l0.*`
+    /// .. `policy.out.*`, tanh, the Gaussian's mean), `log_std`, the value network (`value.*`) and
+    /// the observation normalisation (`obs_mean`, `obs_var`: inputs are clip((x - mean) /
+    /// sqrt(var + 1e-8), -10, 10)), with metadata saying so.
+    pub fn weights_file(&self, input_names: &[String]) -> TensorFile {
+        let mut file = TensorFile::default();
+        for (prefix, net) in [("policy", &self.policy), ("value", &self.value)] {
+            for t in net.tensors() {
+                file.insert(
+                    format!("{prefix}.{}", t.name),
+                    Array::f32(net.parameters()[t.range].to_vec()).shaped(t.shape),
+                );
+            }
+        }
+        file.insert("log_std", Array::f32(self.log_std.clone()));
+        file.insert("obs_mean", Array::f64(self.observation_stats.mean.clone()));
+        file.insert("obs_var", Array::f64(self.observation_stats.var.clone()));
+        let sizes = |net: &Mlp| net.sizes().iter().map(ToString::to_string).collect::<Vec<_>>().join(",");
+        let normalized = if self.params.normalize_observations {
+            "clip((x - obs_mean) / sqrt(obs_var + 1e-8), -10, 10)"
+        } else {
+            "none: x as it is"
+        };
+        for (k, v) in [
+            ("format", "hsg PPO option policy: a Gaussian with mean policy(x) and std exp(log_std); actions clipped to [-1, 1]".to_owned()),
+            ("inputs", input_names.join(",")),
+            ("input_scaling", normalized.to_owned()),
+            ("activation", "tanh".to_owned()),
+            ("policy_sizes", sizes(&self.policy)),
+            ("value_sizes", sizes(&self.value)),
+        ] {
+            file.metadata.insert(k.to_owned(), v);
+        }
+        file
+    }
+
+    /// Writes everything the learner's future depends on to one safetensors file: networks,
+    /// Adam's state, the normalisation statistics, the rollout so far and the counters. Call
+    /// between steps (no step waiting for its reward).
+    pub fn checkpoint(&self, path: &Path) -> Result<()> {
+        let mut file = self.weights_file(&[]);
+        let (m, v, t) = self.optimizer.state();
+        file.insert("adam.m", Array::f32(m.to_vec()));
+        file.insert("adam.v", Array::f32(v.to_vec()));
+        file.insert("adam.t", Array::i64(vec![t as i64]));
+        file.insert("obs_count", Array::f64(vec![self.observation_stats.count]));
+        let r = &self.return_stats;
+        file.insert("return_stats", Array::f64(vec![r.mean[0], r.var[0], r.count, self.running_return]));
+        let ro = &self.rollout;
+        file.insert("rollout.observations", Array::f32(ro.observations.clone()));
+        file.insert("rollout.actions", Array::f32(ro.actions.clone()));
+        file.insert("rollout.log_probs", Array::f64(ro.log_probs.clone()));
+        file.insert("rollout.values", Array::f64(ro.values.clone()));
+        file.insert("rollout.rewards", Array::f64(ro.rewards.clone()));
+        file.insert("rollout.bootstrap", Array::f64(ro.bootstrap.clone()));
+        let end = |e: &StepEnd| match e {
+            StepEnd::Continues => 0,
+            StepEnd::Terminal => 1,
+            StepEnd::Truncated => 2,
+        };
+        file.insert("rollout.ends", Array::i64(ro.ends.iter().map(end).collect()));
+        file.insert("counters", Array::i64(vec![self.steps as i64, self.updates as i64]));
+        file.write(path)
+    }
+
+    /// Restores a learner written by [`Self::checkpoint`] (same parameters and spaces).
+    pub fn restore(&mut self, path: &Path) -> Result<()> {
+        let file = TensorFile::read(path)?;
+        let bad = |e: String| Error::unusable(path, format!("cannot restore the PPO learner: {e}"));
+        for (prefix, net) in [("policy", &mut self.policy), ("value", &mut self.value)] {
+            let mut parameters = Vec::with_capacity(net.parameters().len());
+            for t in net.tensors() {
+                let name = format!("{prefix}.{}", t.name);
+                let values = file.f32(&name).map_err(bad)?;
+                if values.len() != t.range.len() {
+                    return Err(bad(format!(
+                        "{name} has {} values, this learner's {} (hidden changed?)",
+                        values.len(),
+                        t.range.len()
+                    )));
+                }
+                parameters.extend_from_slice(values);
+            }
+            net.parameters_mut().copy_from_slice(&parameters);
+        }
+        let log_std = file.f32("log_std").map_err(bad)?;
+        if log_std.len() != self.log_std.len() {
+            return Err(bad("log_std has another number of actions".into()));
+        }
+        self.log_std.copy_from_slice(log_std);
+        let t = file.i64("adam.t").map_err(bad)?.first().copied().unwrap_or(0) as u64;
+        self.optimizer
+            .restore(file.f32("adam.m").map_err(bad)?.to_vec(), file.f32("adam.v").map_err(bad)?.to_vec(), t)
+            .map_err(bad)?;
+        self.observation_stats.mean = file.f64("obs_mean").map_err(bad)?.to_vec();
+        self.observation_stats.var = file.f64("obs_var").map_err(bad)?.to_vec();
+        self.observation_stats.count = file.f64("obs_count").map_err(bad)?.first().copied().unwrap_or(1e-4);
+        let r = file.f64("return_stats").map_err(bad)?;
+        if r.len() != 4 {
+            return Err(bad("return_stats needs 4 values".into()));
+        }
+        self.return_stats = RunningMeanStd { mean: vec![r[0]], var: vec![r[1]], count: r[2] };
+        self.running_return = r[3];
+        let end = |e: &i64| match e {
+            1 => StepEnd::Terminal,
+            2 => StepEnd::Truncated,
+            _ => StepEnd::Continues,
+        };
+        self.rollout = Rollout {
+            observations: file.f32("rollout.observations").map_err(bad)?.to_vec(),
+            actions: file.f32("rollout.actions").map_err(bad)?.to_vec(),
+            log_probs: file.f64("rollout.log_probs").map_err(bad)?.to_vec(),
+            values: file.f64("rollout.values").map_err(bad)?.to_vec(),
+            rewards: file.f64("rollout.rewards").map_err(bad)?.to_vec(),
+            bootstrap: file.f64("rollout.bootstrap").map_err(bad)?.to_vec(),
+            ends: file.i64("rollout.ends").map_err(bad)?.iter().map(end).collect(),
+        };
+        let counters = file.i64("counters").map_err(bad)?;
+        (self.steps, self.updates) = (counters[0] as u64, counters.get(1).copied().unwrap_or(0) as u64);
+        self.pending = None;
+        Ok(())
+    }
 }
 
 #[cfg(test)]
@@ -695,6 +822,60 @@ mod tests {
         assert!(random < 0.05, "random actions: {random}");
         eprintln!("point mass: PPO {learned:.3}, random {random:.3}");
         assert!(learned > 0.45, "PPO: {learned} (random {random})");
+    }
+
+    /// Steps of the point-mass task with `ppo` (episodes of 40 steps), continuing `rng`.
+    fn point_mass_steps(ppo: &mut Ppo, episodes: usize, rng: &mut rand_chacha::ChaCha8Rng) {
+        for _ in 0..episodes {
+            let target = rng.gen_range(-1.0..1.0);
+            let mut position: f64 = rng.gen_range(-1.0..1.0);
+            for t in 0..40 {
+                let action = ppo.act(&[position, target], rng)[0];
+                let before = (position - target).abs();
+                position += 0.1 * action.clamp(-1.0, 1.0);
+                let end = if (position - target).abs() < 0.02 {
+                    StepEnd::Terminal
+                } else if t == 39 {
+                    StepEnd::Truncated
+                } else {
+                    StepEnd::Continues
+                };
+                ppo.record(before - (position - target).abs(), end, &[position, target], rng);
+                if end == StepEnd::Terminal {
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Stop (checkpoint mid-rollout), restore into a fresh learner, go on: the same networks,
+    /// bit for bit, as a run that never stopped.
+    #[test]
+    fn a_restored_learner_continues_exactly() {
+        let params = PpoParams { rollout_steps: 256, minibatches: 4, ..PpoParams::default() };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        let mut straight = Ppo::new(params.clone(), 2, 1, &mut rng.clone());
+        let mut stopped = Ppo::new(params.clone(), 2, 1, &mut rng);
+        let (mut a, mut b) = (rand_chacha::ChaCha8Rng::seed_from_u64(5), rand_chacha::ChaCha8Rng::seed_from_u64(5));
+        point_mass_steps(&mut straight, 30, &mut a);
+        point_mass_steps(&mut stopped, 15, &mut b);
+        assert!(stopped.updates() > 0 && !stopped.rollout.rewards.is_empty(), "stopped mid-rollout, after an update");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ppo.safetensors");
+        stopped.checkpoint(&path).unwrap();
+        let mut resumed = Ppo::new(params, 2, 1, &mut rand_chacha::ChaCha8Rng::seed_from_u64(99));
+        resumed.restore(&path).unwrap();
+        point_mass_steps(&mut resumed, 15, &mut b);
+        assert_eq!(resumed.steps(), straight.steps());
+        assert_eq!(resumed.updates(), straight.updates());
+        assert_eq!(resumed.policy.parameters(), straight.policy.parameters());
+        assert_eq!(resumed.value.parameters(), straight.value.parameters());
+        assert_eq!(resumed.log_std, straight.log_std);
+        assert_eq!(resumed.observation_stats, straight.observation_stats);
+        // The weights file says how to use it.
+        let w = straight.weights_file(&["position".into(), "target".into()]);
+        assert_eq!(w.metadata["inputs"], "position,target");
+        assert_eq!(w.arrays["policy.out.weight"].shape, vec![1, 64]);
     }
 
     #[test]
