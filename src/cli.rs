@@ -87,10 +87,51 @@ pub enum Command {
     /// With DEMOS (and --subgoals): one PNG of the room with each demo's x/y path and the
     /// position subgoals. With --actions: the episode those actions play, as PNG frames.
     Render(RenderArgs),
+    /// Print the `hsg train` commands of a sweep over configs and seeds, one per line.
+    ///
+    /// Each job trains one config with one seed into RUNS/CONFIG-seedS (through `--set`). Run
+    /// them with the engines you have: `hsg sweep ... > jobs.txt; parallel -j 2 < jobs.txt` on one
+    /// machine, or `hsg sweep ... --emit slurm > sweep.sbatch; sbatch sweep.sbatch` on a cluster.
+    Sweep(SweepArgs),
     /// Print a shell completion script: `hsg completions bash > ~/.local/share/bash-completion/completions/hsg`.
     Completions(CompletionsArgs),
     /// Print the man page (roff): `hsg man > ~/.local/share/man/man1/hsg.1`.
     Man,
+}
+
+/// `hsg sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The configs to sweep (TOML, as `hsg train --config` takes them).
+    #[arg(long, required = true, num_args = 1.., value_name = "FILE")]
+    pub config: Vec<PathBuf>,
+    /// Seeds: `0-4`, `1,3,8`, `0-2,7`.
+    #[arg(long, default_value = "0-4")]
+    pub seeds: String,
+    /// Overrides for every job, `KEY=VALUE` (dotted keys: `dqn.learning_rate=5e-4`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Folder of the runs (each RUNS/CONFIG-seedS).
+    #[arg(long, default_value = "runs", value_name = "DIR")]
+    pub runs: PathBuf,
+    /// `lines` (one command per line) or `slurm` (an sbatch array script).
+    #[arg(long, value_enum, default_value = "lines")]
+    pub emit: SweepEmit,
+    /// The hsg the jobs run [default: this one].
+    #[arg(long, value_name = "PATH")]
+    pub hsg: Option<String>,
+    /// Output file [default: stdout].
+    #[arg(short, long, value_name = "FILE", default_value = "-", hide_default_value = true)]
+    pub output: PathBuf,
+}
+
+/// What `hsg sweep` writes.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum SweepEmit {
+    /// One `hsg train` command per line.
+    Lines,
+    /// An sbatch script running the commands as a SLURM array.
+    Slurm,
 }
 
 /// `hsg completions`.
@@ -271,6 +312,10 @@ pub struct TrainArgs {
     /// with one; one is also written every `checkpoint_every` steps).
     #[arg(long, value_name = "RUN")]
     pub resume: Option<PathBuf>,
+    /// Override a config key, `KEY=VALUE` (dotted keys into tables: `seed=3`,
+    /// `dqn.learning_rate=5e-4`); repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE", conflicts_with = "resume")]
+    pub set: Vec<String>,
     /// Train into the config's `run_dir` even when it holds files (they are removed first);
     /// without it a non-empty `run_dir` is refused, so an old run's networks never mix in.
     #[arg(long, conflicts_with = "resume")]

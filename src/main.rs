@@ -40,6 +40,7 @@ fn main() -> ExitCode {
         Command::Demos(args) => demos(args, cli.quiet).map(|()| ExitCode::SUCCESS),
         Command::Replay(args) => replay(args, cli.quiet).map(|()| ExitCode::SUCCESS),
         Command::Render(args) => render(args, cli.quiet).map(|()| ExitCode::SUCCESS),
+        Command::Sweep(args) => sweep(args, cli.quiet).map(|()| ExitCode::SUCCESS),
         Command::Completions(args) => completions(args.shell).map(|()| ExitCode::SUCCESS),
         Command::Man => man().map(|()| ExitCode::SUCCESS),
     };
@@ -286,7 +287,7 @@ fn train(args: TrainArgs, quiet: bool) -> Result<ExitCode, Error> {
         }
     }
     let config = match (&args.config, &args.resume) {
-        (Some(path), _) => hsg::train::TrainConfig::read(path)?,
+        (Some(path), _) => hsg::train::TrainConfig::read_with_overrides(path, &args.set)?,
         (None, Some(run)) => hsg::train::TrainConfig::read(&run.join("config.toml"))?,
         (None, None) => return Err(Error::Usage("hsg train needs --config FILE or --resume RUN".into())),
     };
@@ -367,6 +368,32 @@ fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
             evaluation.stderr_return,
             100.0 * evaluation.success_rate,
             output_name(&path)
+        );
+    }
+    Ok(())
+}
+
+/// `hsg sweep`: the jobs' commands, as lines or an sbatch script.
+fn sweep(args: cli::SweepArgs, quiet: bool) -> Result<(), Error> {
+    use hsg::train::sweep;
+    let seeds = sweep::parse_seeds(&args.seeds)?;
+    let hsg = match args.hsg {
+        Some(path) => path,
+        None => std::env::current_exe().map(|p| p.display().to_string()).unwrap_or_else(|_| "hsg".to_owned()),
+    };
+    let jobs = sweep::jobs(&hsg, &args.config, &seeds, &args.set, &args.runs)?;
+    let text = match args.emit {
+        cli::SweepEmit::Lines => sweep::job_lines(&jobs),
+        cli::SweepEmit::Slurm => sweep::slurm_script(&jobs, &args.runs),
+    };
+    hsg::io::write_atomic(&args.output, text.as_bytes())?;
+    if !quiet {
+        eprintln!(
+            "{} jobs ({} configs x {} seeds) -> {}",
+            jobs.len(),
+            args.config.len(),
+            seeds.len(),
+            output_name(&args.output)
         );
     }
     Ok(())

@@ -390,3 +390,57 @@ fn completions_and_the_man_page_come_from_the_clap_definitions() {
     assert!(page.starts_with(".ie") || page.contains(".TH hsg"), "{}", &page[..200.min(page.len())]);
     assert!(page.contains("segment"));
 }
+
+/// `hsg sweep`: 2 configs x 3 seeds as command lines and as a SLURM array, against the expected
+/// text; a job's command trains what it says (its run_dir and seed).
+#[test]
+fn sweep_writes_one_train_command_per_config_and_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["a", "b"] {
+        std::fs::write(
+            dir.path().join(format!("{name}.toml")),
+            "env = \"room\"\nmeta = \"flat\"\nsteps = 1_000\nseed = 0\nrun_dir = \"elsewhere\"\n[dqn]\nlearning_starts = 100\n",
+        )
+        .unwrap();
+    }
+    let sweep = |extra: &[&str]| {
+        let out = hsg()
+            .current_dir(dir.path())
+            .args(["sweep", "--config", "a.toml", "b.toml", "--seeds", "0-2", "--hsg", "hsg", "--set", "dqn.gamma=0.9"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let mut want = String::new();
+    for config in ["a", "b"] {
+        for seed in 0..3 {
+            want.push_str(&format!(
+                "hsg train --config {config}.toml --set seed={seed} --set run_dir=runs/{config}-seed{seed} --set dqn.gamma=0.9 -q\n"
+            ));
+        }
+    }
+    assert_eq!(sweep(&[]), want);
+    let slurm = sweep(&["--emit", "slurm"]);
+    let mut want_slurm = String::from(
+        "#!/bin/bash\n# hsg sweep --emit slurm: one hsg train per config and seed. Submit with: sbatch THIS_FILE\n\
+         #SBATCH --job-name=hsg-sweep\n#SBATCH --array=0-5\n#SBATCH --cpus-per-task=1\n#SBATCH --output=runs/slurm-%A_%a.out\n\
+         set -euo pipefail\njobs=(\n",
+    );
+    for line in want.lines() {
+        want_slurm.push_str(&format!("  '{line}'\n"));
+    }
+    want_slurm.push_str(")\neval \"${jobs[$SLURM_ARRAY_TASK_ID]}\"\n");
+    assert_eq!(slurm, want_slurm);
+    // The first job, run as written (with this hsg), trains seed 0 into runs/a-seed0 with gamma 0.9.
+    let first: Vec<String> = want.lines().next().unwrap().split(' ').skip(1).map(str::to_owned).collect();
+    hsg().current_dir(dir.path()).args(&first).assert().success();
+    let resolved = std::fs::read_to_string(dir.path().join("runs/a-seed0/config.toml")).unwrap();
+    assert!(
+        resolved.contains("seed = 0")
+            && resolved.contains("gamma = 0.9")
+            && resolved.contains("run_dir = \"runs/a-seed0\""),
+        "{resolved}"
+    );
+}

@@ -18,6 +18,7 @@ pub mod best;
 pub mod demos;
 mod eval;
 pub mod life;
+pub mod sweep;
 
 pub use eval::{evaluate, Evaluation, Exploration, Networks};
 
@@ -120,9 +121,20 @@ impl TrainConfig {
         Self::read_with(path, false)
     }
 
+    /// Reads a TOML config as [`Self::read`] does, with `overrides` (`KEY=VALUE`, dotted keys
+    /// into tables: `seed=3`, `dqn.learning_rate=5e-4`, `run_dir=runs/x`) applied first; a
+    /// value that is not TOML is taken as a string. `hsg train --set` and `hsg sweep` use it.
+    pub fn read_with_overrides(path: &Path, overrides: &[String]) -> Result<Self> {
+        Self::read_from(path, true, overrides)
+    }
+
     fn read_with(path: &Path, check_demos: bool) -> Result<Self> {
+        Self::read_from(path, check_demos, &[])
+    }
+
+    fn read_from(path: &Path, check_demos: bool, overrides: &[String]) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
-        let config: TrainConfig = toml::from_str(&text).map_err(|e| {
+        let located = |e: toml::de::Error| {
             let line = e.span().map_or(1, |s| text[..s.start].matches('\n').count() + 1);
             // Name the key too: the line's text before its `=`.
             let key = text.lines().nth(line - 1).and_then(|l| l.split_once('=')).map(|(k, _)| k.trim());
@@ -131,7 +143,17 @@ impl TrainConfig {
                 _ => format!("line {line}"),
             };
             Error::malformed(path, location, e.message().to_owned())
-        })?;
+        };
+        let config: TrainConfig = if overrides.is_empty() {
+            toml::from_str(&text).map_err(located)?
+        } else {
+            let mut table: toml::Table = toml::from_str(&text).map_err(located)?;
+            for o in overrides {
+                apply_override(&mut table, o)?;
+            }
+            TrainConfig::deserialize(toml::Value::Table(table))
+                .map_err(|e| Error::parameter("--set", format!("{}: {}", overrides.join(" "), e.message())))?
+        };
         if config.env != "room" {
             return Err(Error::malformed(
                 path,
@@ -173,6 +195,29 @@ impl TrainConfig {
         }
         Ok(config)
     }
+}
+
+/// Sets `KEY=VALUE` (a dotted key) in `table`; VALUE is read as TOML, else as a string.
+fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
+    let bad = |why: &str| Error::parameter("--set", format!("\"{assignment}\": {why}"));
+    let (key, value) = assignment.split_once('=').ok_or_else(|| bad("expected KEY=VALUE"))?;
+    let parts: Vec<&str> = key.trim().split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(bad("empty key"));
+    }
+    let value = value.trim();
+    let parsed = format!("v = {value}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(value.to_owned()));
+    let mut here = table;
+    for part in &parts[..parts.len() - 1] {
+        let entry = here.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        here = entry.as_table_mut().ok_or_else(|| bad(&format!("{part} is not a table")))?;
+    }
+    here.insert(parts[parts.len() - 1].to_owned(), parsed);
+    Ok(())
 }
 
 /// The file name (without extension) of an option's learner: its id, `/` made `_`.
