@@ -65,10 +65,9 @@ fn shipped_demos() -> Vec<String> {
     csv_files("demos/waypoints")
 }
 
-#[test]
-fn extract_then_segment_the_shipped_demos() {
-    let dir = tempfile::tempdir().unwrap();
-    let features = dir.path().join("features");
+/// `hsg extract` of the shipped waypoint demos (x, y, has_key) into `dir/features`.
+fn extract_shipped_demos(dir: &Path) -> std::path::PathBuf {
+    let features = dir.join("features");
     hsg()
         .arg("extract")
         .args(shipped_demos())
@@ -76,6 +75,13 @@ fn extract_then_segment_the_shipped_demos() {
         .arg(&features)
         .assert()
         .success();
+    features
+}
+
+#[test]
+fn extract_then_segment_the_shipped_demos() {
+    let dir = tempfile::tempdir().unwrap();
+    let features = extract_shipped_demos(dir.path());
     // Factor identification groups (x, y) and (has_key).
     let factors: serde_json::Value =
         serde_json::from_slice(&std::fs::read(features.join("factors.json")).unwrap()).unwrap();
@@ -316,14 +322,7 @@ fn stages_chain_through_pipes_byte_for_byte() {
 #[test]
 fn factors_and_actions_read_stdin_for_a_dash() {
     let dir = tempfile::tempdir().unwrap();
-    let features = dir.path().join("features");
-    hsg()
-        .arg("extract")
-        .args(shipped_demos())
-        .args(["--features", "x,y,has_key", "-o"])
-        .arg(&features)
-        .assert()
-        .success();
+    let features = extract_shipped_demos(dir.path());
     let factors = std::fs::read(features.join("factors.json")).unwrap();
     let from_file = hsg()
         .arg("segment")

@@ -110,15 +110,9 @@ impl DqnParams {
     /// Checks the parameters before any learner is made: `Err((key, what is wrong))` names the
     /// first bad one. (A zero `train_freq` or `target_update` used to panic mid-run.)
     pub fn check(&self) -> Result<(), (&'static str, String)> {
-        let unit = |x: f64| (0.0..=1.0).contains(&x);
-        let positive = |x: f64| x.is_finite() && x > 0.0;
-        let at_least_zero = |x: f64| x.is_finite() && x >= 0.0;
+        use super::params::{at_least_zero, first_failure, positive, unit, widths};
         let checks: [(&'static str, bool, &str); 14] = [
-            (
-                "hidden",
-                !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0),
-                "must list one or more widths > 0",
-            ),
+            ("hidden", widths(&self.hidden), "must list one or more widths > 0"),
             ("learning_rate", positive(self.learning_rate), "must be a number > 0"),
             ("gamma", unit(self.gamma), "must lie in [0, 1]"),
             ("batch_size", self.batch_size > 0, "must be at least 1"),
@@ -133,10 +127,8 @@ impl DqnParams {
             ("demo_margin", at_least_zero(self.demo_margin), "must be a number >= 0"),
             ("n_step", self.n_step > 0, "must be at least 1 (1: one-step targets)"),
         ];
-        match checks.into_iter().find(|(_, ok, _)| !ok) {
-            Some((key, _, message)) => Err((key, message.to_owned())),
-            None => super::backend::check(self.backend, self.device),
-        }
+        first_failure(&checks)?;
+        super::backend::check(self.backend, self.device)
     }
 
     /// Exploration after `steps` of the learner's own steps.

@@ -8,6 +8,7 @@ pub mod backend;
 pub mod dqn;
 pub mod meta;
 pub mod mlp;
+mod params;
 pub mod ppo;
 pub mod replay;
 pub mod tensors;

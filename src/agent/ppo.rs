@@ -99,15 +99,9 @@ impl PpoParams {
     /// Checks the parameters before any learner is made: `Err((key, what is wrong))` names the
     /// first bad one.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
-        let unit = |x: f64| (0.0..=1.0).contains(&x);
-        let positive = |x: f64| x.is_finite() && x > 0.0;
-        let at_least_zero = |x: f64| x.is_finite() && x >= 0.0;
+        use super::params::{at_least_zero, first_failure, positive, unit, widths};
         let checks: [(&'static str, bool, &str); 14] = [
-            (
-                "hidden",
-                !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0),
-                "must list one or more widths > 0",
-            ),
+            ("hidden", widths(&self.hidden), "must list one or more widths > 0"),
             ("rollout_steps", self.rollout_steps > 0, "must be at least 1"),
             ("epochs", self.epochs > 0, "must be at least 1"),
             (
@@ -126,10 +120,8 @@ impl PpoParams {
             ("lr_decay_steps", self.lr_decay_steps > 0, "must be at least 1"),
             ("lr_final_fraction", unit(self.lr_final_fraction), "must lie in [0, 1]"),
         ];
-        match checks.into_iter().find(|(_, ok, _)| !ok) {
-            Some((key, _, message)) => Err((key, message.to_owned())),
-            None => super::backend::check(self.backend, self.device),
-        }
+        first_failure(&checks)?;
+        super::backend::check(self.backend, self.device)
     }
 
     /// The learning rate after `steps` of the learner's own steps.
