@@ -2,10 +2,10 @@
 //! `safetensors.torch.load_file` reads, with metadata saying what the inputs are) and the
 //! learners' checkpoints (networks, optimizer state, replay buffer).
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::path::Path;
 
-use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use safetensors::tensor::{Dtype, SafeTensors};
 
 use crate::error::{Error, Result};
 
@@ -67,32 +67,51 @@ impl TensorFile {
         self.arrays.insert(name.into(), array);
     }
 
-    /// Writes the file atomically (the same arrays and metadata give the same bytes).
+    /// Writes the file atomically. The same arrays and metadata give the same bytes: the header
+    /// is written here, its keys sorted (the safetensors crate's writer takes the metadata as a
+    /// HashMap, whose order changes from process to process), padded to 8 bytes, the data in
+    /// name order.
     pub fn write(&self, path: &Path) -> Result<()> {
-        let bytes: Vec<(String, Vec<u8>, Dtype, Vec<usize>)> = self
-            .arrays
-            .iter()
-            .map(|(name, a)| {
-                let (data, dtype) = match &a.values {
-                    Values::F32(v) => (v.iter().flat_map(|x| x.to_le_bytes()).collect(), Dtype::F32),
-                    Values::F64(v) => (v.iter().flat_map(|x| x.to_le_bytes()).collect(), Dtype::F64),
-                    Values::I64(v) => (v.iter().flat_map(|x| x.to_le_bytes()).collect(), Dtype::I64),
-                };
-                (name.clone(), data, dtype, a.shape.clone())
-            })
-            .collect();
-        let views = bytes
-            .iter()
-            .map(|(name, data, dtype, shape)| {
-                TensorView::new(*dtype, shape.clone(), data)
-                    .map(|v| (name.clone(), v))
-                    .map_err(|e| Error::Failed(format!("{}: array {name}: {e:?}", path.display())))
-            })
-            .collect::<Result<Vec<_>>>()?;
-        let metadata: Option<HashMap<String, String>> =
-            (!self.metadata.is_empty()).then(|| self.metadata.clone().into_iter().collect());
-        let out = safetensors::tensor::serialize(views, &metadata)
-            .map_err(|e| Error::Failed(format!("{}: {e:?}", path.display())))?;
+        let mut header = serde_json::Map::new();
+        if !self.metadata.is_empty() {
+            let metadata: serde_json::Map<String, serde_json::Value> =
+                self.metadata.iter().map(|(k, v)| (k.clone(), serde_json::Value::String(v.clone()))).collect();
+            header.insert("__metadata__".into(), serde_json::Value::Object(metadata));
+        }
+        let mut data = Vec::new();
+        for (name, a) in &self.arrays {
+            let n = a.shape.iter().product::<usize>();
+            let (dtype, len) = match &a.values {
+                Values::F32(v) => ("F32", v.len()),
+                Values::F64(v) => ("F64", v.len()),
+                Values::I64(v) => ("I64", v.len()),
+            };
+            if n != len {
+                return Err(Error::Failed(format!(
+                    "{}: array {name} has {len} values for shape {:?}",
+                    path.display(),
+                    a.shape
+                )));
+            }
+            let start = data.len();
+            match &a.values {
+                Values::F32(v) => v.iter().for_each(|x| data.extend_from_slice(&x.to_le_bytes())),
+                Values::F64(v) => v.iter().for_each(|x| data.extend_from_slice(&x.to_le_bytes())),
+                Values::I64(v) => v.iter().for_each(|x| data.extend_from_slice(&x.to_le_bytes())),
+            }
+            header.insert(
+                name.clone(),
+                serde_json::json!({ "dtype": dtype, "shape": a.shape, "data_offsets": [start, data.len()] }),
+            );
+        }
+        let mut text = serde_json::to_string(&serde_json::Value::Object(header)).expect("a JSON header");
+        while text.len() % 8 != 0 {
+            text.push(' ');
+        }
+        let mut out = Vec::with_capacity(8 + text.len() + data.len());
+        out.extend_from_slice(&(text.len() as u64).to_le_bytes());
+        out.extend_from_slice(text.as_bytes());
+        out.extend_from_slice(&data);
         crate::io::write_atomic(path, &out)
     }
 
@@ -167,6 +186,8 @@ mod tests {
         file.insert("obs", Array::f64(vec![0.1, 1e300]));
         file.insert("steps", Array::i64(vec![-3, 1 << 40]));
         file.metadata.insert("features".into(), "x,y".into());
+        file.metadata.insert("a".into(), "1".into());
+        file.metadata.insert("z".into(), "2".into());
         file.write(&path).unwrap();
         let back = TensorFile::read(&path).unwrap();
         assert_eq!(back, file);
@@ -175,6 +196,13 @@ mod tests {
         let again = dir.path().join("u.safetensors");
         back.write(&again).unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), std::fs::read(&again).unwrap(), "same arrays, same bytes");
+        // Regression: the metadata's order came from a HashMap, different in every process;
+        // now the header's keys are sorted, so the bytes are fixed.
+        let bytes = std::fs::read(&path).unwrap();
+        let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+        let header = std::str::from_utf8(&bytes[8..8 + n]).unwrap();
+        assert!(header.starts_with(r#"{"__metadata__":{"a":"1","features":"x,y","z":"2"},"obs""#), "{header}");
+        assert_eq!(n % 8, 0);
     }
 
     #[test]
