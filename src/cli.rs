@@ -57,13 +57,13 @@ pub enum Command {
     /// The TOML config names the simulator, the amdp.json, the meta-controller (q_learning,
     /// policy_reuse, fixed, or flat for the baseline), the step budget, the seed and the run_dir,
     /// which gets config.toml, metrics.csv, meta.json and options/*.safetensors. Ctrl-C stops
-    /// at the end of the episode with a checkpoint; `--resume RUN` continues it exactly. Needs
-    /// hsg built with `--features torch` (`make build` does).
+    /// at the end of the episode with a checkpoint (exit 130); `--resume RUN` continues it
+    /// exactly. `--set KEY=VALUE` overrides a config key.
     Train(TrainArgs),
     /// Evaluate a trained run with greedy (small-epsilon) episodes.
     ///
     /// Writes RUN/eval.json with mean_return, stderr_return, success_rate, mean_length and how
-    /// often each subgoal was reached. Needs hsg built with `--features torch`.
+    /// often each subgoal was reached (`-o -`: stdout).
     Eval(EvalArgs),
     /// Write demonstrations from a built-in generator or scripted expert.
     ///
