@@ -14,7 +14,8 @@
 #
 # The cargo target directory and the Python environment (benchmarks and fixtures only) are
 # cached outside the clone, so a fresh clone on a machine that built before starts warm.
-# `make run` and `make test` share one release build (the test profile would be a second one).
+# `make run` and `make test` share one release build (`--release` for both, and resolver 1 in
+# Cargo.toml so that the tests' dev-dependencies do not change the features of hsg's own).
 
 CACHE            ?= $(HOME)/.cache/hsg
 export CARGO_TARGET_DIR ?= $(CACHE)/target
