@@ -407,3 +407,30 @@ fn the_torch_backend_trains_and_its_weights_load_in_plain_rust() {
         hsg::train::evaluate(&torch.run_dir, 2, 0, hsg::train::Exploration::Epsilon(0.05), hsg::train::Networks::Final);
     assert!(e.is_ok(), "{:?}", e.err());
 }
+
+/// Flat DQfD: every demo step becomes an experience of the flat learner, with the reward clipped
+/// to its sign; a demo's last step (the door, +300 -> 1) is terminal.
+#[test]
+fn the_demonstrations_become_experiences_of_the_flat_learner() {
+    let files = hsg::train::demos::demo_files(Path::new("c.toml"), Path::new("demos/room")).unwrap();
+    let demos = hsg::demo::read_all(&files).unwrap();
+    let room = hsg::env::room::Room::new(hsg::env::room::RoomConfig::default());
+    let experiences = hsg::train::demos::flat_experiences(&demos, &room, Default::default()).unwrap();
+    assert_eq!(experiences.len(), demos.iter().map(|d| d.len()).sum::<usize>());
+    assert!(experiences.iter().all(|e| [-1.0, 0.0, 1.0].contains(&e.reward)));
+    let ends: Vec<&hsg::agent::replay::Experience> = experiences.iter().filter(|e| e.done).collect();
+    assert_eq!(ends.len(), demos.len(), "one terminal step per demo: its last (no lives lost)");
+    assert!(ends.iter().all(|e| e.reward == 1.0), "each demo ends at a door");
+    // Keys and doors: two rewarded steps per demo.
+    assert_eq!(experiences.iter().filter(|e| e.reward > 0.0).count(), 2 * demos.len());
+    // Consecutive steps chain: each next observation is the following step's observation.
+    assert_eq!(experiences[0].next_observation, experiences[1].observation);
+}
+
+#[test]
+fn rewards_are_clipped_to_their_sign_and_zero_stays_zero() {
+    // Regression: f64::signum(0.0) is 1.0, and the flat DQN was paid +1 on every step.
+    assert_eq!(hsg::train::clip_reward(0.0), 0.0);
+    assert_eq!(hsg::train::clip_reward(300.0), 1.0);
+    assert_eq!(hsg::train::clip_reward(-10.0), -1.0);
+}

@@ -1,5 +1,5 @@
-//! The demonstrations as experience for the options (config `demos`, used with
-//! `[dqn] demo_fraction`).
+//! The demonstrations as experience for the options, or for the flat learner (config `demos`,
+//! used with `[dqn] demo_fraction`).
 //!
 //! Each demonstration is cut where it reaches a subgoal, exactly as experience sharing cuts the
 //! agent's own steps: the steps since the previous subgoal become experiences of every option
@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use crate::agent::replay::{Experience, SharedSegment};
 use crate::amdp::AbstractMdp;
 use crate::demo::Demonstration;
+use crate::env::room::actions::{ActionSet, ATARI_ACTIONS};
 use crate::env::Env;
 use crate::error::{Error, Result};
 
@@ -32,60 +33,71 @@ pub fn demo_files(config: &Path, folder: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// Per option (in the amdp's order), its experiences from `demos`, whose `action` column holds
-/// Atari action numbers, taken as indices of the room's configured action set `actions`. An
-/// action the set lacks is an error naming the file and line (it would mean nothing to the
-/// learner, or lie outside its network's outputs).
+/// A demonstration as the simulator sees it: each row's observation (the simulator's features,
+/// in its order) and each action as an index of the room's action set.
+struct DemoSteps {
+    observations: Vec<Vec<f64>>,
+    actions: Vec<usize>,
+}
+
+/// The steps of `demo`, whose `action` column holds Atari action numbers, taken as indices of
+/// the room's configured action set `actions`. A missing feature column, a skipped step, or an
+/// action the set lacks is an error naming the file and line (such an action would mean nothing
+/// to the learner, or lie outside its network's outputs).
+fn demo_steps(demo: &Demonstration, env: &dyn Env, actions: ActionSet) -> Result<DemoSteps> {
+    let file = &demo.source.file;
+    let columns = env
+        .feature_names()
+        .iter()
+        .map(|name| {
+            demo.column_index(name).ok_or_else(|| {
+                Error::malformed(
+                    file,
+                    "line 1",
+                    format!("no column \"{name}\": training on demonstrations needs every feature of the simulator"),
+                )
+            })
+        })
+        .collect::<Result<Vec<usize>>>()?;
+    let indices = crate::env::discrete_actions(demo)?
+        .iter()
+        .enumerate()
+        .map(|(t, &a)| {
+            actions.index_of(a).ok_or_else(|| {
+                let name = ATARI_ACTIONS.get(a).copied().unwrap_or("no Atari action");
+                Error::malformed(
+                    file,
+                    format!("line {}, column \"action\"", t + 2),
+                    format!(
+                        "action {a} ({name}) is not in the room's action set ({}: {})",
+                        serde_json::to_string(&actions).unwrap_or_default(),
+                        actions.names().join(", ")
+                    ),
+                )
+            })
+        })
+        .collect::<Result<Vec<usize>>>()?;
+    crate::env::every_step(demo, "training on demonstrations")?;
+    let observations = (0..demo.len()).map(|t| columns.iter().map(|&c| demo.row(t)[c]).collect()).collect();
+    Ok(DemoSteps { observations, actions: indices })
+}
+
+/// Per option (in the amdp's order), its experiences from `demos` (see [`demo_steps`] for
+/// what the CSVs must hold).
 pub fn option_experiences(
     demos: &[Demonstration],
     amdp: &AbstractMdp,
     env: &dyn Env,
-    actions: crate::env::room::actions::ActionSet,
+    actions: ActionSet,
 ) -> Result<Vec<Vec<Experience>>> {
     let mut out = vec![Vec::new(); amdp.options.len()];
     for demo in demos {
-        let file = &demo.source.file;
-        let columns = env
-            .feature_names()
-            .iter()
-            .map(|name| {
-                demo.column_index(name).ok_or_else(|| {
-                    Error::malformed(
-                        file,
-                        "line 1",
-                        format!(
-                            "no column \"{name}\": training on demonstrations needs every feature of the simulator"
-                        ),
-                    )
-                })
-            })
-            .collect::<Result<Vec<usize>>>()?;
-        let numbers = crate::env::discrete_actions(demo)?;
-        let actions = numbers
-            .iter()
-            .enumerate()
-            .map(|(t, &a)| {
-                actions.index_of(a).ok_or_else(|| {
-                    let name = crate::env::room::actions::ATARI_ACTIONS.get(a).copied().unwrap_or("no Atari action");
-                    Error::malformed(
-                        file,
-                        format!("line {}, column \"action\"", t + 2),
-                        format!(
-                            "action {a} ({name}) is not in the room's action set ({}: {})",
-                            serde_json::to_string(&actions).unwrap_or_default(),
-                            actions.names().join(", ")
-                        ),
-                    )
-                })
-            })
-            .collect::<Result<Vec<usize>>>()?;
-        crate::env::every_step(demo, "training on demonstrations")?;
-        let observation = |t: usize| -> Vec<f64> { columns.iter().map(|&c| demo.row(t)[c]).collect() };
+        let steps = demo_steps(demo, env, actions)?;
         let mut segment = SharedSegment::default();
-        for (t, &action) in actions.iter().enumerate().take(demo.len().saturating_sub(1)) {
-            let (before, after) = (observation(t), observation(t + 1));
-            segment.record(&before, action, &after);
-            let reached = amdp.newly_reached(&before, &after);
+        for t in 0..demo.len().saturating_sub(1) {
+            let (before, after) = (&steps.observations[t], &steps.observations[t + 1]);
+            segment.record(before, steps.actions[t], after);
+            let reached = amdp.newly_reached(before, after);
             if !reached.is_empty() {
                 segment.share_with(
                     &reached,
@@ -93,6 +105,39 @@ pub fn option_experiences(
                     |o, b, a| amdp.options[o].intrinsic_reward(amdp, b, a),
                 );
             }
+        }
+    }
+    Ok(out)
+}
+
+/// The flat learner's experiences from `demos` (DQfD, Hester et al. 2018: the demonstrations
+/// kept in the replay for the whole run): every step with its extrinsic reward clipped to its
+/// sign, as the flat learner's own; a lost life ends a transition, and a demo's last step, whose
+/// next row the CSV does not hold, is terminal (the episode ended there: a door).
+pub fn flat_experiences(demos: &[Demonstration], env: &dyn Env, actions: ActionSet) -> Result<Vec<Experience>> {
+    let lives = env.feature_names().iter().position(|n| *n == "lives");
+    let mut out = Vec::new();
+    for demo in demos {
+        let steps = demo_steps(demo, env, actions)?;
+        let reward = demo.column_index("reward").ok_or_else(|| {
+            Error::malformed(
+                &demo.source.file,
+                "line 1",
+                "no column \"reward\": a flat learner learns from the demos' rewards",
+            )
+        })?;
+        for t in 0..demo.len() {
+            let last = t + 1 == demo.len();
+            let observation = steps.observations[t].clone();
+            let next_observation = if last { observation.clone() } else { steps.observations[t + 1].clone() };
+            let lost = lives.is_some_and(|l| next_observation[l] < observation[l]);
+            out.push(Experience {
+                action: steps.actions[t],
+                reward: super::clip_reward(demo.row(t)[reward]),
+                done: last || lost,
+                observation,
+                next_observation,
+            });
         }
     }
     Ok(out)

@@ -70,7 +70,8 @@ pub struct TrainConfig {
     /// Where the run is written.
     pub run_dir: PathBuf,
     /// A folder of demonstration CSVs whose steps the options learn from too (with
-    /// `[dqn] demo_fraction`); usually the demos the subgoals came from.
+    /// `[dqn] demo_fraction`); usually the demos the subgoals came from. With `meta = "flat"`,
+    /// the flat learner keeps every demo step (DQfD).
     #[serde(default)]
     pub demos: Option<PathBuf>,
     /// Steps after which an option gives up.
@@ -461,14 +462,20 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
             let amdp = std::sync::Arc::clone(&amdp);
             dqn.set_return_bound(Box::new(move |obs| amdp.options[o].return_bound(&amdp, obs)));
         }
-        // Read again on resume: the demonstrations are not part of the checkpoint.
-        if let Some(folder) = &config.demos {
-            let files = demos::demo_files(&config.run_dir.join("config.toml"), folder)?;
-            let experiences =
-                demos::option_experiences(&crate::demo::read_all(&files)?, &h.amdp, &env, config.room.actions)?;
-            for (dqn, e) in learners.iter_mut().zip(experiences) {
-                dqn.add_demonstrations(e);
+    }
+    // Read again on resume: the demonstrations are not part of the checkpoint.
+    if let Some(folder) = &config.demos {
+        let files = demos::demo_files(&config.run_dir.join("config.toml"), folder)?;
+        let read = crate::demo::read_all(&files)?;
+        match &hierarchy {
+            Some(h) => {
+                let experiences = demos::option_experiences(&read, &h.amdp, &env, config.room.actions)?;
+                for (dqn, e) in learners.iter_mut().zip(experiences) {
+                    dqn.add_demonstrations(e);
+                }
             }
+            // DQfD: the flat learner keeps every demo step.
+            None => learners[0].add_demonstrations(demos::flat_experiences(&read, &env, config.room.actions)?),
         }
     }
     let mut table = QTable::new(names.len());
@@ -558,7 +565,7 @@ fn flat_episode(config: &TrainConfig, env: &mut Room, dqn: &mut Dqn, state: &mut
         let next = env.observation().to_vec();
         // Rewards clipped to their sign and a lost life terminal for the learner, as
         // baselines' Atari wrappers do.
-        let reward = s.reward.signum();
+        let reward = clip_reward(s.reward);
         let done = s.terminated || life.lost(&obs, &next);
         dqn.observe(Experience { observation: obs, action: a, reward, next_observation: next, done }, &mut state.rng);
         ret += s.reward;
@@ -578,6 +585,20 @@ fn flat_episode(config: &TrainConfig, env: &mut Room, dqn: &mut Dqn, state: &mut
         options_run: 0,
         subgoals_reached: 0,
     })
+}
+
+/// A reward clipped to its sign: -1, 0 or 1 (baselines' ClipRewardEnv, `np.sign`).
+///
+/// Regression: this was `f64::signum`, which is 1 for 0.0, so the flat DQN baseline was paid
+/// +1 on every step and learned nothing of the key or the doors.
+pub fn clip_reward(reward: f64) -> f64 {
+    if reward > 0.0 {
+        1.0
+    } else if reward < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
 }
 
 /// The abstract MDP and what the demonstrations say about it, for the meta-controllers.
