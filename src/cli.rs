@@ -87,6 +87,12 @@ pub enum Command {
     /// With DEMOS (and --subgoals): one PNG of the room with each demo's x/y path and the
     /// position subgoals. With --actions: the episode those actions play, as PNG frames.
     Render(RenderArgs),
+    /// Summarise finished runs: a table per run and per config (runs named CONFIG-seedS).
+    ///
+    /// Reads each RUN's metrics.csv and eval.json only; writes DIR/table.md and DIR/table.csv:
+    /// steps, episodes, the first successful episode's step, the success rate in training, the
+    /// eval return, and per config its mean, spread and range over the seeds.
+    Report(ReportArgs),
     /// Print the `hsg train` commands of a sweep over configs and seeds, one per line.
     ///
     /// Each job trains one config with one seed into RUNS/CONFIG-seedS (through `--set`). Run
@@ -97,6 +103,17 @@ pub enum Command {
     Completions(CompletionsArgs),
     /// Print the man page (roff): `hsg man > ~/.local/share/man/man1/hsg.1`.
     Man,
+}
+
+/// `hsg report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// Run directories `hsg train` wrote.
+    #[arg(required = true, value_name = "RUN")]
+    pub runs: Vec<PathBuf>,
+    /// Output folder for table.md and table.csv.
+    #[arg(short, long, value_name = "DIR")]
+    pub output: PathBuf,
 }
 
 /// `hsg sweep`.

@@ -40,6 +40,7 @@ fn main() -> ExitCode {
         Command::Demos(args) => demos(args, cli.quiet).map(|()| ExitCode::SUCCESS),
         Command::Replay(args) => replay(args, cli.quiet).map(|()| ExitCode::SUCCESS),
         Command::Render(args) => render(args, cli.quiet).map(|()| ExitCode::SUCCESS),
+        Command::Report(args) => report(args, cli.quiet).map(|()| ExitCode::SUCCESS),
         Command::Sweep(args) => sweep(args, cli.quiet).map(|()| ExitCode::SUCCESS),
         Command::Completions(args) => completions(args.shell).map(|()| ExitCode::SUCCESS),
         Command::Man => man().map(|()| ExitCode::SUCCESS),
@@ -369,6 +370,18 @@ fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
             100.0 * evaluation.success_rate,
             output_name(&path)
         );
+    }
+    Ok(())
+}
+
+/// `hsg report`: the runs' table, as markdown and CSV.
+fn report(args: cli::ReportArgs, quiet: bool) -> Result<(), Error> {
+    use hsg::report::table;
+    let runs = args.runs.iter().map(|r| table::read_run(r)).collect::<Result<Vec<_>, _>>()?;
+    hsg::io::write_atomic(&args.output.join("table.md"), table::markdown(&runs).as_bytes())?;
+    hsg::io::write_atomic(&args.output.join("table.csv"), table::csv(&runs).as_bytes())?;
+    if !quiet {
+        eprintln!("{} runs -> {}", runs.len(), args.output.join("table.md").display());
     }
     Ok(())
 }

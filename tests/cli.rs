@@ -443,3 +443,33 @@ fn sweep_writes_one_train_command_per_config_and_seed() {
         "{resolved}"
     );
 }
+
+/// `hsg report` on a fixture of two tiny runs of one config: the table's numbers, worked out by
+/// hand from the files.
+#[test]
+fn report_tables_two_runs_with_the_numbers_of_their_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let header = "step,episode,return,length,success,options_run,subgoals_reached\n";
+    let runs = [
+        ("room-seed0", "100,0,0,100,0,2,1\n250,1,400,150,1,9,8\n300,2,400,50,1,9,8\n320,3,100,20,0,3,2\n", 400.0),
+        ("room-seed1", "90,0,0,90,0,1,0\n200,1,0,110,0,2,1\n", 100.0),
+    ];
+    for (name, rows, eval) in runs {
+        let run = dir.path().join(name);
+        std::fs::create_dir_all(&run).unwrap();
+        std::fs::write(run.join("metrics.csv"), format!("{header}{rows}")).unwrap();
+        std::fs::write(run.join("eval.json"), format!("{{\"mean_return\": {eval}, \"episodes\": 100}}")).unwrap();
+    }
+    hsg().current_dir(dir.path()).args(["report", "room-seed0", "room-seed1", "-o", "out"]).assert().success();
+    let md = std::fs::read_to_string(dir.path().join("out/table.md")).unwrap();
+    assert!(md.contains("| room-seed0 | 320 | 4 | 250 | 0.500 | 400.0 |"), "{md}");
+    assert!(md.contains("| room-seed1 | 200 | 2 | never | 0.000 | 100.0 |"), "{md}");
+    // Mean 250, sample sd of (400, 100) = 212.1, min 100, max 400, one run with a success.
+    assert!(md.contains("| room | 2 | 250.0 | 212.1 | 100.0 | 400.0 | 1 |"), "{md}");
+    let csv = std::fs::read_to_string(dir.path().join("out/table.csv")).unwrap();
+    assert_eq!(
+        csv,
+        "run,config,seed,steps,episodes,first_success,success_rate,eval_return\n\
+         room-seed0,room,0,320,4,250,0.5,400\nroom-seed1,room,1,200,2,,0,100\n"
+    );
+}

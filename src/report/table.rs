@@ -1,0 +1,166 @@
+//! `hsg report`'s table: per run and per config (runs named `CONFIG-seedS`), the first training
+//! episode that succeeded, the success rate in training, and the eval return, read from the
+//! runs' metrics.csv and eval.json only (no simulator, no networks).
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// What one run's files say.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSummary {
+    /// The run directory.
+    pub run: PathBuf,
+    /// Its config: the directory's name without `-seedS`.
+    pub config: String,
+    /// Its seed, from the name.
+    pub seed: Option<u64>,
+    /// Primitive steps trained (the last episode's step).
+    pub steps: u64,
+    /// Episodes in training.
+    pub episodes: u64,
+    /// The step at which the first successful episode ended.
+    pub first_success: Option<u64>,
+    /// Fraction of training episodes that succeeded.
+    pub success_rate: f64,
+    /// eval.json's mean return, if the run was evaluated.
+    pub eval_return: Option<f64>,
+}
+
+/// Reads `run`'s metrics.csv (and eval.json when there is one).
+pub fn read_run(run: &Path) -> Result<RunSummary> {
+    if !run.is_dir() {
+        return Err(Error::unusable(run, "no such run directory"));
+    }
+    let metrics = run.join("metrics.csv");
+    let text = std::fs::read_to_string(&metrics).map_err(|_| {
+        Error::unusable(run, "no metrics.csv: not a run of hsg train (or one stopped before its first checkpoint)")
+    })?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let column = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| Error::malformed(&metrics, "line 1", format!("no column \"{name}\"")))
+    };
+    let (step_col, success_col) = (column("step")?, column("success")?);
+    let (mut steps, mut episodes, mut successes, mut first_success) = (0u64, 0u64, 0u64, None);
+    for (i, line) in lines.enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        let number = |c: usize| -> Result<f64> {
+            cells.get(c).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| {
+                Error::malformed(&metrics, format!("line {}, column \"{}\"", i + 2, header[c]), "expected a number")
+            })
+        };
+        steps = number(step_col)? as u64;
+        episodes += 1;
+        if number(success_col)? > 0.0 {
+            successes += 1;
+            first_success.get_or_insert(steps);
+        }
+    }
+    let eval_path = run.join("eval.json");
+    let eval_return = if eval_path.exists() {
+        let eval: serde_json::Value = crate::io::read_json(&eval_path)?;
+        Some(
+            eval["mean_return"]
+                .as_f64()
+                .ok_or_else(|| Error::malformed(&eval_path, "mean_return", "expected a number"))?,
+        )
+    } else {
+        None
+    };
+    let name = run.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let (config, seed) = match name.rsplit_once("-seed") {
+        Some((config, seed)) if seed.parse::<u64>().is_ok() => (config.to_owned(), seed.parse().ok()),
+        _ => (name.clone(), None),
+    };
+    Ok(RunSummary {
+        run: run.to_path_buf(),
+        config,
+        seed,
+        steps,
+        episodes,
+        first_success,
+        success_rate: if episodes == 0 { 0.0 } else { successes as f64 / episodes as f64 },
+        eval_return,
+    })
+}
+
+/// The per-run table and, below it, one row per config (mean and spread over its seeds), as
+/// markdown.
+pub fn markdown(runs: &[RunSummary]) -> String {
+    let mut s = String::from(
+        "| run | steps | episodes | first success (step) | success in training | eval return |\n|:--|--:|--:|--:|--:|--:|\n",
+    );
+    for r in runs {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {:.3} | {} |\n",
+            r.run.display(),
+            r.steps,
+            r.episodes,
+            r.first_success.map_or_else(|| "never".to_owned(), |s| s.to_string()),
+            r.success_rate,
+            r.eval_return.map_or_else(|| "-".to_owned(), |e| format!("{e:.1}")),
+        ));
+    }
+    s.push_str("\n| config | runs | eval return, mean | sd | min | max | runs with a success in training |\n|:--|--:|--:|--:|--:|--:|--:|\n");
+    for (config, group) in by_config(runs) {
+        let evals: Vec<f64> = group.iter().filter_map(|r| r.eval_return).collect();
+        let (mean, sd) = mean_sd(&evals);
+        let (min, max) = evals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &e| (a.min(e), b.max(e)));
+        let stat = |x: f64| if evals.is_empty() { "-".to_owned() } else { format!("{x:.1}") };
+        s.push_str(&format!(
+            "| {config} | {} | {} | {} | {} | {} | {} |\n",
+            group.len(),
+            stat(mean),
+            stat(sd),
+            stat(min),
+            stat(max),
+            group.iter().filter(|r| r.first_success.is_some()).count()
+        ));
+    }
+    s
+}
+
+/// The per-run table as CSV.
+pub fn csv(runs: &[RunSummary]) -> String {
+    let mut s = String::from("run,config,seed,steps,episodes,first_success,success_rate,eval_return\n");
+    for r in runs {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{}\n",
+            r.run.display(),
+            r.config,
+            r.seed.map_or_else(String::new, |x| x.to_string()),
+            r.steps,
+            r.episodes,
+            r.first_success.map_or_else(String::new, |x| x.to_string()),
+            r.success_rate,
+            r.eval_return.map_or_else(String::new, |x| x.to_string()),
+        ));
+    }
+    s
+}
+
+/// Runs grouped by config, in order of first appearance.
+fn by_config(runs: &[RunSummary]) -> Vec<(String, Vec<&RunSummary>)> {
+    let mut groups: Vec<(String, Vec<&RunSummary>)> = Vec::new();
+    for r in runs {
+        match groups.iter_mut().find(|(c, _)| *c == r.config) {
+            Some((_, g)) => g.push(r),
+            None => groups.push((r.config.clone(), vec![r])),
+        }
+    }
+    groups
+}
+
+/// Mean and sample standard deviation (0 for one value).
+fn mean_sd(xs: &[f64]) -> (f64, f64) {
+    if xs.is_empty() {
+        return (0.0, 0.0);
+    }
+    let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (xs.len() as f64 - 1.0).max(1.0);
+    (mean, var.sqrt())
+}
