@@ -89,9 +89,11 @@ pub enum Command {
     Render(RenderArgs),
     /// Summarise finished runs: a table per run and per config (runs named CONFIG-seedS).
     ///
-    /// Reads each RUN's metrics.csv and eval.json only; writes DIR/table.md and DIR/table.csv:
-    /// steps, episodes, the first successful episode's step, the success rate in training, the
-    /// eval return, and per config its mean, spread and range over the seeds.
+    /// Reads each RUN's metrics.csv and eval.json (and the demos its config names, for their
+    /// return); writes DIR/table.md and DIR/table.csv (steps, episodes, the first successful
+    /// episode's step, the success rate in training, the eval return, and per config its mean,
+    /// spread and range over the seeds) and DIR/curves.png, curves.svg (training return against
+    /// steps, a line per config with a band over its seeds, the demos' return dashed).
     Report(ReportArgs),
     /// Print the `hsg train` commands of a sweep over configs and seeds, one per line.
     ///
@@ -111,7 +113,7 @@ pub struct ReportArgs {
     /// Run directories `hsg train` wrote.
     #[arg(required = true, value_name = "RUN")]
     pub runs: Vec<PathBuf>,
-    /// Output folder for table.md and table.csv.
+    /// Output folder for the tables and the curves.
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
 }

@@ -380,8 +380,23 @@ fn report(args: cli::ReportArgs, quiet: bool) -> Result<(), Error> {
     let runs = args.runs.iter().map(|r| table::read_run(r)).collect::<Result<Vec<_>, _>>()?;
     hsg::io::write_atomic(&args.output.join("table.md"), table::markdown(&runs).as_bytes())?;
     hsg::io::write_atomic(&args.output.join("table.csv"), table::csv(&runs).as_bytes())?;
+    let mut groups: Vec<(String, Vec<PathBuf>)> = Vec::new();
+    for r in &runs {
+        match groups.iter_mut().find(|(c, _)| *c == r.config) {
+            Some((_, g)) => g.push(r.run.clone()),
+            None => groups.push((r.config.clone(), vec![r.run.clone()])),
+        }
+    }
+    let curves = hsg::report::curves::curves(&groups)?;
+    let demos = runs.iter().find_map(|r| hsg::report::curves::demos_return(&r.run));
+    hsg::report::curves::draw(&curves, demos, &args.output)?;
     if !quiet {
-        eprintln!("{} runs -> {}", runs.len(), args.output.join("table.md").display());
+        eprintln!(
+            "{} runs, {} configs -> {} (table.md, table.csv, curves.png, curves.svg)",
+            runs.len(),
+            groups.len(),
+            args.output.display()
+        );
     }
     Ok(())
 }

@@ -466,6 +466,16 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
     assert!(md.contains("| room-seed1 | 200 | 2 | never | 0.000 | 100.0 |"), "{md}");
     // Mean 250, sample sd of (400, 100) = 212.1, min 100, max 400, one run with a success.
     assert!(md.contains("| room | 2 | 250.0 | 212.1 | 100.0 | 400.0 | 1 |"), "{md}");
+    // The curves: a PNG of the drawn size and an SVG naming each config in its legend.
+    let png = png::Decoder::new(std::io::Cursor::new(std::fs::read(dir.path().join("out/curves.png")).unwrap()));
+    let info = png.read_info().unwrap().info().clone();
+    assert_eq!((info.width, info.height), (960, 600));
+    let svg = std::fs::read_to_string(dir.path().join("out/curves.svg")).unwrap();
+    assert!(
+        svg.starts_with("<svg") && svg.contains("\nroom\n") && svg.contains("environment steps"),
+        "{}",
+        &svg[..300]
+    );
     let csv = std::fs::read_to_string(dir.path().join("out/table.csv")).unwrap();
     assert_eq!(
         csv,

@@ -1,7 +1,8 @@
 //! Pictures and tables: a small RGB canvas with PNG output, for rendering simulators and
-//! trajectories; `hsg report`'s table of runs ([`table`]).
+//! trajectories; `hsg report`'s table of runs ([`table`]) and learning curves ([`curves`]).
 
 pub mod canvas;
+pub mod curves;
 pub mod table;
 
 pub use canvas::{Canvas, Rgb, PALETTE};

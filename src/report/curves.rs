@@ -1,0 +1,188 @@
+//! `hsg report`'s learning curves, as the paper's Figures 2 and 4 draw them: training return
+//! against environment steps, one line per config (the mean over its seeds, in bins of steps)
+//! with a band from the lowest to the highest seed, and the demonstrations' return as a dashed
+//! line when the runs' config names a `demos` folder. PNG and SVG through plotters, whose text
+//! needs a system font (fontconfig; the development image has DejaVu).
+
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+
+/// Bins of the x axis.
+const BINS: usize = 50;
+
+/// One config's curve: per bin, the mean, lowest and highest seed's mean return.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    /// The config's name.
+    pub config: String,
+    /// Per bin: (bin end in steps, mean, min, max) over the seeds.
+    pub points: Vec<(f64, f64, f64, f64)>,
+}
+
+/// The (step, return) of every episode in `run`'s metrics.csv.
+fn episodes(run: &Path) -> Result<Vec<(f64, f64)>> {
+    let path = run.join("metrics.csv");
+    let text = std::fs::read_to_string(&path).map_err(|source| Error::Read { path: path.clone(), source })?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let number = |c: usize| cells.get(c).and_then(|v| v.parse::<f64>().ok());
+        match (number(0), number(2)) {
+            (Some(step), Some(ret)) => out.push((step, ret)),
+            _ => return Err(Error::malformed(&path, format!("line {}", i + 1), "expected step and return numbers")),
+        }
+    }
+    Ok(out)
+}
+
+/// Mean return per bin of `width` steps (a bin without an episode ending in it repeats the
+/// previous bin's; before the first episode, 0).
+fn binned(episodes: &[(f64, f64)], width: f64) -> Vec<f64> {
+    let mut sums = vec![(0.0, 0usize); BINS];
+    for &(step, ret) in episodes {
+        let b = ((step / width).ceil() as usize).clamp(1, BINS) - 1;
+        sums[b].0 += ret;
+        sums[b].1 += 1;
+    }
+    let mut last = 0.0;
+    sums.into_iter()
+        .map(|(sum, n)| {
+            if n > 0 {
+                last = sum / n as f64;
+            }
+            last
+        })
+        .collect()
+}
+
+/// The curves of `groups` (config name, its runs), over a common x axis up to the longest run.
+pub fn curves(groups: &[(String, Vec<PathBuf>)]) -> Result<Vec<Curve>> {
+    let all: Vec<Vec<Vec<(f64, f64)>>> = groups
+        .iter()
+        .map(|(_, runs)| runs.iter().map(|r| episodes(r)).collect::<Result<_>>())
+        .collect::<Result<_>>()?;
+    let max_step = all.iter().flatten().flatten().map(|e| e.0).fold(1.0, f64::max);
+    let width = max_step / BINS as f64;
+    Ok(groups
+        .iter()
+        .zip(&all)
+        .map(|((config, _), runs)| {
+            let per_run: Vec<Vec<f64>> = runs.iter().map(|e| binned(e, width)).collect();
+            let points = (0..BINS)
+                .map(|b| {
+                    let values: Vec<f64> = per_run.iter().map(|r| r[b]).collect();
+                    let mean = values.iter().sum::<f64>() / values.len().max(1) as f64;
+                    let (lo, hi) =
+                        values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, c), &v| (a.min(v), c.max(v)));
+                    ((b + 1) as f64 * width, mean, lo, hi)
+                })
+                .collect();
+            Curve { config: config.clone(), points }
+        })
+        .collect())
+}
+
+/// The demonstrations' mean return, when `run`'s config.toml names a `demos` folder whose CSVs
+/// have a `reward` column (None otherwise).
+pub fn demos_return(run: &Path) -> Option<f64> {
+    let config: toml::Table = std::fs::read_to_string(run.join("config.toml")).ok()?.parse().ok()?;
+    let folder = PathBuf::from(config.get("demos")?.as_str()?);
+    let mut returns = Vec::new();
+    for entry in std::fs::read_dir(&folder).ok()? {
+        let path = entry.ok()?.path();
+        if path.extension().is_some_and(|x| x == "csv") {
+            for demo in crate::demo::read_demonstrations(&path).ok()? {
+                let c = demo.column_index("reward")?;
+                returns.push((0..demo.len()).map(|t| demo.row(t)[c]).sum::<f64>());
+            }
+        }
+    }
+    (!returns.is_empty()).then(|| returns.iter().sum::<f64>() / returns.len() as f64)
+}
+
+/// Draws `curves` (and the demos' return) into `dir/curves.png` and `dir/curves.svg`.
+pub fn draw(curves: &[Curve], demos: Option<f64>, dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_path_buf(), source })?;
+    let png = dir.join("curves.png");
+    let svg = dir.join("curves.svg");
+    let failed = |path: &Path, e: String| Error::Failed(format!("{}: cannot draw the curves: {e}", path.display()));
+    plot(&BitMapBackend::new(&png, (960, 600)).into_drawing_area(), curves, demos).map_err(|e| failed(&png, e))?;
+    plot(&SVGBackend::new(&svg, (960, 600)).into_drawing_area(), curves, demos).map_err(|e| failed(&svg, e))?;
+    Ok(())
+}
+
+fn plot<B: DrawingBackend>(
+    root: &DrawingArea<B, Shift>,
+    curves: &[Curve],
+    demos: Option<f64>,
+) -> std::result::Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<B::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let max_x = curves.iter().flat_map(|c| c.points.iter().map(|p| p.0)).fold(1.0, f64::max);
+    let values = curves.iter().flat_map(|c| c.points.iter().flat_map(|p| [p.2, p.3])).chain(demos);
+    let (lo, hi) = values.fold((0.0f64, 1.0f64), |(a, b), v| (a.min(v), b.max(v)));
+    let mut chart = ChartBuilder::on(root)
+        .caption("Training return (mean over seeds; band: lowest to highest seed)", ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(44)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..max_x, lo..hi * 1.05)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("environment steps")
+        .y_desc("return per episode")
+        .x_label_formatter(&|x| if *x >= 1e6 { format!("{:.1}M", x / 1e6) } else { format!("{:.0}k", x / 1e3) })
+        .draw()
+        .map_err(e)?;
+    for (i, c) in curves.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        let band: Vec<(f64, f64)> =
+            c.points.iter().map(|p| (p.0, p.3)).chain(c.points.iter().rev().map(|p| (p.0, p.2))).collect();
+        chart.draw_series(std::iter::once(Polygon::new(band, color.mix(0.18)))).map_err(e)?;
+        chart
+            .draw_series(LineSeries::new(c.points.iter().map(|p| (p.0, p.1)), color.stroke_width(2)))
+            .map_err(e)?
+            .label(c.config.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    }
+    if let Some(d) = demos {
+        // Dashed: 20 dashes across the axis.
+        for k in 0..20 {
+            let start = k as f64 * max_x / 20.0;
+            let dash = [(start, d), (start + max_x / 40.0, d)];
+            chart.draw_series(LineSeries::new(dash, BLACK.stroke_width(1))).map_err(e)?;
+        }
+        chart
+            .draw_series(std::iter::once(PathElement::new(vec![(0.0, d), (0.0, d)], BLACK)))
+            .map_err(e)?
+            .label(format!("demonstrations ({d:.0})"))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bins_average_their_episodes_and_carry_the_last_value_over_empty_ones() {
+        let width = 10.0;
+        let b = binned(&[(5.0, 1.0), (9.0, 3.0), (31.0, 10.0)], width);
+        assert_eq!(&b[..5], &[2.0, 2.0, 2.0, 10.0, 10.0]);
+        assert_eq!(b.len(), BINS);
+    }
+}
