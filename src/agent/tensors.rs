@@ -105,7 +105,7 @@ impl TensorFile {
             );
         }
         let mut text = serde_json::to_string(&serde_json::Value::Object(header)).expect("a JSON header");
-        while text.len() % 8 != 0 {
+        while !text.len().is_multiple_of(8) {
             text.push(' ');
         }
         let mut out = Vec::with_capacity(8 + text.len() + data.len());
