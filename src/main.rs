@@ -390,9 +390,10 @@ fn report(args: cli::ReportArgs, quiet: bool) -> Result<(), Error> {
     let curves = hsg::report::curves::curves(&groups)?;
     let demos = runs.iter().find_map(|r| hsg::report::curves::demos_return(&r.run));
     hsg::report::curves::draw(&curves, demos, &args.output)?;
+    hsg::report::curves::draw_option_success(&groups, &args.output)?;
     if !quiet {
         eprintln!(
-            "{} runs, {} configs -> {} (table.md, table.csv, curves.png, curves.svg)",
+            "{} runs, {} configs -> {} (table.md, table.csv, curves.png/svg, options-CONFIG.png/svg)",
             runs.len(),
             groups.len(),
             args.output.display()

@@ -460,7 +460,16 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
         std::fs::write(run.join("metrics.csv"), format!("{header}{rows}")).unwrap();
         std::fs::write(run.join("eval.json"), format!("{{\"mean_return\": {eval}, \"episodes\": 100}}")).unwrap();
     }
+    std::fs::write(
+        dir.path().join("room-seed0/options.csv"),
+        "step,episode,option,end,length,acting_only\n60,0,x+y/0,reached,60,0\n100,0,x+y/1,timed_out,40,0\n250,1,x+y/1,reached,9,0\n",
+    )
+    .unwrap();
     hsg().current_dir(dir.path()).args(["report", "room-seed0", "room-seed1", "-o", "out"]).assert().success();
+    // Each option's success over time, for the config whose runs have options.csv.
+    let options = std::fs::read_to_string(dir.path().join("out/options-room.svg")).unwrap();
+    assert!(options.contains("\nx+y/0\n") && options.contains("\nx+y/1\n"), "the legend names both options");
+    assert!(dir.path().join("out/options-room.png").exists());
     let md = std::fs::read_to_string(dir.path().join("out/table.md")).unwrap();
     assert!(md.contains("| room-seed0 | 320 | 4 | 250 | 0.500 | 400.0 |"), "{md}");
     assert!(md.contains("| room-seed1 | 200 | 2 | never | 0.000 | 100.0 |"), "{md}");

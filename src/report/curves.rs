@@ -104,46 +104,140 @@ pub fn demos_return(run: &Path) -> Option<f64> {
     (!returns.is_empty()).then(|| returns.iter().sum::<f64>() / returns.len() as f64)
 }
 
+/// What one figure shows.
+struct Figure<'a> {
+    title: &'a str,
+    y_desc: &'a str,
+    /// The demos' value, dashed.
+    reference: Option<f64>,
+    /// A fixed y range (else from the data, from 0).
+    y_range: Option<(f64, f64)>,
+}
+
 /// Draws `curves` (and the demos' return) into `dir/curves.png` and `dir/curves.svg`.
 pub fn draw(curves: &[Curve], demos: Option<f64>, dir: &Path) -> Result<()> {
+    let figure = Figure {
+        title: "Training return (mean over seeds; band: lowest to highest seed)",
+        y_desc: "return per episode",
+        reference: demos,
+        y_range: None,
+    };
+    draw_figure(curves, &figure, dir, "curves")
+}
+
+/// Draws `figure` of `curves` as `dir/NAME.png` and `dir/NAME.svg`.
+fn draw_figure(curves: &[Curve], figure: &Figure<'_>, dir: &Path, name: &str) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_path_buf(), source })?;
-    let png = dir.join("curves.png");
-    let svg = dir.join("curves.svg");
-    let failed = |path: &Path, e: String| Error::Failed(format!("{}: cannot draw the curves: {e}", path.display()));
-    plot(&BitMapBackend::new(&png, (960, 600)).into_drawing_area(), curves, demos).map_err(|e| failed(&png, e))?;
-    plot(&SVGBackend::new(&svg, (960, 600)).into_drawing_area(), curves, demos).map_err(|e| failed(&svg, e))?;
+    let png = dir.join(format!("{name}.png"));
+    let svg = dir.join(format!("{name}.svg"));
+    let failed = |path: &Path, e: String| Error::Failed(format!("{}: cannot draw: {e}", path.display()));
+    plot(&BitMapBackend::new(&png, (960, 600)).into_drawing_area(), curves, figure).map_err(|e| failed(&png, e))?;
+    plot(&SVGBackend::new(&svg, (960, 600)).into_drawing_area(), curves, figure).map_err(|e| failed(&svg, e))?;
     Ok(())
+}
+
+/// Per config, each option's success rate over time: the fraction of its calls (not the fixed
+/// controller's acting-only ones) ending in a bin that reached the subgoal, averaged over the
+/// config's seeds; drawn as `dir/options-CONFIG.png` and `.svg`, a line per option. Returns the
+/// figures drawn (flat configs have none).
+pub fn draw_option_success(groups: &[(String, Vec<PathBuf>)], dir: &Path) -> Result<usize> {
+    let mut drawn = 0;
+    for (config, runs) in groups {
+        let calls: Vec<Vec<(f64, String, bool)>> = runs.iter().map(|r| option_calls(r)).collect::<Result<_>>()?;
+        if calls.iter().all(Vec::is_empty) {
+            continue;
+        }
+        let max_step = calls.iter().flatten().map(|c| c.0).fold(1.0, f64::max);
+        let width = max_step / BINS as f64;
+        let mut ids: Vec<&String> = calls.iter().flatten().map(|c| &c.1).collect();
+        ids.sort();
+        ids.dedup();
+        let curves: Vec<Curve> = ids
+            .iter()
+            .map(|id| {
+                let per_run: Vec<Vec<f64>> = calls
+                    .iter()
+                    .map(|run| {
+                        let outcomes: Vec<(f64, f64)> =
+                            run.iter().filter(|c| &c.1 == *id).map(|c| (c.0, f64::from(u8::from(c.2)))).collect();
+                        binned(&outcomes, width)
+                    })
+                    .collect();
+                let points = (0..BINS)
+                    .map(|b| {
+                        let mean = per_run.iter().map(|r| r[b]).sum::<f64>() / per_run.len().max(1) as f64;
+                        ((b + 1) as f64 * width, mean, mean, mean)
+                    })
+                    .collect();
+                Curve { config: (*id).clone(), points }
+            })
+            .collect();
+        let title = format!("{config}: each option's success rate in training (mean over {} seeds)", runs.len());
+        let figure = Figure {
+            title: &title,
+            y_desc: "calls that reached the subgoal",
+            reference: None,
+            y_range: Some((0.0, 1.0)),
+        };
+        draw_figure(&curves, &figure, dir, &format!("options-{config}"))?;
+        drawn += 1;
+    }
+    Ok(drawn)
+}
+
+/// (step, option id, reached) of each learning call in `run`'s options.csv (none without one).
+fn option_calls(run: &Path) -> Result<Vec<(f64, String, bool)>> {
+    let path = run.join("options.csv");
+    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(Vec::new()) };
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let step = cells.first().and_then(|s| s.parse::<f64>().ok());
+        let (Some(step), Some(id), Some(end)) = (step, cells.get(2), cells.get(3)) else {
+            return Err(Error::malformed(&path, format!("line {}", i + 1), "expected step,episode,option,end,..."));
+        };
+        if cells.get(5) != Some(&"1") {
+            out.push((step, (*id).to_owned(), *end == "reached"));
+        }
+    }
+    Ok(out)
 }
 
 fn plot<B: DrawingBackend>(
     root: &DrawingArea<B, Shift>,
     curves: &[Curve],
-    demos: Option<f64>,
+    figure: &Figure<'_>,
 ) -> std::result::Result<(), String> {
     let e = |e: DrawingAreaErrorKind<B::ErrorType>| e.to_string();
+    let demos = figure.reference;
     root.fill(&WHITE).map_err(e)?;
     let max_x = curves.iter().flat_map(|c| c.points.iter().map(|p| p.0)).fold(1.0, f64::max);
-    let values = curves.iter().flat_map(|c| c.points.iter().flat_map(|p| [p.2, p.3])).chain(demos);
-    let (lo, hi) = values.fold((0.0f64, 1.0f64), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = figure.y_range.unwrap_or_else(|| {
+        let values = curves.iter().flat_map(|c| c.points.iter().flat_map(|p| [p.2, p.3])).chain(demos);
+        let (lo, hi) = values.fold((0.0f64, 1.0f64), |(a, b), v| (a.min(v), b.max(v)));
+        (lo, hi * 1.05)
+    });
     let mut chart = ChartBuilder::on(root)
-        .caption("Training return (mean over seeds; band: lowest to highest seed)", ("sans-serif", 22))
+        .caption(figure.title, ("sans-serif", 22))
         .margin(16)
         .x_label_area_size(44)
         .y_label_area_size(60)
-        .build_cartesian_2d(0f64..max_x, lo..hi * 1.05)
+        .build_cartesian_2d(0f64..max_x, lo..hi)
         .map_err(e)?;
     chart
         .configure_mesh()
         .x_desc("environment steps")
-        .y_desc("return per episode")
+        .y_desc(figure.y_desc)
         .x_label_formatter(&|x| if *x >= 1e6 { format!("{:.1}M", x / 1e6) } else { format!("{:.0}k", x / 1e3) })
         .draw()
         .map_err(e)?;
     for (i, c) in curves.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
-        let band: Vec<(f64, f64)> =
-            c.points.iter().map(|p| (p.0, p.3)).chain(c.points.iter().rev().map(|p| (p.0, p.2))).collect();
-        chart.draw_series(std::iter::once(Polygon::new(band, color.mix(0.18)))).map_err(e)?;
+        if c.points.iter().any(|p| p.2 != p.3) {
+            let band: Vec<(f64, f64)> =
+                c.points.iter().map(|p| (p.0, p.3)).chain(c.points.iter().rev().map(|p| (p.0, p.2))).collect();
+            chart.draw_series(std::iter::once(Polygon::new(band, color.mix(0.18)))).map_err(e)?;
+        }
         chart
             .draw_series(LineSeries::new(c.points.iter().map(|p| (p.0, p.1)), color.stroke_width(2)))
             .map_err(e)?
