@@ -391,9 +391,12 @@ fn report(args: cli::ReportArgs, quiet: bool) -> Result<(), Error> {
     let demos = runs.iter().find_map(|r| hsg::report::curves::demos_return(&r.run));
     hsg::report::curves::draw(&curves, demos, &args.output)?;
     hsg::report::curves::draw_option_success(&groups, &args.output)?;
+    if let Some(first) = runs.first() {
+        hsg::report::map::draw_subgoal_map(&first.run, &args.output)?;
+    }
     if !quiet {
         eprintln!(
-            "{} runs, {} configs -> {} (table.md, table.csv, curves.png/svg, options-CONFIG.png/svg)",
+            "{} runs, {} configs -> {} (table.md, table.csv, curves.png/svg, options-CONFIG.png/svg, subgoals.png)",
             runs.len(),
             groups.len(),
             args.output.display()

@@ -5,6 +5,8 @@ use std::path::Path;
 
 use assert_cmd::Command;
 
+mod common;
+
 #[test]
 fn cli_transcripts() {
     let cases = trycmd::TestCases::new();
@@ -465,7 +467,15 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
         "step,episode,option,end,length,acting_only\n60,0,x+y/0,reached,60,0\n100,0,x+y/1,timed_out,40,0\n250,1,x+y/1,reached,9,0\n",
     )
     .unwrap();
+    // The first run's config names its abstract MDP and demos: the subgoal map is drawn from them.
+    let amdp = dir.path().join("amdp.json");
+    common::room_amdp().write(&amdp).unwrap();
+    let demos = Path::new(env!("CARGO_MANIFEST_DIR")).join("demos/room");
+    std::fs::write(dir.path().join("room-seed0/config.toml"), format!("amdp = {amdp:?}\ndemos = {demos:?}\n")).unwrap();
     hsg().current_dir(dir.path()).args(["report", "room-seed0", "room-seed1", "-o", "out"]).assert().success();
+    let map = png::Decoder::new(std::io::Cursor::new(std::fs::read(dir.path().join("out/subgoals.png")).unwrap()));
+    let map = map.read_info().unwrap().info().clone();
+    assert_eq!((map.width, map.height), (320, 420), "the room at scale 2");
     // Each option's success over time, for the config whose runs have options.csv.
     let options = std::fs::read_to_string(dir.path().join("out/options-room.svg")).unwrap();
     assert!(options.contains("\nx+y/0\n") && options.contains("\nx+y/1\n"), "the legend names both options");

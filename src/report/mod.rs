@@ -1,8 +1,10 @@
 //! Pictures and tables: a small RGB canvas with PNG output, for rendering simulators and
-//! trajectories; `hsg report`'s table of runs ([`table`]) and learning curves ([`curves`]).
+//! trajectories; `hsg report`'s table of runs ([`table`]), learning curves ([`curves`]) and subgoal map
+//! ([`map`]).
 
 pub mod canvas;
 pub mod curves;
+pub mod map;
 pub mod table;
 
 pub use canvas::{Canvas, Rgb, PALETTE};
