@@ -5,6 +5,9 @@
 #   make test    every test: unit, integration, CLI (cli-tests/)
 #   make run-antmaze  segment the shipped ant demos (demos/antmaze), draw them, build the abstract MDP (out/antmaze/)
 #   make bench   criterion benchmarks, hsg against sklearn-based TSC on the same files, MuJoCo's Ant
+#   make reproduce  the room experiment: every room config x seeds 0-4 (REPRO_SEEDS), 2M steps each
+#                (REPRO_STEPS), REPRO_JOBS at a time, through hsg sweep; each run evaluated; hsg report
+#                into docs/results/ (tables and figures). About 40 minutes on the 2-core machine.
 #   make rom     fetch Montezuma's Revenge's ROM from the ale-py wheel into ~/.cache/hsg/roms/
 #   make test-ale  build with feature `ale` (the real game) and compare it with the built-in room
 #
@@ -26,7 +29,7 @@ VENV             := $(CACHE)/venv
 PYTHON           := $(VENV)/bin/python
 OUT              ?= out
 
-.PHONY: all build build-torch run room-amdp run-waypoints run-antmaze test test-torch bench fixtures rom build-ale test-ale clean
+.PHONY: all build build-torch run room-amdp run-waypoints run-antmaze test test-torch bench fixtures rom build-ale test-ale reproduce clean
 
 all: build
 
@@ -66,6 +69,21 @@ test:
 # The same suite with the libtorch backend compiled in: its passes checked against the plain ones.
 test-torch: $(LIBTORCH_DIR)/.complete
 	cargo test --release --locked --features torch
+
+# The room experiment through sweep and report (the ant's is not in hsg train yet).
+REPRO_CONFIGS ?= room-fixed room room-reuse room-dqn room-dqfd room-nodemos room-fixed-nodemos
+REPRO_SEEDS   ?= 0-4
+REPRO_STEPS   ?= 2000000
+REPRO_JOBS    ?= 2
+REPRO_RUNS    ?= runs/reproduce
+reproduce: room-amdp
+	mkdir -p $(REPRO_RUNS)
+	$(HSG) sweep --config $(foreach c,$(REPRO_CONFIGS),configs/$(c).toml) --seeds $(REPRO_SEEDS) \
+	  --set steps=$(REPRO_STEPS) --runs $(REPRO_RUNS) --hsg $(HSG) -o $(REPRO_RUNS)/jobs.txt
+	# Each job: train (--force: a rerun replaces its run), then eval over 100 episodes.
+	sed -e 's/ -q$$/ --force -q/' $(REPRO_RUNS)/jobs.txt | awk '{ for (i = 1; i < NF; i++) if ($$i ~ /^run_dir=/) d = substr($$i, 9); \
+	  print $$0 " && $(HSG) eval " d " --episodes 100 -q" }' | xargs -P $(REPRO_JOBS) -I{} sh -c '{}'
+	$(HSG) report $(foreach c,$(REPRO_CONFIGS),$(REPRO_RUNS)/$(c)-seed*) -o docs/results
 
 # Python tools in a cached venv: numpy + scikit-learn (benchmark, fixtures), gymnasium +
 # MuJoCo (the ant benchmark), PyTorch (the DQN benchmark), cmake < 4 (the vendored ALE's CMakeLists predate CMake 4).
