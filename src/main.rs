@@ -380,13 +380,10 @@ fn report(args: cli::ReportArgs, quiet: bool) -> Result<(), Error> {
     let runs = args.runs.iter().map(|r| table::read_run(r)).collect::<Result<Vec<_>, _>>()?;
     hsg::io::write_atomic(&args.output.join("table.md"), table::markdown(&runs).as_bytes())?;
     hsg::io::write_atomic(&args.output.join("table.csv"), table::csv(&runs).as_bytes())?;
-    let mut groups: Vec<(String, Vec<PathBuf>)> = Vec::new();
-    for r in &runs {
-        match groups.iter_mut().find(|(c, _)| *c == r.config) {
-            Some((_, g)) => g.push(r.run.clone()),
-            None => groups.push((r.config.clone(), vec![r.run.clone()])),
-        }
-    }
+    let groups: Vec<(String, Vec<PathBuf>)> = table::by_config(&runs)
+        .into_iter()
+        .map(|(config, group)| (config, group.iter().map(|r| r.run.clone()).collect()))
+        .collect();
     let curves = hsg::report::curves::curves(&groups)?;
     let demos = runs.iter().find_map(|r| hsg::report::curves::demos_return(&r.run));
     hsg::report::curves::draw(&curves, demos, &args.output)?;

@@ -144,7 +144,7 @@ pub fn csv(runs: &[RunSummary]) -> String {
 }
 
 /// Runs grouped by config, in order of first appearance.
-fn by_config(runs: &[RunSummary]) -> Vec<(String, Vec<&RunSummary>)> {
+pub fn by_config(runs: &[RunSummary]) -> Vec<(String, Vec<&RunSummary>)> {
     let mut groups: Vec<(String, Vec<&RunSummary>)> = Vec::new();
     for r in runs {
         match groups.iter_mut().find(|(c, _)| *c == r.config) {
