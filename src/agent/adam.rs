@@ -61,6 +61,20 @@ impl Adam {
         }
     }
 
+    /// Adds the state to a checkpoint file (`adam.m`, `adam.v`, `adam.t`).
+    pub fn write_to(&self, file: &mut super::tensors::TensorFile) {
+        use super::tensors::Array;
+        file.insert("adam.m", Array::f32(self.m.clone()));
+        file.insert("adam.v", Array::f32(self.v.clone()));
+        file.insert("adam.t", Array::i64(vec![self.t as i64]));
+    }
+
+    /// Restores the state from a checkpoint file written by [`Self::write_to`].
+    pub fn read_from(&mut self, file: &super::tensors::TensorFile) -> Result<(), String> {
+        let t = file.i64("adam.t")?.first().copied().unwrap_or(0);
+        self.restore(file.f32("adam.m")?.to_vec(), file.f32("adam.v")?.to_vec(), t.max(0) as u64)
+    }
+
     /// The state: first moments, second moments, updates taken.
     pub fn state(&self) -> (&[f32], &[f32], u64) {
         (&self.m, &self.v, self.t)

@@ -236,9 +236,7 @@ impl Weights {
     /// - 1), the activation, the layer widths and what the outputs are.
     pub fn write(&self, path: &Path) -> Result<()> {
         let mut file = TensorFile { metadata: self.metadata.clone(), ..TensorFile::default() };
-        for t in self.network.tensors() {
-            file.insert(t.name, Array::f32(self.network.parameters()[t.range].to_vec()).shaped(t.shape));
-        }
+        self.network.write_to(&mut file, "");
         file.write(path)
     }
 
@@ -423,38 +421,24 @@ impl Dqn {
     /// Loads the online (and target) network from a weights file ([`Weights::write`]); the
     /// file must hold a network of this learner's shape.
     pub fn load(&mut self, path: &Path) -> Result<()> {
-        let parameters = self.read_parameters(path)?;
-        self.online.parameters_mut().copy_from_slice(&parameters);
-        self.target.parameters_mut().copy_from_slice(&parameters);
+        let network = self.read_network(path)?;
+        self.online.parameters_mut().copy_from_slice(network.parameters());
+        self.target.parameters_mut().copy_from_slice(network.parameters());
         Ok(())
     }
 
     /// Reads a weights file as a network of this learner's (to keep aside again on resume).
     pub fn read_weights(&self, path: &Path) -> Result<Weights> {
-        let mut weights = self.weights();
-        weights.network.parameters_mut().copy_from_slice(&self.read_parameters(path)?);
-        Ok(weights)
+        Ok(Weights { network: self.read_network(path)?, ..self.weights() })
     }
 
-    /// The parameters in a weights file, checked against this learner's network's shapes.
-    fn read_parameters(&self, path: &Path) -> Result<Vec<f32>> {
-        let file = TensorFile::read(path)?;
-        let mut parameters = Vec::with_capacity(self.online.parameters().len());
-        for t in self.online.tensors() {
-            let values = file.f32(&t.name).map_err(|e| Error::unusable(path, e))?;
-            let shape = &file.arrays[&t.name].shape;
-            if *shape != t.shape {
-                return Err(Error::unusable(
-                    path,
-                    format!(
-                        "{} is {shape:?}; this learner's network needs {:?} (the run's hidden and ignore_features?)",
-                        t.name, t.shape
-                    ),
-                ));
-            }
-            parameters.extend_from_slice(values);
-        }
-        Ok(parameters)
+    /// The network in a weights file, checked against this learner's network's shapes.
+    fn read_network(&self, path: &Path) -> Result<Mlp> {
+        let mut network = self.online.clone();
+        network
+            .read_from(&TensorFile::read(path)?, "")
+            .map_err(|e| Error::unusable(path, format!("{e} (the run's hidden and ignore_features?)")))?;
+        Ok(network)
     }
 
     /// Writes everything the learner's future depends on to one safetensors file: both
@@ -463,10 +447,7 @@ impl Dqn {
         let mut file = TensorFile::default();
         file.insert("online", Array::f32(self.online.parameters().to_vec()));
         file.insert("target", Array::f32(self.target.parameters().to_vec()));
-        let (m, v, t) = self.optimizer.state();
-        file.insert("adam.m", Array::f32(m.to_vec()));
-        file.insert("adam.v", Array::f32(v.to_vec()));
-        file.insert("adam.t", Array::i64(vec![t as i64]));
+        self.optimizer.write_to(&mut file);
         let n = self.buffer.len();
         let d = self.low.len();
         let experiences = || (0..n).map(|i| self.buffer.get(i).expect("i < len"));
@@ -503,10 +484,7 @@ impl Dqn {
         }
         self.online.parameters_mut().copy_from_slice(online);
         self.target.parameters_mut().copy_from_slice(target);
-        let t = file.i64("adam.t").map_err(bad)?.first().copied().unwrap_or(0);
-        self.optimizer
-            .restore(file.f32("adam.m").map_err(bad)?.to_vec(), file.f32("adam.v").map_err(bad)?.to_vec(), t as u64)
-            .map_err(bad)?;
+        self.optimizer.read_from(&file).map_err(bad)?;
         let obs = file.f64("buffer.observation").map_err(bad)?;
         let next = file.f64("buffer.next_observation").map_err(bad)?;
         let reward = file.f64("buffer.reward").map_err(bad)?;
@@ -519,6 +497,12 @@ impl Dqn {
             || done.len() != action.len()
         {
             return Err(bad("its replay buffer's arrays disagree in length".into()));
+        }
+        if let Some(a) = action.iter().find(|&&a| a < 0 || a as usize >= self.n_actions) {
+            return Err(bad(format!(
+                "its replay buffer holds action {a}; this learner has {} actions",
+                self.n_actions
+            )));
         }
         self.buffer = ReplayBuffer::new(self.params.buffer_size);
         for i in 0..action.len() {

@@ -16,6 +16,8 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use super::tensors::{Array, TensorFile};
+
 /// The nonlinearity between layers (none after the last).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -176,6 +178,31 @@ impl Mlp {
             offset += outputs;
         }
         out
+    }
+
+    /// Adds the parameter tensors to `file` under their names (`l0.weight`, ..), each after
+    /// `prefix` (`""`, or `"policy."` for a file holding several networks).
+    pub fn write_to(&self, file: &mut TensorFile, prefix: &str) {
+        for t in self.tensors() {
+            file.insert(format!("{prefix}{}", t.name), Array::f32(self.parameters[t.range].to_vec()).shaped(t.shape));
+        }
+    }
+
+    /// Takes the parameters from tensors written by [`Self::write_to`]; `Err` names a tensor
+    /// that is missing or of another shape than this network's (nothing changes then).
+    pub fn read_from(&mut self, file: &TensorFile, prefix: &str) -> Result<(), String> {
+        let mut parameters = Vec::with_capacity(self.parameters.len());
+        for t in self.tensors() {
+            let name = format!("{prefix}{}", t.name);
+            let values = file.f32(&name)?;
+            let shape = &file.arrays[&name].shape;
+            if *shape != t.shape {
+                return Err(format!("{name} is {shape:?}; this network needs {:?}", t.shape));
+            }
+            parameters.extend_from_slice(values);
+        }
+        self.parameters = parameters;
+        Ok(())
     }
 
     /// The outputs of `rows` inputs (`input` is `[rows, sizes[0]]`, row-major), `[rows, outputs]`.

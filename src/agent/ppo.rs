@@ -554,14 +554,8 @@ impl Ppo {
     /// sqrt(var + 1e-8), -10, 10)), with metadata saying so.
     pub fn weights_file(&self, input_names: &[String]) -> TensorFile {
         let mut file = TensorFile::default();
-        for (prefix, net) in [("policy", &self.policy), ("value", &self.value)] {
-            for t in net.tensors() {
-                file.insert(
-                    format!("{prefix}.{}", t.name),
-                    Array::f32(net.parameters()[t.range].to_vec()).shaped(t.shape),
-                );
-            }
-        }
+        self.policy.write_to(&mut file, "policy.");
+        self.value.write_to(&mut file, "value.");
         file.insert("log_std", Array::f32(self.log_std.clone()));
         file.insert("obs_mean", Array::f64(self.observation_stats.mean.clone()));
         file.insert("obs_var", Array::f64(self.observation_stats.var.clone()));
@@ -589,10 +583,7 @@ impl Ppo {
     /// between steps (no step waiting for its reward).
     pub fn checkpoint(&self, path: &Path) -> Result<()> {
         let mut file = self.weights_file(&[]);
-        let (m, v, t) = self.optimizer.state();
-        file.insert("adam.m", Array::f32(m.to_vec()));
-        file.insert("adam.v", Array::f32(v.to_vec()));
-        file.insert("adam.t", Array::i64(vec![t as i64]));
+        self.optimizer.write_to(&mut file);
         file.insert("obs_count", Array::f64(vec![self.observation_stats.count]));
         let r = &self.return_stats;
         file.insert("return_stats", Array::f64(vec![r.mean[0], r.var[0], r.count, self.running_return]));
@@ -617,31 +608,17 @@ impl Ppo {
     pub fn restore(&mut self, path: &Path) -> Result<()> {
         let file = TensorFile::read(path)?;
         let bad = |e: String| Error::unusable(path, format!("cannot restore the PPO learner: {e}"));
-        for (prefix, net) in [("policy", &mut self.policy), ("value", &mut self.value)] {
-            let mut parameters = Vec::with_capacity(net.parameters().len());
-            for t in net.tensors() {
-                let name = format!("{prefix}.{}", t.name);
-                let values = file.f32(&name).map_err(bad)?;
-                if values.len() != t.range.len() {
-                    return Err(bad(format!(
-                        "{name} has {} values, this learner's {} (hidden changed?)",
-                        values.len(),
-                        t.range.len()
-                    )));
-                }
-                parameters.extend_from_slice(values);
-            }
-            net.parameters_mut().copy_from_slice(&parameters);
-        }
+        // Both networks are read before either changes.
+        let (mut policy, mut value) = (self.policy.clone(), self.value.clone());
+        policy.read_from(&file, "policy.").map_err(|e| bad(format!("{e} (hidden changed?)")))?;
+        value.read_from(&file, "value.").map_err(|e| bad(format!("{e} (hidden changed?)")))?;
+        (self.policy, self.value) = (policy, value);
         let log_std = file.f32("log_std").map_err(bad)?;
         if log_std.len() != self.log_std.len() {
             return Err(bad("log_std has another number of actions".into()));
         }
         self.log_std.copy_from_slice(log_std);
-        let t = file.i64("adam.t").map_err(bad)?.first().copied().unwrap_or(0) as u64;
-        self.optimizer
-            .restore(file.f32("adam.m").map_err(bad)?.to_vec(), file.f32("adam.v").map_err(bad)?.to_vec(), t)
-            .map_err(bad)?;
+        self.optimizer.read_from(&file).map_err(bad)?;
         self.observation_stats.mean = file.f64("obs_mean").map_err(bad)?.to_vec();
         self.observation_stats.var = file.f64("obs_var").map_err(bad)?.to_vec();
         self.observation_stats.count = file.f64("obs_count").map_err(bad)?.first().copied().unwrap_or(1e-4);
@@ -666,7 +643,8 @@ impl Ppo {
             ends: file.i64("rollout.ends").map_err(bad)?.iter().map(end).collect(),
         };
         let counters = file.i64("counters").map_err(bad)?;
-        (self.steps, self.updates) = (counters[0] as u64, counters.get(1).copied().unwrap_or(0) as u64);
+        let counter = |i: usize| counters.get(i).copied().unwrap_or(0).max(0) as u64;
+        (self.steps, self.updates) = (counter(0), counter(1));
         self.pending = None;
         Ok(())
     }

@@ -59,6 +59,18 @@ fn binned(episodes: &[(f64, f64)], width: f64) -> Vec<f64> {
         .collect()
 }
 
+/// Per bin of `width` steps: (bin end, mean, lowest, highest) over the runs' binned values.
+fn over_runs(per_run: &[Vec<f64>], width: f64) -> Vec<(f64, f64, f64, f64)> {
+    (0..BINS)
+        .map(|b| {
+            let values: Vec<f64> = per_run.iter().map(|r| r[b]).collect();
+            let mean = values.iter().sum::<f64>() / values.len().max(1) as f64;
+            let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, c), &v| (a.min(v), c.max(v)));
+            ((b + 1) as f64 * width, mean, lo, hi)
+        })
+        .collect()
+}
+
 /// The curves of `groups` (config name, its runs), over a common x axis up to the longest run.
 pub fn curves(groups: &[(String, Vec<PathBuf>)]) -> Result<Vec<Curve>> {
     let all: Vec<Vec<Vec<(f64, f64)>>> = groups
@@ -72,16 +84,7 @@ pub fn curves(groups: &[(String, Vec<PathBuf>)]) -> Result<Vec<Curve>> {
         .zip(&all)
         .map(|((config, _), runs)| {
             let per_run: Vec<Vec<f64>> = runs.iter().map(|e| binned(e, width)).collect();
-            let points = (0..BINS)
-                .map(|b| {
-                    let values: Vec<f64> = per_run.iter().map(|r| r[b]).collect();
-                    let mean = values.iter().sum::<f64>() / values.len().max(1) as f64;
-                    let (lo, hi) =
-                        values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, c), &v| (a.min(v), c.max(v)));
-                    ((b + 1) as f64 * width, mean, lo, hi)
-                })
-                .collect();
-            Curve { config: config.clone(), points }
+            Curve { config: config.clone(), points: over_runs(&per_run, width) }
         })
         .collect())
 }
@@ -163,12 +166,9 @@ pub fn draw_option_success(groups: &[(String, Vec<PathBuf>)], dir: &Path) -> Res
                         binned(&outcomes, width)
                     })
                     .collect();
-                let points = (0..BINS)
-                    .map(|b| {
-                        let mean = per_run.iter().map(|r| r[b]).sum::<f64>() / per_run.len().max(1) as f64;
-                        ((b + 1) as f64 * width, mean, mean, mean)
-                    })
-                    .collect();
+                // A line per option: the band (the seeds' spread) is left out, as ten bands would hide it.
+                let points =
+                    over_runs(&per_run, width).into_iter().map(|(x, mean, _, _)| (x, mean, mean, mean)).collect();
                 Curve { config: (*id).clone(), points }
             })
             .collect();

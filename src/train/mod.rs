@@ -113,13 +113,13 @@ fn default_death_penalty() -> f64 {
 impl TrainConfig {
     /// Reads a TOML config; an unknown key, a wrong type or a bad value names the file and key.
     pub fn read(path: &Path) -> Result<Self> {
-        Self::read_with(path, true)
+        Self::read_from(path, true, &[])
     }
 
     /// Reads a finished or stopped run's config.toml, for using its networks: as [`Self::read`]
     /// but without checking the `demos` folder, which only training reads.
     pub fn read_run(path: &Path) -> Result<Self> {
-        Self::read_with(path, false)
+        Self::read_from(path, false, &[])
     }
 
     /// Reads a TOML config as [`Self::read`] does, with `overrides` (`KEY=VALUE`, dotted keys
@@ -127,10 +127,6 @@ impl TrainConfig {
     /// value that is not TOML is taken as a string. `hsg train --set` and `hsg sweep` use it.
     pub fn read_with_overrides(path: &Path, overrides: &[String]) -> Result<Self> {
         Self::read_from(path, true, overrides)
-    }
-
-    fn read_with(path: &Path, check_demos: bool) -> Result<Self> {
-        Self::read_from(path, check_demos, &[])
     }
 
     fn read_from(path: &Path, check_demos: bool, overrides: &[String]) -> Result<Self> {
