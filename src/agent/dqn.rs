@@ -235,9 +235,14 @@ impl Weights {
     /// the input features in order, their ranges (inputs are scaled as 2 (x - low) / (high - low)
     /// - 1), the activation, the layer widths and what the outputs are.
     pub fn write(&self, path: &Path) -> Result<()> {
+        self.to_file().write(path)
+    }
+
+    /// The weights file's contents.
+    pub fn to_file(&self) -> TensorFile {
         let mut file = TensorFile { metadata: self.metadata.clone(), ..TensorFile::default() };
         self.network.write_to(&mut file, "");
-        file.write(path)
+        file
     }
 
     /// The network's parameters.
@@ -395,6 +400,11 @@ impl Dqn {
     /// The learner's own steps so far.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// Its hyperparameters.
+    pub fn params(&self) -> &DqnParams {
+        &self.params
     }
 
     /// A copy of the online network, with what a user of its weights file needs to know.

@@ -245,7 +245,7 @@ impl PolicyReuse {
 /// Follows one demonstration option sequence: the next option after the last one reached;
 /// an option that failed is tried again. After a respawn it picks the sequence up where the
 /// demonstration was in the same abstract state ([`Self::resync`]).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct FixedController {
     sequence: Vec<usize>,
     /// The abstract state the demonstration was in before each option of `sequence`.

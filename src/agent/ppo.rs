@@ -11,7 +11,9 @@
 //! A rollout is made of the learner's own steps, across its calls: each step says how it ended
 //! ([`StepEnd`]): a call that reached its subgoal or fell is terminal (no bootstrap); one that
 //! timed out, or a rollout that fills in the middle of a call, bootstraps from the value of the
-//! observation it stopped at.
+//! observation it stopped at. Several simulators may run the same option at once (`num_envs`):
+//! each is a *stream* with its own pending step, its own running return for reward scaling and
+//! its own trajectory; the steps are stored as they come and grouped by stream for GAE.
 
 use rand::seq::SliceRandom;
 use rand::Rng;
@@ -21,6 +23,7 @@ use std::path::Path;
 
 use super::adam::Adam;
 use super::backend::{Backend, Device, Passes};
+use super::learner::StepEnd;
 use super::mlp::{Activation, Mlp};
 use super::tensors::{Array, TensorFile};
 use crate::error::{Error, Result};
@@ -173,18 +176,6 @@ impl RunningMeanStd {
     }
 }
 
-/// How a step of a learner's own trajectory ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StepEnd {
-    /// The call goes on.
-    Continues,
-    /// The call ended in a terminal state (its subgoal reached, the robot fell): worth nothing after.
-    Terminal,
-    /// The call was cut short (timed out, the budget ran out): the rest is the value's guess.
-    Truncated,
-}
-
 /// Generalised advantage estimates and returns (advantage + value) of one rollout.
 ///
 /// `bootstrap[t]` is the value of the observation after step `t`, used where the trajectory is
@@ -314,12 +305,48 @@ struct Rollout {
     rewards: Vec<f64>,
     ends: Vec<StepEnd>,
     bootstrap: Vec<f64>,
+    /// The stream (simulator) each step was taken in.
+    streams: Vec<usize>,
 }
 
 impl Rollout {
     fn len(&self) -> usize {
         self.rewards.len()
     }
+
+    /// The steps reordered stream by stream (each stream's steps in their order), so that
+    /// consecutive steps of one trajectory are neighbours for [`gae`].
+    fn grouped_by_stream(self) -> Rollout {
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_by_key(|&i| self.streams[i]); // stable: each stream keeps its order
+        if order.iter().enumerate().all(|(i, &j)| i == j) {
+            return self;
+        }
+        let (d, k) = (self.observations.len() / self.len().max(1), self.actions.len() / self.len().max(1));
+        let mut out = Rollout::default();
+        for &i in &order {
+            out.observations.extend_from_slice(&self.observations[i * d..(i + 1) * d]);
+            out.actions.extend_from_slice(&self.actions[i * k..(i + 1) * k]);
+            out.log_probs.push(self.log_probs[i]);
+            out.values.push(self.values[i]);
+            out.rewards.push(self.rewards[i]);
+            out.ends.push(self.ends[i]);
+            out.bootstrap.push(self.bootstrap[i]);
+            out.streams.push(self.streams[i]);
+        }
+        out
+    }
+}
+
+/// One simulator's place in the learner: the step waiting for its reward, the running
+/// discounted return of its call (reward scaling) and the trajectory still open in the rollout.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Stream {
+    pending: Option<Pending>,
+    running_return: f64,
+    /// The rollout index of its last step while that step's trajectory goes on, and the
+    /// observation after it (the bootstrap if the rollout fills first).
+    open: Option<(usize, Vec<f64>)>,
 }
 
 /// The step [`Ppo::act`] took, waiting for its reward.
@@ -343,10 +370,8 @@ pub struct Ppo {
     optimizer: Adam,
     observation_stats: RunningMeanStd,
     return_stats: RunningMeanStd,
-    /// The discounted return so far of the current call, for reward scaling.
-    running_return: f64,
     rollout: Rollout,
-    pending: Option<Pending>,
+    streams: Vec<Stream>,
     steps: u64,
     updates: u64,
 }
@@ -382,9 +407,8 @@ impl Ppo {
             optimizer,
             observation_stats: RunningMeanStd::new(observation_dim),
             return_stats: RunningMeanStd::new(1),
-            running_return: 0.0,
             rollout: Rollout::default(),
-            pending: None,
+            streams: Vec::new(),
             steps: 0,
             updates: 0,
         }
@@ -413,9 +437,10 @@ impl Ppo {
             .collect()
     }
 
-    /// Samples an action for `observation` and remembers the step until [`Self::record`] gives
-    /// its reward. The action is the Gaussian's sample; the simulator clips it.
-    pub fn act(&mut self, observation: &[f64], rng: &mut impl Rng) -> Vec<f64> {
+    /// Samples an action for `observation` in simulator `stream` and remembers the step until
+    /// [`Self::record`] gives its reward. The action is the Gaussian's sample; the simulator
+    /// clips it.
+    pub fn act(&mut self, stream: usize, observation: &[f64], rng: &mut impl Rng) -> Vec<f64> {
         if self.params.normalize_observations {
             self.observation_stats.update(observation);
         }
@@ -428,29 +453,34 @@ impl Ppo {
             .collect();
         let log_prob = log_prob(&action, &mean, &self.log_std);
         let value = f64::from(self.value.forward(&x, 1)[0]);
-        self.pending = Some(Pending { observation: x, action: action.clone(), log_prob, value });
+        if self.streams.len() <= stream {
+            self.streams.resize(stream + 1, Stream::default());
+        }
+        self.streams[stream].pending = Some(Pending { observation: x, action: action.clone(), log_prob, value });
         action.into_iter().map(f64::from).collect()
     }
 
-    /// The reward of the step [`Self::act`] took, how it ended, and the observation after it;
-    /// learns when the rollout is full.
-    pub fn record(&mut self, reward: f64, end: StepEnd, next_observation: &[f64], rng: &mut impl Rng) {
-        let Some(step) = self.pending.take() else { return };
+    /// The reward of the step [`Self::act`] took in `stream`, how it ended, and the observation
+    /// after it; learns when the rollout is full.
+    pub fn record(&mut self, stream: usize, reward: f64, end: StepEnd, next_observation: &[f64], rng: &mut impl Rng) {
+        let Some(step) = self.streams.get_mut(stream).and_then(|s| s.pending.take()) else { return };
         let reward = if self.params.scale_rewards {
-            self.running_return = self.running_return * self.params.gamma + reward;
-            self.return_stats.update(&[self.running_return]);
+            let running = self.streams[stream].running_return * self.params.gamma + reward;
+            self.streams[stream].running_return = running;
+            self.return_stats.update(&[running]);
             (reward / (self.return_stats.var[0] + 1e-8).sqrt()).clamp(-10.0, 10.0)
         } else {
             reward
         };
+        let s = &mut self.streams[stream];
         if end != StepEnd::Continues {
-            self.running_return = 0.0;
+            s.running_return = 0.0;
         }
+        let index = self.rollout.len();
+        s.open = (end == StepEnd::Continues).then(|| (index, next_observation.to_vec()));
         self.steps += 1;
-        let full = self.rollout.len() + 1 >= self.params.rollout_steps;
         let bootstrap = match end {
             StepEnd::Truncated => self.value_of(next_observation),
-            StepEnd::Continues if full => self.value_of(next_observation),
             _ => 0.0,
         };
         let r = &mut self.rollout;
@@ -461,8 +491,21 @@ impl Ppo {
         r.rewards.push(reward);
         r.ends.push(end);
         r.bootstrap.push(bootstrap);
-        if full {
+        r.streams.push(stream);
+        if self.rollout.len() >= self.params.rollout_steps {
+            self.close_open_trajectories();
             self.learn(rng);
+        }
+    }
+
+    /// A full rollout cuts every trajectory still going on: each one's last step bootstraps
+    /// from the value of the observation after it (the same as a truncation for [`gae`]).
+    fn close_open_trajectories(&mut self) {
+        for s in 0..self.streams.len() {
+            if let Some((i, next)) = self.streams[s].open.take() {
+                self.rollout.bootstrap[i] = self.value_of(&next);
+                self.rollout.ends[i] = StepEnd::Truncated;
+            }
         }
     }
 
@@ -472,7 +515,7 @@ impl Ppo {
 
     /// Epochs of minibatch updates on the full rollout, then a fresh one.
     fn learn(&mut self, rng: &mut impl Rng) {
-        let rollout = std::mem::take(&mut self.rollout);
+        let rollout = std::mem::take(&mut self.rollout).grouped_by_stream();
         let (advantages, returns) = gae(
             &rollout.rewards,
             &rollout.values,
@@ -578,6 +621,33 @@ impl Ppo {
         file
     }
 
+    /// The networks and normalisation of a weights file ([`Self::weights_file`]), checked
+    /// against this learner's shapes.
+    fn networks_in(&self, file: &TensorFile) -> std::result::Result<(Mlp, Mlp, Vec<f32>, RunningMeanStd), String> {
+        let (mut policy, mut value) = (self.policy.clone(), self.value.clone());
+        policy.read_from(file, "policy.").map_err(|e| format!("{e} (hidden changed?)"))?;
+        value.read_from(file, "value.").map_err(|e| format!("{e} (hidden changed?)"))?;
+        let log_std = file.f32("log_std")?.to_vec();
+        let (mean, var) = (file.f64("obs_mean")?.to_vec(), file.f64("obs_var")?.to_vec());
+        let d = self.observation_stats.mean.len();
+        if log_std.len() != self.log_std.len() || mean.len() != d || var.len() != d {
+            return Err("log_std or the observation statistics have another size".into());
+        }
+        let stats = RunningMeanStd { mean, var, count: self.observation_stats.count };
+        Ok((policy, value, log_std, stats))
+    }
+
+    /// Loads the networks and the observation normalisation of a weights file (to act with).
+    pub fn load(&mut self, file: &TensorFile) -> std::result::Result<(), String> {
+        (self.policy, self.value, self.log_std, self.observation_stats) = self.networks_in(file)?;
+        Ok(())
+    }
+
+    /// Checks that a weights file fits this learner, without loading it.
+    pub fn check_weights(&self, file: &TensorFile) -> std::result::Result<(), String> {
+        self.networks_in(file).map(|_| ())
+    }
+
     /// Writes everything the learner's future depends on to one safetensors file: networks,
     /// Adam's state, the normalisation statistics, the rollout so far and the counters. Call
     /// between steps (no step waiting for its reward).
@@ -586,7 +656,15 @@ impl Ppo {
         self.optimizer.write_to(&mut file);
         file.insert("obs_count", Array::f64(vec![self.observation_stats.count]));
         let r = &self.return_stats;
-        file.insert("return_stats", Array::f64(vec![r.mean[0], r.var[0], r.count, self.running_return]));
+        file.insert("return_stats", Array::f64(vec![r.mean[0], r.var[0], r.count]));
+        // Each stream's running return and open trajectory (none open at an episode's end).
+        let d = self.observation_stats.mean.len();
+        file.insert("streams.running_return", Array::f64(self.streams.iter().map(|s| s.running_return).collect()));
+        let open = |s: &Stream| s.open.as_ref().map_or(-1, |(i, _)| *i as i64);
+        file.insert("streams.open", Array::i64(self.streams.iter().map(open).collect()));
+        let next = |s: &Stream| s.open.as_ref().map_or_else(|| vec![0.0; d], |(_, x)| x.clone());
+        file.insert("streams.open_next", Array::f64(self.streams.iter().flat_map(next).collect()));
+        file.insert("rollout.streams", Array::i64(self.rollout.streams.iter().map(|&s| s as i64).collect()));
         let ro = &self.rollout;
         file.insert("rollout.observations", Array::f32(ro.observations.clone()));
         file.insert("rollout.actions", Array::f32(ro.actions.clone()));
@@ -608,26 +686,31 @@ impl Ppo {
     pub fn restore(&mut self, path: &Path) -> Result<()> {
         let file = TensorFile::read(path)?;
         let bad = |e: String| Error::unusable(path, format!("cannot restore the PPO learner: {e}"));
-        // Both networks are read before either changes.
-        let (mut policy, mut value) = (self.policy.clone(), self.value.clone());
-        policy.read_from(&file, "policy.").map_err(|e| bad(format!("{e} (hidden changed?)")))?;
-        value.read_from(&file, "value.").map_err(|e| bad(format!("{e} (hidden changed?)")))?;
-        (self.policy, self.value) = (policy, value);
-        let log_std = file.f32("log_std").map_err(bad)?;
-        if log_std.len() != self.log_std.len() {
-            return Err(bad("log_std has another number of actions".into()));
-        }
-        self.log_std.copy_from_slice(log_std);
+        let (policy, value, log_std, _) = self.networks_in(&file).map_err(bad)?;
+        (self.policy, self.value, self.log_std) = (policy, value, log_std);
         self.optimizer.read_from(&file).map_err(bad)?;
         self.observation_stats.mean = file.f64("obs_mean").map_err(bad)?.to_vec();
         self.observation_stats.var = file.f64("obs_var").map_err(bad)?.to_vec();
         self.observation_stats.count = file.f64("obs_count").map_err(bad)?.first().copied().unwrap_or(1e-4);
         let r = file.f64("return_stats").map_err(bad)?;
-        if r.len() != 4 {
-            return Err(bad("return_stats needs 4 values".into()));
+        if r.len() != 3 {
+            return Err(bad("return_stats needs 3 values".into()));
         }
         self.return_stats = RunningMeanStd { mean: vec![r[0]], var: vec![r[1]], count: r[2] };
-        self.running_return = r[3];
+        let running = file.f64("streams.running_return").map_err(bad)?;
+        let open = file.i64("streams.open").map_err(bad)?;
+        let next = file.f64("streams.open_next").map_err(bad)?;
+        let d = self.observation_stats.mean.len();
+        if open.len() != running.len() || next.len() != running.len() * d {
+            return Err(bad("the streams' arrays disagree in length".into()));
+        }
+        self.streams = (0..running.len())
+            .map(|s| Stream {
+                pending: None,
+                running_return: running[s],
+                open: usize::try_from(open[s]).ok().map(|i| (i, next[s * d..(s + 1) * d].to_vec())),
+            })
+            .collect();
         let end = |e: &i64| match e {
             1 => StepEnd::Terminal,
             2 => StepEnd::Truncated,
@@ -641,11 +724,16 @@ impl Ppo {
             rewards: file.f64("rollout.rewards").map_err(bad)?.to_vec(),
             bootstrap: file.f64("rollout.bootstrap").map_err(bad)?.to_vec(),
             ends: file.i64("rollout.ends").map_err(bad)?.iter().map(end).collect(),
+            streams: file.i64("rollout.streams").map_err(bad)?.iter().map(|&s| s.max(0) as usize).collect(),
         };
+        let n = self.rollout.len();
+        let lengths = [self.rollout.log_probs.len(), self.rollout.values.len(), self.rollout.bootstrap.len(), self.rollout.ends.len(), self.rollout.streams.len()];
+        if lengths.iter().any(|&l| l != n) || self.streams.iter().any(|s| s.open.as_ref().is_some_and(|(i, _)| *i >= n)) {
+            return Err(bad("the rollout's arrays disagree in length".into()));
+        }
         let counters = file.i64("counters").map_err(bad)?;
         let counter = |i: usize| counters.get(i).copied().unwrap_or(0).max(0) as u64;
         (self.steps, self.updates) = (counter(0), counter(1));
-        self.pending = None;
         Ok(())
     }
 }
@@ -767,7 +855,7 @@ mod tests {
             let mut ret = 0.0;
             for t in 0..40 {
                 let obs = [position, target];
-                let action = if learn { ppo.act(&obs, &mut rng)[0] } else { rng.gen_range(-1.0..1.0) };
+                let action = if learn { ppo.act(0, &obs, &mut rng)[0] } else { rng.gen_range(-1.0..1.0) };
                 let before = (position - target).abs();
                 position += 0.1 * action.clamp(-1.0, 1.0);
                 let reward = before - (position - target).abs();
@@ -775,7 +863,7 @@ mod tests {
                 taken += 1;
                 if learn {
                     let end = if t == 39 { StepEnd::Truncated } else { StepEnd::Continues };
-                    ppo.record(reward, end, &[position, target], &mut rng);
+                    ppo.record(0, reward, end, &[position, target], &mut rng);
                 }
             }
             returns.push(ret);
@@ -800,7 +888,7 @@ mod tests {
             let target = rng.gen_range(-1.0..1.0);
             let mut position: f64 = rng.gen_range(-1.0..1.0);
             for t in 0..40 {
-                let action = ppo.act(&[position, target], rng)[0];
+                let action = ppo.act(0, &[position, target], rng)[0];
                 let before = (position - target).abs();
                 position += 0.1 * action.clamp(-1.0, 1.0);
                 let end = if (position - target).abs() < 0.02 {
@@ -810,7 +898,7 @@ mod tests {
                 } else {
                     StepEnd::Continues
                 };
-                ppo.record(before - (position - target).abs(), end, &[position, target], rng);
+                ppo.record(0, before - (position - target).abs(), end, &[position, target], rng);
                 if end == StepEnd::Terminal {
                     break;
                 }

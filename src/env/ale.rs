@@ -209,4 +209,9 @@ impl Env for Ale {
         unsafe { ale_sys::getScreenRGB(self.ale, rgb.as_mut_ptr()) };
         Frame { width: 160, height: 210, rgb }
     }
+
+    fn is_success(&self, step: &Step) -> bool {
+        // A door pays 300, as in the room.
+        step.reward >= 300.0
+    }
 }

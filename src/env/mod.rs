@@ -140,6 +140,9 @@ pub trait Env {
     fn observation(&self) -> &[f64];
     /// A picture of the current state.
     fn render(&self) -> Frame;
+    /// Whether `step`, just taken, solved the task: what training's and eval's success rates
+    /// count (the room: a door opened; the maze: the goal reached).
+    fn is_success(&self, step: &Step) -> bool;
 }
 
 impl fmt::Display for Action {

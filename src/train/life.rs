@@ -21,6 +21,11 @@ impl LifeWatch {
         LifeWatch { dying, start_observation: start_observation.to_vec() }
     }
 
+    /// True when the simulator has lives to lose (a `dying` feature).
+    pub fn has_lives(&self) -> bool {
+        self.dying.is_some()
+    }
+
     /// True when the step from `before` to `after` began a death.
     pub fn lost(&self, before: &[f64], after: &[f64]) -> bool {
         self.dying.is_some_and(|i| before[i] == 0.0 && after[i] != 0.0)

@@ -289,4 +289,9 @@ impl Env for AntMaze {
     fn render(&self) -> Frame {
         render::robot_view(self, 320, 240).into_frame()
     }
+
+    fn is_success(&self, step: &Step) -> bool {
+        // Only reaching the goal pays.
+        step.reward > 0.0
+    }
 }

@@ -470,4 +470,9 @@ impl Env for Room {
     fn render(&self) -> Frame {
         render::frame(&self.state)
     }
+
+    fn is_success(&self, step: &Step) -> bool {
+        // A door pays 300; the key 100.
+        step.reward >= 300.0
+    }
 }

@@ -1,0 +1,339 @@
+//! The train config (configs/*.toml): its schema, its checks (every bad key named with its
+//! file and line), `--set` overrides, the resolved config.toml a run keeps, and the comparison
+//! `--resume` makes against the checkpoint's copy.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::demos;
+use crate::agent::dqn::DqnParams;
+use crate::agent::meta::{MetaParams, PolicyReuse};
+use crate::agent::ppo::PpoParams;
+use crate::amdp::AbstractMdp;
+use crate::env::antmaze::AntMazeConfig;
+use crate::env::room::RoomConfig;
+use crate::env::Env;
+use crate::error::{Error, Result};
+
+/// The simulators `hsg train` runs, by their `env` names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Simulator {
+    /// `room`: the built-in Montezuma room; DQN options.
+    Room,
+    /// `antmaze`: the ant in its maze; PPO options.
+    AntMaze,
+}
+
+impl Simulator {
+    /// The simulator named `name`.
+    pub fn named(name: &str) -> Option<Self> {
+        match name {
+            "room" => Some(Simulator::Room),
+            "antmaze" => Some(Simulator::AntMaze),
+            _ => None,
+        }
+    }
+
+    /// The config sections that belong to another simulator or learner.
+    fn foreign_sections(self) -> &'static [&'static str] {
+        match self {
+            Simulator::Room => &["antmaze", "ppo", "flat_shaping"],
+            Simulator::AntMaze => &["room", "dqn"],
+        }
+    }
+}
+
+/// Which controller chooses options (or `flat`: one DQN on the extrinsic reward, no options).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MetaKind {
+    /// Tabular SMDP Q-learning.
+    QLearning,
+    /// Q-learning with probabilistic reuse of the demonstrations' choices.
+    PolicyReuse,
+    /// The demonstrations' option sequence, no learning at the meta level.
+    Fixed,
+    /// No hierarchy: the flat DQN baseline.
+    Flat,
+}
+
+/// A training run, as configs/*.toml give it (unknown keys are rejected).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Simulator: `room` (DQN options) or `antmaze` (PPO options).
+    pub env: String,
+    /// The abstract MDP (not used by `flat`).
+    #[serde(default)]
+    pub amdp: Option<PathBuf>,
+    /// The meta-controller.
+    pub meta: MetaKind,
+    /// Primitive steps to train for.
+    pub steps: u64,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Where the run is written.
+    pub run_dir: PathBuf,
+    /// A folder of demonstration CSVs whose steps the options learn from too (with
+    /// `[dqn] demo_fraction`); usually the demos the subgoals came from. With `meta = "flat"`,
+    /// the flat learner keeps every demo step (DQfD).
+    #[serde(default)]
+    pub demos: Option<PathBuf>,
+    /// Steps after which an option gives up.
+    #[serde(default = "default_timeout")]
+    pub option_timeout: u32,
+    /// The room's settings.
+    #[serde(default)]
+    pub room: RoomConfig,
+    /// Every option's DQN (and the flat one), in the room.
+    #[serde(default)]
+    pub dqn: DqnParams,
+    /// The tabular meta-controller.
+    #[serde(default)]
+    pub meta_params: MetaParams,
+    /// Policy reuse (meta = "policy_reuse").
+    #[serde(default)]
+    pub policy_reuse: PolicyReuse,
+    /// Subtracted from an option's intrinsic reward when it loses a life (the option then ends).
+    #[serde(default = "default_death_penalty")]
+    pub death_penalty: f64,
+    /// Steps between checkpoints (written at the end of the episode that crosses the mark);
+    /// 0 writes one only when the run is stopped.
+    #[serde(default = "default_checkpoint_every")]
+    pub checkpoint_every: u64,
+    /// Simulators stepped in parallel, each running its own episode; the learners take their
+    /// steps in simulator order, so the same seed and `num_envs` give the same run.
+    #[serde(default = "default_num_envs")]
+    pub num_envs: usize,
+    /// The maze's settings.
+    #[serde(default)]
+    pub antmaze: AntMazeConfig,
+    /// Every option's PPO learner (and the flat one), in the maze.
+    #[serde(default)]
+    pub ppo: PpoParams,
+    /// Flat agents in the maze: the scale of a potential-based shaping reward toward the goal
+    /// (Ng et al. 1999: gamma phi(s') - phi(s) with phi = -scale x distance to the goal; 0: the
+    /// environment's reward alone).
+    #[serde(default)]
+    pub flat_shaping: f64,
+}
+
+fn default_num_envs() -> usize {
+    1
+}
+
+fn default_checkpoint_every() -> u64 {
+    250_000
+}
+
+fn default_timeout() -> u32 {
+    1000
+}
+
+fn default_death_penalty() -> f64 {
+    10.0
+}
+
+impl TrainConfig {
+    /// Reads a TOML config; an unknown key, a wrong type or a bad value names the file and key.
+    pub fn read(path: &Path) -> Result<Self> {
+        Self::read_from(path, true, &[])
+    }
+
+    /// Reads a finished or stopped run's config.toml, for using its networks: as [`Self::read`]
+    /// but without checking the `demos` folder, which only training reads.
+    pub fn read_run(path: &Path) -> Result<Self> {
+        Self::read_from(path, false, &[])
+    }
+
+    /// Reads a TOML config as [`Self::read`] does, with `overrides` (`KEY=VALUE`, dotted keys
+    /// into tables: `seed=3`, `dqn.learning_rate=5e-4`, `run_dir=runs/x`) applied first; a
+    /// value that is not TOML is taken as a string. `hsg train --set` and `hsg sweep` use it.
+    pub fn read_with_overrides(path: &Path, overrides: &[String]) -> Result<Self> {
+        Self::read_from(path, true, overrides)
+    }
+
+    fn read_from(path: &Path, check_demos: bool, overrides: &[String]) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+        let located = |e: toml::de::Error| {
+            let line = e.span().map_or(1, |s| text[..s.start].matches('\n').count() + 1);
+            // Name the key too: the line's text before its `=`.
+            let key = text.lines().nth(line - 1).and_then(|l| l.split_once('=')).map(|(k, _)| k.trim());
+            let location = match key {
+                Some(k) if !k.is_empty() => format!("line {line}, key {k}"),
+                _ => format!("line {line}"),
+            };
+            Error::malformed(path, location, e.message().to_owned())
+        };
+        let mut table: toml::Table = toml::from_str(&text).map_err(located)?;
+        for o in overrides {
+            apply_override(&mut table, o)?;
+        }
+        // The simulator first: it says which sections belong.
+        let env = table.get("env").and_then(toml::Value::as_str).unwrap_or_default().to_owned();
+        let simulator = Simulator::named(&env).ok_or_else(|| {
+            Error::malformed(path, "env", format!("unknown simulator \"{env}\"; expected \"room\" or \"antmaze\""))
+        })?;
+        if let Some(key) = simulator.foreign_sections().iter().find(|k| table.contains_key(**k)) {
+            let why = match simulator {
+                Simulator::Room => "the room's options are DQN learners ([dqn], [room])",
+                Simulator::AntMaze => "the maze's options are PPO learners ([ppo], [antmaze])",
+            };
+            return Err(Error::malformed(path, *key, format!("does not apply to env = \"{env}\": {why}")));
+        }
+        let config = if overrides.is_empty() {
+            toml::from_str(&text).map_err(located)?
+        } else {
+            TrainConfig::deserialize(toml::Value::Table(table))
+                .map_err(|e| Error::parameter("--set", format!("{}: {}", overrides.join(" "), e.message())))?
+        };
+        config.check(path, check_demos)?;
+        Ok(config)
+    }
+
+    /// The simulator `env` names (checked when the config was read).
+    pub fn simulator(&self) -> Simulator {
+        Simulator::named(&self.env).unwrap_or(Simulator::Room)
+    }
+
+    /// Checks every value before anything is built; errors name `path` and the key.
+    fn check(&self, path: &Path, check_demos: bool) -> Result<()> {
+        let config = self;
+        config.dqn.check().map_err(|(key, message)| Error::malformed(path, format!("dqn.{key}"), message))?;
+        config.ppo.check().map_err(|(key, message)| Error::malformed(path, format!("ppo.{key}"), message))?;
+        if !(1..=1024).contains(&config.num_envs) {
+            return Err(Error::malformed(path, "num_envs", "must lie in 1..=1024"));
+        }
+        if !config.flat_shaping.is_finite() || config.flat_shaping < 0.0 {
+            return Err(Error::malformed(path, "flat_shaping", "must be a number >= 0"));
+        }
+        if config.flat_shaping > 0.0 && config.meta != MetaKind::Flat {
+            return Err(Error::malformed(path, "flat_shaping", "shapes the flat agent's reward only (meta = \"flat\")"));
+        }
+        if config.simulator() == Simulator::AntMaze && config.demos.is_some() {
+            return Err(Error::malformed(
+                path,
+                "demos",
+                "the maze's PPO options do not learn from demonstrations (the room's DQN options do)",
+            ));
+        }
+        config
+            .meta_params
+            .check()
+            .map_err(|(key, message)| Error::malformed(path, format!("meta_params.{key}"), message))?;
+        if !(0.0..=1.0).contains(&config.policy_reuse.start) {
+            return Err(Error::malformed(path, "policy_reuse.start", "must lie in [0, 1]"));
+        }
+        if let (Some(folder), true) = (&config.demos, check_demos) {
+            demos::demo_files(path, folder)?;
+        }
+        let features = crate::env::room::FEATURES;
+        if let (Simulator::Room, Some(unknown)) = (config.simulator(), config.dqn.ignore_features.iter().find(|n| !features.contains(&n.as_str()))) {
+            return Err(Error::malformed(
+                path,
+                "dqn.ignore_features",
+                format!("the room simulator has no feature \"{unknown}\"; it has: {}", features.join(", ")),
+            ));
+        }
+        match &config.amdp {
+            None if config.meta != MetaKind::Flat => {
+                return Err(Error::malformed(path, "amdp", "a hierarchical run needs the amdp.json to train on"));
+            }
+            Some(amdp) if config.meta != MetaKind::Flat && !amdp.is_file() => {
+                return Err(Error::malformed(
+                    path,
+                    "amdp",
+                    format!("no file {} (hsg build writes it)", amdp.display()),
+                ));
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+/// Sets `KEY=VALUE` (a dotted key) in `table`; VALUE is read as TOML, else as a string.
+fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
+    let bad = |why: &str| Error::parameter("--set", format!("\"{assignment}\": {why}"));
+    let (key, value) = assignment.split_once('=').ok_or_else(|| bad("expected KEY=VALUE"))?;
+    let parts: Vec<&str> = key.trim().split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(bad("empty key"));
+    }
+    let value = value.trim();
+    let parsed = format!("v = {value}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(value.to_owned()));
+    let mut here = table;
+    for part in &parts[..parts.len() - 1] {
+        let entry = here.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        here = entry.as_table_mut().ok_or_else(|| bad(&format!("{part} is not a table")))?;
+    }
+    here.insert(parts[parts.len() - 1].to_owned(), parsed);
+    Ok(())
+}
+
+
+impl TrainConfig {
+    /// The abstract MDP a hierarchical run trains on (`None` for `flat`), checked against `env`.
+    pub fn abstract_mdp(&self, env: &dyn Env) -> Result<Option<AbstractMdp>> {
+        match (&self.amdp, self.meta) {
+            (_, MetaKind::Flat) => Ok(None),
+            (Some(path), _) => {
+                let amdp = AbstractMdp::read(path)?;
+                amdp.check_env(path, env, &self.env)?;
+                Ok(Some(amdp))
+            }
+            (None, _) => Err(Error::Usage("a hierarchical run needs an amdp.json".into())),
+        }
+    }
+}
+
+/// The first key (dotted, `dqn.hidden`) whose value differs between two configs, other than
+/// `run_dir`, with both values.
+pub(super) fn changed_key(a: &TrainConfig, b: &TrainConfig) -> Result<Option<(String, String, String)>> {
+    fn flatten(prefix: &str, value: &toml::Value, out: &mut std::collections::BTreeMap<String, String>) {
+        match value {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                    flatten(&key, v, out);
+                }
+            }
+            other => {
+                out.insert(prefix.to_owned(), other.to_string());
+            }
+        }
+    }
+    let table = |c: &TrainConfig| -> Result<std::collections::BTreeMap<String, String>> {
+        let value = toml::Value::try_from(c).map_err(|e| Error::Failed(format!("cannot compare configs: {e}")))?;
+        let mut out = std::collections::BTreeMap::new();
+        flatten("", &value, &mut out);
+        out.remove("run_dir");
+        Ok(out)
+    };
+    let (before, after) = (table(a)?, table(b)?);
+    let keys: std::collections::BTreeSet<&String> = before.keys().chain(after.keys()).collect();
+    let none = || "(unset)".to_owned();
+    let changed = keys
+        .into_iter()
+        .find(|k| before.get(*k) != after.get(*k))
+        .map(|k| (k.clone(), before.get(k).cloned().unwrap_or_else(none), after.get(k).cloned().unwrap_or_else(none)));
+    Ok(changed)
+}
+
+/// The config with every default filled in, as config.toml of the run.
+/// Sections of the other simulator are left out.
+pub(super) fn resolved(config: &TrainConfig) -> Result<String> {
+    let failed = |e: &dyn std::fmt::Display| Error::Failed(format!("cannot write the config: {e}"));
+    let mut table = toml::Table::try_from(config).map_err(|e| failed(&e))?;
+    for key in config.simulator().foreign_sections() {
+        table.remove(*key);
+    }
+    let body = toml::to_string(&table).map_err(|e| failed(&e))?;
+    Ok(format!("# The resolved config of this run (defaults filled in); `hsg train --resume` reads it.\n{body}"))
+}
+

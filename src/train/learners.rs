@@ -1,0 +1,83 @@
+//! The learners of a run, one per option (or the flat agent's one): DQN for a simulator with
+//! discrete actions (the room), PPO for continuous ones (the maze). Their initial weights come
+//! from the seed's own stream; DQN options get their return bounds and the demonstrations'
+//! experiences here.
+
+use std::sync::Arc;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::{demos, TrainConfig};
+use crate::agent::dqn::Dqn;
+use crate::agent::learner::{OptionLearner, PpoOption};
+use crate::agent::ppo::Ppo;
+use crate::amdp::{AbstractMdp, SubgoalOption};
+use crate::env::{ActionSpace, Env};
+use crate::error::Result;
+
+/// The file name (without extension) of an option's learner: its id, `/` made `_`.
+pub fn learner_name(option: &SubgoalOption) -> String {
+    option.id.replace('/', "_")
+}
+
+/// The learners' names, as their weights files are named: each option's, or `flat`.
+pub fn learner_names(amdp: Option<&AbstractMdp>) -> Vec<String> {
+    match amdp {
+        None => vec!["flat".to_owned()],
+        Some(amdp) => amdp.options.iter().map(learner_name).collect(),
+    }
+}
+
+/// Fresh learners for `config` over `env` (one per option of `amdp`, or one flat learner),
+/// with the demonstrations' experiences when `with_demos` and the config names them.
+pub fn build(
+    config: &TrainConfig,
+    env: &dyn Env,
+    amdp: Option<&AbstractMdp>,
+    with_demos: bool,
+) -> Result<Vec<Box<dyn OptionLearner>>> {
+    let count = learner_names(amdp).len();
+    let space = env.observation_space();
+    // The networks' initial weights, from their own stream of the seed.
+    let mut init = ChaCha8Rng::seed_from_u64(config.seed);
+    init.set_stream(1);
+    match env.action_space() {
+        ActionSpace::Discrete(names) => {
+            let mut learners: Vec<Dqn> =
+                (0..count).map(|_| Dqn::new(config.dqn.clone(), &space, names.len(), &mut init)).collect();
+            if let Some(amdp) = amdp {
+                let amdp = Arc::new(amdp.clone());
+                for (o, dqn) in learners.iter_mut().enumerate() {
+                    let amdp = Arc::clone(&amdp);
+                    dqn.set_return_bound(Box::new(move |obs| amdp.options[o].return_bound(&amdp, obs)));
+                }
+            }
+            // Read on every start, resume included: the demonstrations are not checkpointed.
+            if let (Some(folder), true) = (&config.demos, with_demos) {
+                let files = demos::demo_files(&config.run_dir.join("config.toml"), folder)?;
+                let read = crate::demo::read_all(&files)?;
+                match amdp {
+                    Some(amdp) => {
+                        let experiences = demos::option_experiences(&read, amdp, env, config.room.actions)?;
+                        for (dqn, e) in learners.iter_mut().zip(experiences) {
+                            dqn.add_demonstrations(e);
+                        }
+                    }
+                    // DQfD: the flat learner keeps every demo step.
+                    None => learners[0].add_demonstrations(demos::flat_experiences(&read, env, config.room.actions)?),
+                }
+            }
+            Ok(learners.into_iter().map(|l| Box::new(l) as Box<dyn OptionLearner>).collect())
+        }
+        ActionSpace::Continuous { dim, low, high } => {
+            let inputs: Vec<String> = space.names.iter().map(|n| n.to_string()).collect();
+            Ok((0..count)
+                .map(|_| {
+                    let ppo = Ppo::new(config.ppo.clone(), space.names.len(), dim, &mut init);
+                    Box::new(PpoOption { ppo, inputs: inputs.clone(), low, high }) as Box<dyn OptionLearner>
+                })
+                .collect())
+        }
+    }
+}

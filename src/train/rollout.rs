@@ -1,0 +1,482 @@
+//! The one episode runner of training and eval: Algorithm 1's call-and-return (or the flat
+//! agent's episode) on `num_envs` simulators stepped in lock step.
+//!
+//! Each simulator runs its own episode. One round ([`Runner::advance`]) is: in simulator order,
+//! every simulator whose option has ended gets a new one from the meta-controller and every
+//! option picks its action; then all simulators step at once (rayon: the physics is the cost);
+//! then, in simulator order again, every learner records its step, options end, the Q-table
+//! learns and finished episodes are handed back. Every random choice is made in the ordered
+//! phases from one RNG, so the same seed and `num_envs` give the same run, and one simulator
+//! gives exactly the sequential loop of the paper.
+//!
+//! Per option call: the option acts until its subgoal is reached, it times out
+//! (`option_timeout` steps), a life is lost ([`super::life`]), or the episode ends; it learns
+//! from its intrinsic reward; when the agent reaches another option's subgoal, the steps since
+//! the last subgoal go to that option too if it takes shared experience (DQN); the
+//! meta-controller learns from the discounted extrinsic reward over the call (SMDP
+//! Q-learning). Eval runs the same code without learning: greedy meta-controller, each option
+//! with its evaluation action.
+
+use std::collections::BTreeSet;
+
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use super::best::BestNetworks;
+use super::life::LifeWatch;
+use super::records::{EpisodeRecord, OptionEnd, OptionRecord};
+use super::{clip_reward, MetaKind, TrainConfig};
+use crate::agent::learner::{OptionLearner, StepEnd, Transition};
+use crate::agent::meta::{DemoChoices, FixedController, OptionOutcome, QTable};
+use crate::agent::replay::{Experience, SharedSegment};
+use crate::agent::tensors::TensorFile;
+use crate::amdp::{AbstractMdp, AbstractState};
+use crate::env::{Action, Env, InvalidAction, Step};
+use crate::error::{Error, Result};
+
+/// The abstract MDP and what the demonstrations say about it, for the meta-controllers.
+pub(super) struct Hierarchy {
+    pub amdp: AbstractMdp,
+    pub demos: DemoChoices,
+    pub fixed: FixedController,
+    pub best: BestNetworks,
+    /// Each option's best network so far ([`super::best`]), once it has one.
+    pub kept: Vec<Option<TensorFile>>,
+}
+
+impl Hierarchy {
+    pub fn new(amdp: AbstractMdp) -> Self {
+        let n = amdp.options.len();
+        Hierarchy {
+            demos: DemoChoices::from_amdp(&amdp),
+            fixed: FixedController::from_amdp(&amdp),
+            best: BestNetworks::new(n),
+            kept: (0..n).map(|_| None).collect(),
+            amdp,
+        }
+    }
+}
+
+/// Whether the runner learns (training) or only plays (eval, each learner with its epsilon).
+pub(super) enum Mode<'a> {
+    Train,
+    Eval { epsilons: &'a [f64] },
+}
+
+/// What the runner acts with: the config, the hierarchy (`None`: the flat agent), the
+/// learners (one per option, or the flat one) and the Q-table.
+pub(super) struct Agent<'a> {
+    pub config: &'a TrainConfig,
+    pub hierarchy: Option<&'a mut Hierarchy>,
+    pub learners: &'a mut [Box<dyn OptionLearner>],
+    pub table: &'a mut QTable,
+    pub mode: Mode<'a>,
+}
+
+/// The counters and records a run carries between rounds (checkpointed with the run).
+pub(super) struct Tally<'a> {
+    /// Primitive steps so far.
+    pub step: &'a mut u64,
+    /// Steps the run may take (`u64::MAX` in eval).
+    pub budget: u64,
+    pub rng: &'a mut ChaCha8Rng,
+    pub option_calls: &'a mut Vec<OptionRecord>,
+}
+
+/// An episode that ended: its row of metrics.csv and, for eval, the subgoals it reached.
+pub(super) struct Finished {
+    pub record: EpisodeRecord,
+    pub reached: BTreeSet<usize>,
+}
+
+/// The option running in one simulator.
+struct Call {
+    option: usize,
+    start: AbstractState,
+    discounted: f64,
+    k: u32,
+    /// The fixed sequence's last option acting on after its subgoal, not learning.
+    finishing: bool,
+}
+
+/// One simulator's episode in progress.
+struct Episode {
+    number: u64,
+    life: LifeWatch,
+    state: AbstractState,
+    fixed: FixedController,
+    segment: SharedSegment,
+    ret: f64,
+    length: u64,
+    success: bool,
+    options_run: u64,
+    reached_count: u64,
+    reached: BTreeSet<usize>,
+    call: Option<Call>,
+}
+
+/// A simulator and what it is doing.
+struct Slot<E> {
+    env: E,
+    episode: Option<Episode>,
+    /// This round's observation and action, then the step's outcome.
+    observation: Vec<f64>,
+    action: Option<Action>,
+    outcome: Option<std::result::Result<Step, InvalidAction>>,
+}
+
+/// `num_envs` simulators and their episodes.
+pub(super) struct Runner<E> {
+    slots: Vec<Slot<E>>,
+}
+
+impl<E: Env + Send> Runner<E> {
+    /// Simulators made by `make`, all idle.
+    pub fn new(num_envs: usize, mut make: impl FnMut() -> E) -> Self {
+        let slots = (0..num_envs.max(1))
+            .map(|_| Slot { env: make(), episode: None, observation: Vec::new(), action: None, outcome: None })
+            .collect();
+        Runner { slots }
+    }
+
+    /// True when no simulator is in an episode.
+    pub fn idle(&self) -> bool {
+        self.slots.iter().all(|s| s.episode.is_none())
+    }
+
+    /// Starts an episode (simulator reset with `seed`) in each idle simulator, in order, while
+    /// `next` hands out episode numbers.
+    pub fn start_episodes(&mut self, agent: &Agent<'_>, seed: u64, mut next: impl FnMut() -> Option<u64>) {
+        for slot in self.slots.iter_mut().filter(|s| s.episode.is_none()) {
+            let Some(number) = next() else { return };
+            slot.env.reset(seed.wrapping_add(number));
+            let observation = slot.env.observation();
+            let (state, fixed) = match &agent.hierarchy {
+                Some(h) => {
+                    let mut fixed = h.fixed.clone();
+                    fixed.restart();
+                    (h.amdp.next_state(&h.amdp.start, observation), fixed)
+                }
+                None => (AbstractState(Vec::new()), FixedController::default()),
+            };
+            slot.episode = Some(Episode {
+                number,
+                life: LifeWatch::new(&slot.env, observation),
+                state,
+                fixed,
+                segment: SharedSegment::default(),
+                ret: 0.0,
+                length: 0,
+                success: false,
+                options_run: 0,
+                reached_count: 0,
+                reached: BTreeSet::new(),
+                call: None,
+            });
+        }
+    }
+
+    /// One round: every simulator in an episode takes one step. Returns the episodes that
+    /// ended, in simulator order.
+    pub fn advance(&mut self, agent: &mut Agent<'_>, tally: &mut Tally<'_>) -> Result<Vec<Finished>> {
+        let mut finished = Vec::new();
+        // Options start and actions are chosen, in simulator order.
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            slot.action = None;
+            let Some(episode) = &mut slot.episode else { continue };
+            if episode.call.is_none() || *tally.step >= tally.budget {
+                if let Some(call) = episode.call.take() {
+                    // The budget ran out while another simulator stepped.
+                    end_call(agent, tally, episode, call, OptionEnd::Budget, false);
+                }
+                let started = *tally.step < tally.budget && start_call(agent, tally, episode);
+                if !started {
+                    finished.push(finish(slot.episode.take().expect("in an episode"), *tally.step));
+                    continue;
+                }
+            }
+            let o = episode.call.as_ref().map_or(0, |c| c.option);
+            slot.observation.clear();
+            slot.observation.extend_from_slice(slot.env.observation());
+            slot.action = Some(match agent.mode {
+                Mode::Train => agent.learners[o].act(i, &slot.observation, tally.rng),
+                Mode::Eval { epsilons } => agent.learners[o].act_eval(&slot.observation, epsilons[o], tally.rng),
+            });
+        }
+        // All simulators step at once.
+        let step = |slot: &mut Slot<E>| {
+            if let Some(action) = &slot.action {
+                slot.outcome = Some(slot.env.step(action));
+            }
+        };
+        if self.slots.len() == 1 {
+            step(&mut self.slots[0]);
+        } else {
+            self.slots.par_iter_mut().for_each(step);
+        }
+        // Learners record, options end, episodes finish, in simulator order.
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            let (Some(action), Some(outcome)) = (slot.action.take(), slot.outcome.take()) else { continue };
+            let s = outcome.map_err(|e| Error::Failed(e.to_string()))?;
+            let episode = slot.episode.as_mut().expect("stepped in an episode");
+            let over = if agent.hierarchy.is_some() {
+                option_step(agent, tally, &mut slot.env, i, episode, &slot.observation, &action, &s)?
+            } else {
+                flat_step(agent, tally, &slot.env, i, episode, &slot.observation, &action, &s)
+            };
+            if over {
+                finished.push(finish(slot.episode.take().expect("in an episode"), *tally.step));
+            }
+        }
+        Ok(finished)
+    }
+}
+
+/// Asks the meta-controller for the next option; false when none may start.
+fn start_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episode) -> bool {
+    let config = agent.config;
+    let Some(h) = &agent.hierarchy else {
+        // The flat agent: one call that lasts the episode.
+        if episode.options_run > 0 {
+            return false;
+        }
+        episode.options_run = 0;
+        episode.call = Some(Call { option: 0, start: episode.state.clone(), discounted: 0.0, k: 0, finishing: false });
+        return true;
+    };
+    let state = &episode.state;
+    let allowed = h.amdp.allowed(state);
+    let fixed = &mut episode.fixed;
+    // After the fixed sequence's last subgoal its option acts on, without learning (its
+    // subgoal holds, so its reward would pay the bonus every step), till the episode ends.
+    fixed.skip_held(state);
+    let finishing = config.meta == MetaKind::Fixed && fixed.done();
+    let rng = &mut *tally.rng;
+    let choice = match (config.meta, &agent.mode) {
+        (MetaKind::Fixed, _) if finishing => fixed.finisher(),
+        (MetaKind::Fixed, _) => fixed.choose(&allowed),
+        (MetaKind::QLearning, Mode::Train) => agent.table.choose(&config.meta_params, state, &allowed, rng),
+        (MetaKind::PolicyReuse, Mode::Train) => {
+            config.policy_reuse.choose(*tally.step, &h.demos, agent.table, &config.meta_params, state, &allowed, rng)
+        }
+        (_, _) => agent.table.greedy_random_ties(state, &allowed, rng),
+    };
+    let Some(option) = choice else { return false };
+    episode.options_run += 1;
+    episode.call = Some(Call { option, start: state.clone(), discounted: 0.0, k: 0, finishing });
+    true
+}
+
+/// The step of an option in one simulator; true when the episode is over.
+#[allow(clippy::too_many_arguments)]
+fn option_step<E: Env>(
+    agent: &mut Agent<'_>,
+    tally: &mut Tally<'_>,
+    env: &mut E,
+    stream: usize,
+    episode: &mut Episode,
+    obs: &[f64],
+    action: &Action,
+    s: &Step,
+) -> Result<bool> {
+    let config = agent.config;
+    let h = agent.hierarchy.as_deref_mut().expect("an option step has a hierarchy");
+    let amdp = &h.amdp;
+    let call = episode.call.as_mut().expect("an option is running");
+    let o = call.option;
+    let next = env.observation().to_vec();
+    let option = &amdp.options[o];
+    let lost = episode.life.lost(obs, &next);
+    let success = env.is_success(s);
+    // A simulator without lives fails by ending its episode otherwise (the ant falls); the
+    // room's game over is its last life lost.
+    let fell = s.terminated && !success && !episode.life.has_lives();
+    let mut reached = option.reached(amdp, &next) && !call.finishing;
+    let learning = matches!(agent.mode, Mode::Train);
+    if learning && !call.finishing {
+        let penalty = if lost || fell { config.death_penalty } else { 0.0 };
+        let reward = option.intrinsic_reward(amdp, obs, &next) - penalty;
+        let end = if reached || s.terminated || lost {
+            StepEnd::Terminal
+        } else if s.truncated || call.k + 1 >= config.option_timeout || *tally.step + 1 >= tally.budget {
+            StepEnd::Truncated
+        } else {
+            StepEnd::Continues
+        };
+        let learner = &mut agent.learners[o];
+        learner.record(stream, &Transition { observation: obs, action, reward, next_observation: &next, end }, tally.rng);
+        if let (true, Action::Discrete(a)) = (learner.accepts_shared(), action) {
+            episode.segment.record(obs, *a, &next);
+            let others: Vec<usize> = amdp.newly_reached(obs, &next).into_iter().filter(|&p| p != o).collect();
+            if !others.is_empty() || reached {
+                share(&mut episode.segment, &others, amdp, agent.learners);
+            }
+        }
+    }
+    if !learning {
+        episode.reached.extend((0..amdp.options.len()).filter(|&p| amdp.options[p].reached(amdp, &next)));
+    }
+    call.discounted += config.meta_params.gamma.powi(call.k as i32) * s.reward;
+    episode.ret += s.reward;
+    episode.success |= success;
+    call.k += 1;
+    episode.length += 1;
+    *tally.step += 1;
+    episode.state = amdp.next_state(&episode.state, &next);
+    let mut over = s.done();
+    let mut respawned = false;
+    if lost && !s.done() {
+        let (waited, ended) = episode.life.wait_out(env)?;
+        // The animation's steps count: the call lasted them (the SMDP discount).
+        call.k += waited as u32;
+        episode.length += waited;
+        *tally.step += waited;
+        over |= ended;
+        episode.state = episode.life.respawned(amdp, &episode.state, env.observation());
+        episode.segment.clear();
+        respawned = true;
+    }
+    if reached || lost || over || call.k >= config.option_timeout || *tally.step >= tally.budget {
+        reached &= !call.finishing;
+        let end = if reached {
+            OptionEnd::Reached
+        } else if lost {
+            OptionEnd::LostLife
+        } else if fell {
+            OptionEnd::Fell
+        } else if over {
+            OptionEnd::EpisodeOver
+        } else if call.k >= config.option_timeout {
+            OptionEnd::TimedOut
+        } else {
+            OptionEnd::Budget
+        };
+        let call = episode.call.take().expect("an option is running");
+        end_call(agent, tally, episode, call, end, over);
+        if respawned {
+            episode.fixed.resync(&episode.state);
+        }
+        return Ok(over || *tally.step >= tally.budget);
+    }
+    Ok(false)
+}
+
+/// An option call is over: its row of options.csv, the best networks, the fixed sequence and
+/// the Q-table learn of it (in training).
+fn end_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episode, call: Call, end: OptionEnd, over: bool) {
+    let Some(h) = agent.hierarchy.as_deref_mut() else { return };
+    let reached = end == OptionEnd::Reached;
+    episode.reached_count += u64::from(reached);
+    if !call.finishing {
+        episode.fixed.finished(reached);
+    }
+    if !matches!(agent.mode, Mode::Train) {
+        return;
+    }
+    let o = call.option;
+    tally.option_calls.push(OptionRecord {
+        step: *tally.step,
+        episode: episode.number,
+        option: o,
+        end,
+        length: call.k,
+        acting_only: call.finishing,
+    });
+    if !call.finishing && h.best.record(o, reached) {
+        h.kept[o] = Some(agent.learners[o].weights());
+    }
+    if agent.config.meta != MetaKind::Fixed {
+        let next_allowed = h.amdp.allowed(&episode.state);
+        agent.table.update(
+            &agent.config.meta_params,
+            &OptionOutcome {
+                state: &call.start,
+                option: o,
+                discounted_reward: call.discounted,
+                duration: call.k,
+                next_state: &episode.state,
+                terminal: over,
+                next_allowed: &next_allowed,
+            },
+        );
+    }
+}
+
+/// A step of the flat agent; true when the episode is over. A lost life is terminal for the
+/// learner, as baselines' Atari wrappers make it, and the episode goes on.
+#[allow(clippy::too_many_arguments)]
+fn flat_step<E: Env>(
+    agent: &mut Agent<'_>,
+    tally: &mut Tally<'_>,
+    env: &E,
+    stream: usize,
+    episode: &mut Episode,
+    obs: &[f64],
+    action: &Action,
+    s: &Step,
+) -> bool {
+    let config = agent.config;
+    let next = env.observation();
+    if matches!(agent.mode, Mode::Train) {
+        let lost = episode.life.lost(obs, next);
+        let reward = match action {
+            // Rewards clipped to their sign, as baselines' Atari wrappers do.
+            Action::Discrete(_) => clip_reward(s.reward),
+            Action::Continuous(_) => s.reward + shaping(config, obs, next, s.terminated),
+        };
+        let end = if s.terminated || lost {
+            StepEnd::Terminal
+        } else if s.truncated || *tally.step + 1 >= tally.budget {
+            StepEnd::Truncated
+        } else {
+            StepEnd::Continues
+        };
+        let t = Transition { observation: obs, action, reward, next_observation: next, end };
+        agent.learners[0].record(stream, &t, tally.rng);
+    }
+    episode.ret += s.reward;
+    episode.length += 1;
+    *tally.step += 1;
+    episode.success |= env.is_success(s);
+    s.done() || *tally.step >= tally.budget
+}
+
+/// The flat agent's potential-based shaping toward the maze's goal (`flat_shaping`):
+/// gamma phi(s') - phi(s), phi = -scale x distance, phi of a terminal state 0.
+fn shaping(config: &TrainConfig, before: &[f64], after: &[f64], terminal: bool) -> f64 {
+    if config.flat_shaping == 0.0 {
+        return 0.0;
+    }
+    let (gx, gy) = crate::env::antmaze::maze::GOAL;
+    let phi = |o: &[f64]| -config.flat_shaping * (o[0] - gx).hypot(o[1] - gy);
+    let after = if terminal { 0.0 } else { config.ppo.gamma * phi(after) };
+    after - phi(before)
+}
+
+/// Gives the steps since the last subgoal to every option in `to` (with its intrinsic reward).
+fn share(segment: &mut SharedSegment, to: &[usize], amdp: &AbstractMdp, learners: &mut [Box<dyn OptionLearner>]) {
+    let mut shared: Vec<(usize, Experience)> = Vec::new();
+    segment.share_with(
+        to,
+        |o, e| shared.push((o, e)),
+        |o, before, after| amdp.options[o].intrinsic_reward(amdp, before, after),
+    );
+    for (o, e) in shared {
+        learners[o].share(e);
+    }
+}
+
+fn finish(episode: Episode, step: u64) -> Finished {
+    Finished {
+        record: EpisodeRecord {
+            step,
+            episode: episode.number,
+            ret: episode.ret,
+            length: episode.length,
+            success: episode.success,
+            options_run: episode.options_run,
+            subgoals_reached: episode.reached_count,
+        },
+        reached: episode.reached,
+    }
+}
