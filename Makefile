@@ -1,9 +1,11 @@
 # hsg: build, run the main job, test, benchmark.
 #
 #   make run     build, then the room pipeline on the shipped demos (demos/room): segment, draw, build the
-#                abstract MDP (out/room/), a short hierarchical training run (600k steps) and its evaluation (runs/room-short/)
+#                abstract MDP (out/room/), a short hierarchical training run (600k steps) and its evaluation
+#                (runs/room-short/); and the maze's abstract MDP (out/antmaze/, what configs/ant*.toml train on)
 #   make test    every test: unit, integration, CLI (cli-tests/)
-#   make run-antmaze  segment the shipped ant demos (demos/antmaze), draw them, build the abstract MDP (out/antmaze/)
+#   make run-antmaze  segment the shipped ant demos (demos/antmaze), draw them, build the abstract MDP (out/antmaze/);
+#                then `hsg train --config configs/ant.toml` trains PPO options on it
 #   make bench   criterion benchmarks, hsg against sklearn-based TSC on the same files, MuJoCo's Ant
 #   make reproduce  the room experiment: every room config x seeds 0-4 (REPRO_SEEDS), 2M steps each
 #                (REPRO_STEPS), REPRO_JOBS at a time, through hsg sweep; each run evaluated; hsg report
@@ -39,7 +41,7 @@ build:
 build-torch: $(LIBTORCH_DIR)/.complete
 	cargo build --release --locked --features torch
 
-run: room-amdp
+run: room-amdp run-antmaze
 	$(HSG) train --config configs/room-short.toml
 	$(HSG) eval runs/room-short --episodes 20
 	@echo "room: subgoals in $(OUT)/room/subgoals.json, picture in $(OUT)/room/room.png, abstract MDP in $(OUT)/room/amdp.json, run in runs/room-short/"

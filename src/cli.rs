@@ -313,6 +313,10 @@ pub struct BuildArgs {
     /// Intrinsic reward on reaching the subgoal [default: 10].
     #[arg(long)]
     pub bonus: Option<f64>,
+    /// Keep TSC's centre for the demos' last subgoal even where it lies on the edge of the
+    /// simulator's goal (antmaze): by default that option targets the goal itself.
+    #[arg(long)]
+    pub no_goal_snap: bool,
     /// The Montezuma's Revenge ROM (ale:montezuma_revenge).
     #[arg(long, value_name = "FILE")]
     pub rom: Option<PathBuf>,

@@ -230,6 +230,7 @@ fn build(args: BuildArgs, quiet: bool) -> Result<(), Error> {
         threshold: args.threshold.unwrap_or(params.threshold),
         distance_scale: args.distance_scale.unwrap_or(params.distance_scale),
         bonus: args.bonus.unwrap_or(params.bonus),
+        goal_snap: !args.no_goal_snap,
     };
     let amdp = hsg::amdp::build(&subgoals, &args.subgoals, sim.as_mut(), &name, &params)?;
     amdp.write(&args.output)?;

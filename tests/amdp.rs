@@ -197,3 +197,32 @@ fn the_fixed_controller_moves_past_subgoals_already_held() {
     let expected: Vec<String> = sequence.iter().filter(|id| *id != "has_key/0").cloned().collect();
     assert_eq!(order, expected, "the key option, held already, is skipped");
 }
+
+/// Regression: the maze demos end on entering the goal disc, so TSC's last subgoal centres on
+/// the disc's edge, 0.51 m from the goal point (radius 0.5): an option that reached it stopped
+/// outside the goal, and no meta-controller could finish the maze. Build makes that option
+/// target the goal itself; `goal_snap: false` keeps TSC's centre.
+#[test]
+fn the_maze_demos_last_subgoal_is_the_goal_itself() {
+    use hsg::env::antmaze::{maze, AntMaze, AntMazeConfig};
+    let amdp = common::antmaze_amdp();
+    let last = amdp.options.last().unwrap();
+    assert!(amdp.demo_options.iter().all(|seq| seq.last() == Some(&last.id)), "every demo ends at it");
+    assert_eq!(last.target, vec![maze::GOAL.0, maze::GOAL.1]);
+    assert_eq!(last.threshold, maze::GOAL_RADIUS);
+    // Without the snap: TSC's centre, outside the goal's radius.
+    let mut files: Vec<_> = std::fs::read_dir("demos/antmaze").unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    let demos = hsg::demo::read_all(&files).unwrap();
+    let set = hsg::features::FeatureSet::select(&demos, Some(&["x".into(), "y".into()])).unwrap();
+    let factors = hsg::features::identify_factors(&set, &Default::default()).unwrap();
+    let subgoals = hsg::tsc::segment(&set, &factors, &Default::default(), &hsg::progress::Silent).unwrap();
+    let params = hsg::amdp::BuildParams { goal_snap: false, ..hsg::amdp::BuildParams::for_env("antmaze") };
+    let mut env = AntMaze::new(AntMazeConfig::default());
+    let kept = hsg::amdp::build(&subgoals, std::path::Path::new("s.json"), &mut env, "antmaze", &params).unwrap();
+    let centre = &kept.options.last().unwrap().target;
+    let off = (centre[0] - maze::GOAL.0).hypot(centre[1] - maze::GOAL.1);
+    assert!(off > maze::GOAL_RADIUS && off < 2.0 * maze::GOAL_RADIUS, "TSC's centre is {off} m from the goal");
+    // The other options keep TSC's centres.
+    assert_eq!(amdp.options[0].target, kept.options[0].target);
+}

@@ -19,6 +19,13 @@ pub struct BuildParams {
     pub distance_scale: f64,
     /// Intrinsic reward on reaching the target.
     pub bonus: f64,
+    /// Where the simulator has a goal region ([`crate::env::Env::goal_region`]) and the
+    /// demonstrations' last subgoal lies within `threshold` of its edge, that option targets the
+    /// goal itself (its centre, the goal's radius). The demos end on entering the goal, so
+    /// their last transition states lie on its edge and TSC's centre falls short of it by
+    /// about the radius (the maze: 0.51 m from the goal point, the goal's radius 0.5 m): an
+    /// option that reached that centre would stop outside the goal.
+    pub goal_snap: bool,
 }
 
 impl BuildParams {
@@ -27,8 +34,8 @@ impl BuildParams {
     /// 10 on arrival).
     pub fn for_env(env: &str) -> Self {
         match env {
-            "antmaze" => BuildParams { threshold: 0.5, distance_scale: 1.0, bonus: 10.0 },
-            _ => BuildParams { threshold: 6.0, distance_scale: 0.1, bonus: 10.0 },
+            "antmaze" => BuildParams { threshold: 0.5, distance_scale: 1.0, bonus: 10.0, goal_snap: true },
+            _ => BuildParams { threshold: 6.0, distance_scale: 0.1, bonus: 10.0, goal_snap: true },
         }
     }
 
@@ -113,6 +120,9 @@ pub fn build(
             });
         }
     }
+    if params.goal_snap {
+        snap_to_goal(subgoals, env, &mut options, params.threshold);
+    }
     let demo_options = subgoals
         .demos
         .iter()
@@ -138,4 +148,25 @@ pub fn build(
     amdp.validate()
         .map_err(|(field, message)| Error::Failed(format!("built an invalid abstract MDP ({field}: {message})")))?;
     Ok(amdp)
+}
+
+/// The demonstrations' last subgoal made the simulator's goal ([`BuildParams::goal_snap`]).
+fn snap_to_goal(subgoals: &SubgoalsFile, env: &dyn Env, options: &mut [SubgoalOption], threshold: f64) {
+    let Some(goal) = env.goal_region() else { return };
+    // The subgoal every demonstration reached last.
+    let mut last = subgoals.demos.iter().map(|d| d.transitions.last().map(|t| t.subgoal.as_str()));
+    let Some(Some(id)) = last.next() else { return };
+    if !last.all(|other| other == Some(id)) {
+        return;
+    }
+    let Some(option) = options.iter_mut().find(|o| o.id == id) else { return };
+    let factor = &subgoals.factors[option.factor];
+    if factor.features.len() != goal.features.len() || factor.features.iter().zip(goal.features).any(|(a, b)| a != b) {
+        return;
+    }
+    let to_goal = option.target.iter().zip(&goal.center).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+    if to_goal <= goal.radius + threshold {
+        option.target = goal.center.clone();
+        option.threshold = option.threshold.min(goal.radius);
+    }
 }

@@ -124,6 +124,17 @@ fn describe_invalid(action: &Action, space: &ActionSpace) -> String {
     }
 }
 
+/// A ball in some features where a task is solved: reaching within `radius` of `center`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GoalRegion {
+    /// The features, by name.
+    pub features: &'static [&'static str],
+    /// The centre, one value per feature.
+    pub center: Vec<f64>,
+    /// The radius.
+    pub radius: f64,
+}
+
 /// A simulator.
 pub trait Env {
     /// Names of the observation features, in order.
@@ -140,6 +151,11 @@ pub trait Env {
     fn observation(&self) -> &[f64];
     /// A picture of the current state.
     fn render(&self) -> Frame;
+    /// Where the task is solved, when that is a region of some features (the maze's goal
+    /// disc); `None` for tasks solved otherwise (the room's doors).
+    fn goal_region(&self) -> Option<GoalRegion> {
+        None
+    }
     /// Whether `step`, just taken, solved the task: what training's and eval's success rates
     /// count (the room: a door opened; the maze: the goal reached).
     fn is_success(&self, step: &Step) -> bool;

@@ -244,7 +244,14 @@ impl TrainConfig {
                 return Err(Error::malformed(
                     path,
                     "amdp",
-                    format!("no file {} (hsg build writes it)", amdp.display()),
+                    format!(
+                        "no file {} (hsg build writes it; for the shipped configs, {})",
+                        amdp.display(),
+                        match config.simulator() {
+                            Simulator::Room => "make room-amdp",
+                            Simulator::AntMaze => "make run-antmaze",
+                        }
+                    ),
                 ));
             }
             _ => {}

@@ -1,22 +1,37 @@
-//! Shared by the integration tests: the abstract MDP of the shipped room demos.
+//! Shared by the integration tests: the abstract MDPs of the shipped room and maze demos.
 
 use std::path::Path;
 
 use hsg::amdp::{build, AbstractMdp, BuildParams};
 use hsg::demo::read_all;
+use hsg::env::antmaze::{AntMaze, AntMazeConfig};
 use hsg::env::room::{Room, RoomConfig};
 use hsg::features::{identify_factors, FactorParams, FeatureSet};
 use hsg::progress::Silent;
 use hsg::tsc::{segment, TscParams};
 
 /// segment (defaults) then build over the default room, from demos/room.
+#[allow(dead_code)]
 pub fn room_amdp() -> AbstractMdp {
-    let mut files: Vec<_> = std::fs::read_dir("demos/room").unwrap().map(|e| e.unwrap().path()).collect();
-    files.sort();
-    let demos = read_all(&files).unwrap();
-    let set = FeatureSet::select(&demos, Some(&["x".into(), "y".into(), "has_key".into()])).unwrap();
-    let factors = identify_factors(&set, &FactorParams::default()).unwrap();
-    let subgoals = segment(&set, &factors, &TscParams::default(), &Silent).unwrap();
+    let subgoals = subgoals_of("demos/room", &["x", "y", "has_key"]);
     let mut room = Room::new(RoomConfig::default());
     build(&subgoals, Path::new("subgoals.json"), &mut room, "room", &BuildParams::for_env("room")).unwrap()
+}
+
+/// segment (defaults) then build over the default maze, from demos/antmaze (`make run-antmaze`).
+#[allow(dead_code)]
+pub fn antmaze_amdp() -> AbstractMdp {
+    let subgoals = subgoals_of("demos/antmaze", &["x", "y"]);
+    let mut maze = AntMaze::new(AntMazeConfig::default());
+    build(&subgoals, Path::new("subgoals.json"), &mut maze, "antmaze", &BuildParams::for_env("antmaze")).unwrap()
+}
+
+fn subgoals_of(folder: &str, features: &[&str]) -> hsg::tsc::SubgoalsFile {
+    let mut files: Vec<_> = std::fs::read_dir(folder).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    let demos = read_all(&files).unwrap();
+    let features: Vec<String> = features.iter().map(|f| f.to_string()).collect();
+    let set = FeatureSet::select(&demos, Some(&features)).unwrap();
+    let factors = identify_factors(&set, &FactorParams::default()).unwrap();
+    segment(&set, &factors, &TscParams::default(), &Silent).unwrap()
 }

@@ -30,7 +30,7 @@ use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::env::{Action, ActionSpace, Env, Frame, InvalidAction, ObservationSpace, Step};
+use crate::env::{Action, ActionSpace, Env, Frame, GoalRegion, InvalidAction, ObservationSpace, Step};
 use ant::{AntBody, ANKLE_MID};
 
 /// Observation features, in order.
@@ -288,6 +288,10 @@ impl Env for AntMaze {
 
     fn render(&self) -> Frame {
         render::robot_view(self, 320, 240).into_frame()
+    }
+
+    fn goal_region(&self) -> Option<GoalRegion> {
+        Some(GoalRegion { features: &["x", "y"], center: vec![maze::GOAL.0, maze::GOAL.1], radius: maze::GOAL_RADIUS })
     }
 
     fn is_success(&self, step: &Step) -> bool {

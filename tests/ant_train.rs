@@ -1,0 +1,129 @@
+//! PPO options in the ant maze through `hsg train`: the shipped configs/ant.toml runs (a short
+//! smoke run) and its files say how to use them, runs are the same bytes for the same seed
+//! and `num_envs` (1 and 4), and a stopped and resumed run equals an uninterrupted one.
+
+use std::cell::Cell;
+use std::path::{Path, PathBuf};
+
+mod common;
+
+use hsg::train::{resume, train, EpisodeRecord, TrainConfig, TrainProgress};
+
+struct Quiet;
+impl TrainProgress for Quiet {}
+
+/// configs/NAME.toml with the test's amdp, run_dir and `overrides`.
+fn config(dir: &Path, name: &str, run: &str, overrides: &[&str]) -> TrainConfig {
+    let amdp = dir.join("amdp.json");
+    if !amdp.exists() {
+        common::antmaze_amdp().write(&amdp).unwrap();
+    }
+    let mut set = vec![format!("amdp={:?}", amdp.display().to_string()), format!("run_dir={:?}", dir.join(run).display().to_string())];
+    set.extend(overrides.iter().map(|s| s.to_string()));
+    TrainConfig::read_with_overrides(Path::new(&format!("configs/{name}.toml")), &set).unwrap()
+}
+
+/// Every file of a finished run but its config, by name, with its bytes.
+fn run_files(run: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![run.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.file_name().unwrap() != "config.toml" {
+                out.push((p.strip_prefix(run).unwrap().to_path_buf(), std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Small rollouts, so that a few thousand steps see several PPO updates per option.
+const SMALL: [&str; 3] = ["ppo.rollout_steps=256", "ppo.minibatches=4", "checkpoint_every=0"];
+
+#[test]
+fn the_shipped_ant_config_trains_ppo_options_and_eval_reads_them_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = config(dir.path(), "ant", "run", &["steps=20000"]);
+    assert_eq!((c.num_envs, c.ppo.rollout_steps, c.meta_params.epsilon), (2, 2048, 0.1), "the shipped settings");
+    let records = train(&c, false, &Quiet).unwrap().records;
+    let steps: u64 = records.iter().map(|r| r.length).sum();
+    assert!((20_000..20_002).contains(&steps), "the budget, give or take a simulator's step: {steps}");
+    let run = dir.path().join("run");
+    let calls = std::fs::read_to_string(run.join("options.csv")).unwrap();
+    assert!(calls.lines().skip(1).all(|l| ["reached", "timed_out", "fell", "episode_over", "budget"].iter().any(|e| l.contains(e))));
+    assert!(calls.contains(",fell,"), "random actions topple the ant, and that ends the option");
+    // The weights say how to use them outside hsg.
+    let file = hsg::agent::tensors::TensorFile::read(&run.join("options/x+y_0.safetensors")).unwrap();
+    assert_eq!(file.metadata["inputs"].split(',').count(), 33);
+    assert_eq!(file.metadata["action_range"], "-1,1");
+    assert_eq!(file.arrays["policy.out.weight"].shape, vec![8, 64]);
+    let resolved = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(resolved.contains("[ppo]") && !resolved.contains("[dqn]") && !resolved.contains("[room]"), "{resolved}");
+    let e = hsg::train::evaluate(&run, 2, 0, hsg::train::Exploration::Epsilon(0.0), hsg::train::Networks::Final).unwrap();
+    assert_eq!(e.episodes, 2);
+    assert!(e.mean_length > 0.0);
+}
+
+#[test]
+fn the_same_seed_and_num_envs_give_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    for envs in [1, 4] {
+        let n = format!("num_envs={envs}");
+        let mut set: Vec<&str> = SMALL.to_vec();
+        set.extend(["steps=4000", n.as_str()]);
+        let a = config(dir.path(), "ant-fixed", &format!("a{envs}"), &set);
+        let b = config(dir.path(), "ant-fixed", &format!("b{envs}"), &set);
+        train(&a, false, &Quiet).unwrap();
+        train(&b, false, &Quiet).unwrap();
+        let (fa, fb) = (run_files(&a.run_dir), run_files(&b.run_dir));
+        assert!(fa.iter().any(|(p, _)| p.ends_with("x+y_0.safetensors")) && fa.len() == fb.len());
+        for ((pa, xa), (pb, xb)) in fa.iter().zip(&fb) {
+            assert_eq!(pa, pb);
+            assert!(xa == xb, "num_envs {envs}: {} differs", pa.display());
+        }
+    }
+    // Four simulators run four episodes at once: another run than one simulator's.
+    let one = std::fs::read(dir.path().join("a1/metrics.csv")).unwrap();
+    let four = std::fs::read(dir.path().join("a4/metrics.csv")).unwrap();
+    assert_ne!(one, four);
+}
+
+/// Stops the run at the first check after `after` episodes.
+struct StopAfter {
+    after: usize,
+    seen: Cell<usize>,
+}
+
+impl TrainProgress for StopAfter {
+    fn episode(&self, _: &EpisodeRecord) {
+        self.seen.set(self.seen.get() + 1);
+    }
+    fn stop_requested(&self) -> bool {
+        self.seen.get() >= self.after
+    }
+}
+
+#[test]
+fn a_stopped_and_resumed_ppo_run_equals_an_uninterrupted_one() {
+    let dir = tempfile::tempdir().unwrap();
+    // A checkpoint after every round that ends an episode, so that the stop falls on one in
+    // both runs; two simulators, so that the stop waits for the other's episode.
+    let set = ["ppo.rollout_steps=256", "ppo.minibatches=4", "checkpoint_every=1", "steps=3000", "num_envs=2"];
+    let straight = config(dir.path(), "ant", "straight", &set);
+    train(&straight, false, &Quiet).unwrap();
+    let stopped = config(dir.path(), "ant", "stopped", &set);
+    let report = train(&stopped, false, &StopAfter { after: 40, seen: Cell::new(0) }).unwrap();
+    assert!(report.stopped && report.records.len() >= 40);
+    let learners = dir.path().join("stopped/checkpoint/learners");
+    assert!(learners.join("x+y_0.safetensors").exists());
+    resume(&dir.path().join("stopped"), &Quiet).unwrap();
+    let (a, b) = (run_files(&straight.run_dir), run_files(&stopped.run_dir));
+    assert_eq!(a.iter().map(|f| &f.0).collect::<Vec<_>>(), b.iter().map(|f| &f.0).collect::<Vec<_>>());
+    for ((path, x), (_, y)) in a.iter().zip(&b) {
+        assert!(x == y, "{} differs after the resume", path.display());
+    }
+}
