@@ -5,7 +5,8 @@
 # REPORT (default docs/results/ant).
 #
 # Resumable: a run with a checkpoint continues from it (`hsg train --resume`), a finished one is
-# only evaluated if it has no eval.json, an evaluated one is skipped. So the experiment can be
+# only evaluated if it has no eval.json, an evaluated one is skipped. Last, each config's learned
+# paths (REPORT/paths-CONFIG.png: 10 eval episodes of its first seed over the maze). So the experiment can be
 # stopped (Ctrl-C: a checkpoint) and run again in a later session to go on where it was.
 # Needs `make build run-antmaze` first (hsg, out/antmaze/amdp.json).
 set -euo pipefail
@@ -36,3 +37,11 @@ for seed in $seeds; do
   done
 done
 "$hsg" report "${runs[@]}" -o "$report"
+# The paper's Figure 3 with learned paths: 10 eval episodes of each config's first seed, drawn
+# over the maze with the subgoals.
+for cfg in $configs; do
+  run=$runs_dir/$cfg-seed${seeds%% *}
+  [ -f "$run/metrics.csv" ] || continue
+  "$hsg" eval "$run" --episodes 10 --trajectories "$run/paths" -o "$run/eval-paths.json" -q
+  "$hsg" render --env antmaze "$run"/paths/*.csv --subgoals out/antmaze/subgoals.json -o "$report/paths-$cfg.png" -q
+done

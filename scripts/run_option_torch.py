@@ -2,11 +2,14 @@
 """Runs a saved hsg option network in PyTorch, using only what its weights file says.
 
 An option's network (RUN/options/ID.safetensors) carries in its safetensors metadata the input
-features in order, their ranges and how inputs are scaled, the activation and the layer widths.
-This script rebuilds the MLP from that alone, feeds it the rows of a demonstration CSV (which
-names its columns), and prints each row's Q-values' greedy action beside the demonstrator's.
+features in order, how inputs are scaled, the activation, the layer widths and (PPO) the action
+range. This script rebuilds the MLP from that alone and feeds it the rows of a demonstration CSV
+(which names its columns): for a DQN option (the room) it prints each row's greedy action beside
+the demonstrator's; for a PPO option (the maze) the policy's mean action, clipped to the action
+range, beside the demonstrator's `action_0..action_7`.
 
     python3 scripts/run_option_torch.py runs/room-short/options/x+y_0.safetensors demos/room/demo_00.csv
+    python3 scripts/run_option_torch.py runs/ant/options/x+y_0.safetensors demos/antmaze/demo_00.csv
 
 Needs numpy and torch (make bench's venv has both); reads the file format directly (an 8-byte
 header length, a JSON header, raw little-endian data), so the `safetensors` package is not needed.
@@ -46,11 +49,12 @@ class OptionNetwork(nn.Module):
         self.out = nn.Linear(sizes[-2], sizes[-1])
         self.activation = {"relu": torch.relu, "tanh": torch.tanh}[activation]
 
-    def load(self, tensors):
+    def load(self, tensors, prefix=""):
         state = {}
         for i, _ in enumerate(self.hidden):
-            state[f"hidden.{i}.weight"], state[f"hidden.{i}.bias"] = tensors[f"l{i}.weight"], tensors[f"l{i}.bias"]
-        state["out.weight"], state["out.bias"] = tensors["out.weight"], tensors["out.bias"]
+            state[f"hidden.{i}.weight"] = tensors[f"{prefix}l{i}.weight"]
+            state[f"hidden.{i}.bias"] = tensors[f"{prefix}l{i}.bias"]
+        state["out.weight"], state["out.bias"] = tensors[f"{prefix}out.weight"], tensors[f"{prefix}out.bias"]
         self.load_state_dict(state)
 
     def forward(self, x):
@@ -66,6 +70,8 @@ def main():
     ap.add_argument("--rows", type=int, default=10)
     args = ap.parse_args()
     tensors, meta = read_safetensors(args.network)
+    if meta["format"].startswith("hsg PPO"):
+        return run_policy(args, tensors, meta)
     sizes = [int(s) for s in meta["sizes"].split(",")]
     features = meta["inputs"].split(",")
     low = np.array([float(v) for v in meta["input_low"].split(",")])
@@ -87,6 +93,34 @@ def main():
             print(f"row {t:3d}: greedy action {greedy:2d} (demo {row.get('action', '-')}), max Q {float(q.max()):.2f}")
     if rows and "action" in rows[0]:
         print(f"greedy action = the demo's in {agree} of {len(rows)} rows")
+
+
+def run_policy(args, tensors, meta):
+    """A PPO option: inputs normalised by the saved running statistics, the policy's mean action."""
+    sizes = [int(s) for s in meta["policy_sizes"].split(",")]
+    features = meta["inputs"].split(",")
+    low, high = (float(v) for v in meta["action_range"].split(","))
+    net = OptionNetwork(sizes, meta["activation"])
+    net.load(tensors, "policy.")
+    mean, var = tensors["obs_mean"].numpy(), tensors["obs_var"].numpy()
+    print(f"{args.network}: {meta['format']}; {len(features)} inputs; layers {sizes}; inputs {meta['input_scaling']}")
+    with open(args.demo) as f:
+        rows = list(csv.DictReader(f))
+    gaps = []
+    for t, row in enumerate(rows):
+        x = np.array([float(row[name]) for name in features])
+        if meta["input_scaling"].startswith("clip"):
+            x = np.clip((x - mean) / np.sqrt(var + 1e-8), -10, 10)
+        with torch.no_grad():
+            action = net(torch.tensor(x, dtype=torch.float32).unsqueeze(0))[0].clamp(low, high).numpy()
+        demo = np.array([float(row[f"action_{j}"]) for j in range(len(action))]) if "action_0" in row else None
+        if demo is not None:
+            gaps.append(np.abs(action - demo).mean())
+        if t < args.rows:
+            shown = " ".join(f"{a:+.2f}" for a in action)
+            print(f"row {t:3d}: mean action {shown}" + (f" (demo's: {gaps[-1]:.2f} apart on average)" if demo is not None else ""))
+    if gaps:
+        print(f"mean |policy - demo| over {len(gaps)} rows: {np.mean(gaps):.3f}")
 
 
 if __name__ == "__main__":

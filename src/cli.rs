@@ -372,6 +372,10 @@ pub struct EvalArgs {
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Print eval.json on stdout too.
+    /// Also write each episode's observations to DIR/episode_NNN.csv (the demo CSV format:
+    /// `hsg render --env antmaze DIR/*.csv` draws the agent's paths).
+    #[arg(long, value_name = "DIR")]
+    pub trajectories: Option<PathBuf>,
     #[arg(long)]
     pub json: bool,
 }

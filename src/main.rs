@@ -357,7 +357,14 @@ fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
         hsg::train::Exploration::Epsilon(args.epsilon)
     };
     let networks = if args.best { hsg::train::Networks::Best } else { hsg::train::Networks::Final };
-    let evaluation = hsg::train::evaluate(&args.run, args.episodes as usize, args.seed, exploration, networks)?;
+    let evaluation = hsg::train::evaluate_into(
+        &args.run,
+        args.episodes as usize,
+        args.seed,
+        exploration,
+        networks,
+        args.trajectories.as_deref(),
+    )?;
     let path = args.output.clone().unwrap_or_else(|| args.run.join("eval.json"));
     hsg::io::write_json(&path, &evaluation)?;
     if args.json && !hsg::io::is_stdio(&path) {

@@ -63,9 +63,15 @@ fn the_shipped_ant_config_trains_ppo_options_and_eval_reads_them_back() {
     assert_eq!(file.arrays["policy.out.weight"].shape, vec![8, 64]);
     let resolved = std::fs::read_to_string(run.join("config.toml")).unwrap();
     assert!(resolved.contains("[ppo]") && !resolved.contains("[dqn]") && !resolved.contains("[room]"), "{resolved}");
-    let e = hsg::train::evaluate(&run, 2, 0, hsg::train::Exploration::Epsilon(0.0), hsg::train::Networks::Final).unwrap();
+    let paths = dir.path().join("paths");
+    let (explore, networks) = (hsg::train::Exploration::Epsilon(0.0), hsg::train::Networks::Final);
+    let e = hsg::train::evaluate_into(&run, 2, 0, explore, networks, Some(&paths)).unwrap();
     assert_eq!(e.episodes, 2);
-    assert!(e.mean_length > 0.0);
+    // The paths are demo CSVs: the first observation and one per step.
+    let demos = hsg::demo::read_all(&[paths.join("episode_000.csv"), paths.join("episode_001.csv")]).unwrap();
+    let lengths: f64 = demos.iter().map(|d| (d.len() - 1) as f64).sum();
+    assert_eq!(lengths / 2.0, e.mean_length);
+    assert_eq!(demos[0].observation_columns().len(), 33);
 }
 
 #[test]

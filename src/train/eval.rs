@@ -65,8 +65,22 @@ pub fn evaluate(
     exploration: Exploration,
     networks: Networks,
 ) -> Result<Evaluation> {
+    evaluate_into(run_dir, episodes, seed, exploration, networks, None)
+}
+
+/// As [`evaluate`], and writes each episode's observations to `trajectories/episode_NNN.csv`
+/// when given, in the demonstration CSV format (`t` and the simulator's features), so that
+/// `hsg render` draws the agent's paths as it draws the demos'.
+pub fn evaluate_into(
+    run_dir: &Path,
+    episodes: usize,
+    seed: u64,
+    exploration: Exploration,
+    networks: Networks,
+    trajectories: Option<&Path>,
+) -> Result<Evaluation> {
     let config = TrainConfig::read_run(&run_dir.join("config.toml"))?;
-    let play = Play { run_dir, episodes, seed, exploration, networks };
+    let play = Play { run_dir, episodes, seed, exploration, networks, trajectories };
     match config.simulator() {
         Simulator::Room => play.on(&config, || Room::new(config.room.clone())),
         Simulator::AntMaze => play.on(&config, || AntMaze::new(config.antmaze.clone())),
@@ -80,6 +94,7 @@ struct Play<'a> {
     seed: u64,
     exploration: Exploration,
     networks: Networks,
+    trajectories: Option<&'a Path>,
 }
 
 impl Play<'_> {
@@ -128,7 +143,7 @@ impl Play<'_> {
                 hierarchy: hierarchy.as_mut(),
                 learners: &mut learners,
                 table: &mut table,
-                mode: Mode::Eval { epsilons: &epsilons },
+                mode: Mode::Eval { epsilons: &epsilons, trace: self.trajectories.is_some() },
             };
             runner.start_episodes(&agent, self.seed, || {
                 ((next as usize) < self.episodes).then(|| {
@@ -143,6 +158,14 @@ impl Play<'_> {
             played.extend(runner.advance(&mut agent, &mut tally)?);
         }
         played.sort_by_key(|f| f.record.episode);
+        if let Some(dir) = self.trajectories {
+            let mut header = vec!["t"];
+            header.extend(env.feature_names());
+            for f in &played {
+                let rows = f.trace.iter().enumerate().map(|(t, o)| std::iter::once(t as f64).chain(o.iter().copied()).collect());
+                crate::demo::write_csv(&dir.join(format!("episode_{:03}.csv", f.record.episode)), &header, rows)?;
+            }
+        }
         let n = played.len().max(1) as f64;
         let returns: Vec<f64> = played.iter().map(|f| f.record.ret).collect();
         let mean = returns.iter().sum::<f64>() / n;

@@ -22,7 +22,7 @@ pub mod sweep;
 
 pub use checkpoint::checkpoint_dir;
 pub use config::{MetaKind, Simulator, TrainConfig};
-pub use eval::{evaluate, Evaluation, Exploration, Networks};
+pub use eval::{evaluate, evaluate_into, Evaluation, Exploration, Networks};
 pub use records::{EpisodeRecord, OptionEnd, OptionRecord};
 
 use std::path::{Path, PathBuf};

@@ -60,7 +60,8 @@ impl Hierarchy {
 /// Whether the runner learns (training) or only plays (eval, each learner with its epsilon).
 pub(super) enum Mode<'a> {
     Train,
-    Eval { epsilons: &'a [f64] },
+    /// `trace`: keep every observation of each episode ([`Finished::trace`]).
+    Eval { epsilons: &'a [f64], trace: bool },
 }
 
 /// What the runner acts with: the config, the hierarchy (`None`: the flat agent), the
@@ -87,6 +88,8 @@ pub(super) struct Tally<'a> {
 pub(super) struct Finished {
     pub record: EpisodeRecord,
     pub reached: BTreeSet<usize>,
+    /// Eval with `trace`: the episode's observations, its first and one after each step.
+    pub trace: Vec<Vec<f64>>,
 }
 
 /// The option running in one simulator.
@@ -113,6 +116,7 @@ struct Episode {
     reached_count: u64,
     reached: BTreeSet<usize>,
     call: Option<Call>,
+    trace: Vec<Vec<f64>>,
 }
 
 /// A simulator and what it is doing.
@@ -172,6 +176,10 @@ impl<E: Env + Send> Runner<E> {
                 reached_count: 0,
                 reached: BTreeSet::new(),
                 call: None,
+                trace: match agent.mode {
+                    Mode::Eval { trace: true, .. } => vec![observation.to_vec()],
+                    _ => Vec::new(),
+                },
             });
         }
     }
@@ -200,7 +208,7 @@ impl<E: Env + Send> Runner<E> {
             slot.observation.extend_from_slice(slot.env.observation());
             slot.action = Some(match agent.mode {
                 Mode::Train => agent.learners[o].act(i, &slot.observation, tally.rng),
-                Mode::Eval { epsilons } => agent.learners[o].act_eval(&slot.observation, epsilons[o], tally.rng),
+                Mode::Eval { epsilons, .. } => agent.learners[o].act_eval(&slot.observation, epsilons[o], tally.rng),
             });
         }
         // All simulators step at once.
@@ -219,6 +227,9 @@ impl<E: Env + Send> Runner<E> {
             let (Some(action), Some(outcome)) = (slot.action.take(), slot.outcome.take()) else { continue };
             let s = outcome.map_err(|e| Error::Failed(e.to_string()))?;
             let episode = slot.episode.as_mut().expect("stepped in an episode");
+            if let Mode::Eval { trace: true, .. } = agent.mode {
+                episode.trace.push(slot.env.observation().to_vec());
+            }
             let over = if agent.hierarchy.is_some() {
                 option_step(agent, tally, &mut slot.env, i, episode, &slot.observation, &action, &s)?
             } else {
@@ -478,5 +489,6 @@ fn finish(episode: Episode, step: u64) -> Finished {
             subgoals_reached: episode.reached_count,
         },
         reached: episode.reached,
+        trace: episode.trace,
     }
 }
