@@ -48,7 +48,7 @@ const SMALL: [&str; 3] = ["ppo.rollout_steps=256", "ppo.minibatches=4", "checkpo
 fn the_shipped_ant_config_trains_ppo_options_and_eval_reads_them_back() {
     let dir = tempfile::tempdir().unwrap();
     let c = config(dir.path(), "ant", "run", &["steps=20000"]);
-    assert_eq!((c.num_envs, c.ppo.rollout_steps, c.meta_params.epsilon), (2, 2048, 0.1), "the shipped settings");
+    assert_eq!((c.num_envs, c.ppo.rollout_steps, c.meta_params.epsilon), (1, 2048, 0.1), "the shipped settings");
     let records = train(&c, false, &Quiet).unwrap().records;
     let steps: u64 = records.iter().map(|r| r.length).sum();
     assert!((20_000..20_002).contains(&steps), "the budget, give or take a simulator's step: {steps}");
