@@ -1,6 +1,6 @@
 //! Learners: the meta-controllers over abstract states ([`meta`]), the option learners' replay
-//! memory with the paper's experience sharing ([`replay`]), and the option learners themselves:
-//! DQN ([`dqn`]) and PPO ([`ppo`]) on plain-Rust networks ([`mlp`], [`adam`]) whose training passes may run on
+//! memory with the paper's experience sharing ([`replay`]), and the option learners themselves,
+//! behind one trait ([`learner`]): DQN ([`dqn`]) and PPO ([`ppo`]) on plain-Rust networks ([`mlp`], [`adam`]) whose training passes may run on
 //! libtorch instead ([`backend`]; cargo feature `torch`), saved as safetensors ([`tensors`]).
 
 pub mod adam;

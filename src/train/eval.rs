@@ -138,13 +138,8 @@ impl Play<'_> {
         let mut played = Vec::with_capacity(self.episodes);
         let mut next = 0u64;
         loop {
-            let mut agent = Agent {
-                config,
-                hierarchy: hierarchy.as_mut(),
-                learners: &mut learners,
-                table: &mut table,
-                mode: Mode::Eval { epsilons: &epsilons, trace: self.trajectories.is_some() },
-            };
+            let mode = Mode::Eval { epsilons: &epsilons, trace: self.trajectories.is_some() };
+            let mut agent = Agent::new(config, hierarchy.as_mut(), &mut learners, &mut table, mode);
             runner.start_episodes(&agent, self.seed, || {
                 ((next as usize) < self.episodes).then(|| {
                     next += 1;

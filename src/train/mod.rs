@@ -143,13 +143,7 @@ fn run_in<E: Env + Send>(
     let mut draining = false;
     let mut stopping = false;
     loop {
-        let mut agent = Agent {
-            config,
-            hierarchy: hierarchy.as_mut(),
-            learners: &mut learners,
-            table: &mut table,
-            mode: Mode::Train,
-        };
+        let mut agent = Agent::new(config, hierarchy.as_mut(), &mut learners, &mut table, Mode::Train);
         if !draining {
             let (step, episode) = (state.step, &mut state.episode);
             runner.start_episodes(&agent, config.seed, || {

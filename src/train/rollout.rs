@@ -74,6 +74,18 @@ pub(super) struct Agent<'a> {
     pub mode: Mode<'a>,
 }
 
+impl<'a> Agent<'a> {
+    pub fn new(
+        config: &'a TrainConfig,
+        hierarchy: Option<&'a mut Hierarchy>,
+        learners: &'a mut [Box<dyn OptionLearner>],
+        table: &'a mut QTable,
+        mode: Mode<'a>,
+    ) -> Self {
+        Agent { config, hierarchy, learners, table, mode }
+    }
+}
+
 /// The counters and records a run carries between rounds (checkpointed with the run).
 pub(super) struct Tally<'a> {
     /// Primitive steps so far.
