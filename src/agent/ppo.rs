@@ -63,6 +63,16 @@ pub struct PpoParams {
     pub lr_decay_steps: u64,
     /// The learning rate's final multiplier.
     pub lr_final_fraction: f64,
+    /// The log standard deviation of the policy's Gaussian at the start (baselines: 0, std 1),
+    /// the same for every action.
+    pub initial_log_std: f64,
+    /// Passes of behaviour cloning over the demonstrations' (observation, action) pairs before
+    /// training (config `demos`; 0: none, the paper's setting).
+    pub bc_epochs: usize,
+    /// Adam's step size for behaviour cloning.
+    pub bc_learning_rate: f64,
+    /// Pairs per behaviour-cloning minibatch.
+    pub bc_batch_size: usize,
     /// Normalise observations by their running mean and spread (VecNormalize's `ob`).
     pub normalize_observations: bool,
     /// Divide rewards by the running spread of the discounted return (VecNormalize's `ret`).
@@ -90,6 +100,10 @@ impl Default for PpoParams {
             max_grad_norm: 0.5,
             lr_decay_steps: 2_000_000,
             lr_final_fraction: 0.1,
+            initial_log_std: 0.0,
+            bc_epochs: 0,
+            bc_learning_rate: 1e-3,
+            bc_batch_size: 64,
             normalize_observations: true,
             scale_rewards: true,
             backend: Backend::Rust,
@@ -103,7 +117,7 @@ impl PpoParams {
     /// first bad one.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         use super::params::{at_least_zero, first_failure, positive, unit, widths};
-        let checks: [(&'static str, bool, &str); 14] = [
+        let checks: [(&'static str, bool, &str); 17] = [
             ("hidden", widths(&self.hidden), "must list one or more widths > 0"),
             ("rollout_steps", self.rollout_steps > 0, "must be at least 1"),
             ("epochs", self.epochs > 0, "must be at least 1"),
@@ -122,6 +136,9 @@ impl PpoParams {
             ("max_grad_norm", positive(self.max_grad_norm), "must be a number > 0"),
             ("lr_decay_steps", self.lr_decay_steps > 0, "must be at least 1"),
             ("lr_final_fraction", unit(self.lr_final_fraction), "must lie in [0, 1]"),
+            ("initial_log_std", (-5.0..=2.0).contains(&self.initial_log_std), "must lie in [-5, 2]"),
+            ("bc_learning_rate", positive(self.bc_learning_rate), "must be a number > 0"),
+            ("bc_batch_size", self.bc_batch_size > 0, "must be at least 1"),
         ];
         first_failure(&checks)?;
         super::backend::check(self.backend, self.device)
@@ -396,12 +413,13 @@ impl Ppo {
         let value = Mlp::orthogonal(&sizes(1), Activation::Tanh, &gains(1.0), rng);
         let n = policy.parameters().len() + action_dim + value.parameters().len();
         let mut optimizer = Adam::new(n, params.learning_rate, params.max_grad_norm);
+        let initial_log_std = params.initial_log_std as f32;
         optimizer.eps = params.adam_eps;
         Ppo {
             policy_passes: Passes::new(params.backend, params.device, &policy),
             value_passes: Passes::new(params.backend, params.device, &value),
             params,
-            log_std: vec![0.0; action_dim],
+            log_std: vec![initial_log_std; action_dim],
             policy,
             value,
             optimizer,
@@ -507,6 +525,52 @@ impl Ppo {
                 self.rollout.ends[i] = StepEnd::Truncated;
             }
         }
+    }
+
+    /// Behaviour cloning before training: the observation statistics take in the
+    /// demonstrations' observations (so that the cloned policy sees the normalisation training
+    /// starts from), then `bc_epochs` passes of minibatch Adam fit the policy's mean to the
+    /// demonstrated actions (mean squared error; the log standard deviation keeps its initial
+    /// value, so that training still explores). Returns the final mean squared error.
+    pub fn clone_behaviour(&mut self, observations: &[Vec<f64>], actions: &[Vec<f64>], rng: &mut impl Rng) -> f64 {
+        let n = observations.len().min(actions.len());
+        if n == 0 || self.params.bc_epochs == 0 {
+            return 0.0;
+        }
+        if self.params.normalize_observations {
+            for o in &observations[..n] {
+                self.observation_stats.update(o);
+            }
+        }
+        let inputs: Vec<Vec<f32>> = observations[..n].iter().map(|o| self.normalized(o)).collect();
+        let k = self.log_std.len();
+        let np = self.policy.parameters().len();
+        let mut adam = Adam::new(np, self.params.bc_learning_rate, self.params.max_grad_norm);
+        let mut order: Vec<usize> = (0..n).collect();
+        let mut error = 0.0;
+        for _ in 0..self.params.bc_epochs {
+            order.shuffle(rng);
+            error = 0.0;
+            for batch in order.chunks(self.params.bc_batch_size) {
+                let x: Vec<f32> = batch.iter().flat_map(|&i| inputs[i].iter().copied()).collect();
+                let means = self.policy_passes.forward(&self.policy, &x, batch.len());
+                let scale = 2.0 / (batch.len() * k) as f32;
+                let mut d_mean = vec![0f32; batch.len() * k];
+                for (r, &i) in batch.iter().enumerate() {
+                    for j in 0..k {
+                        let gap = means[r * k + j] - actions[i][j] as f32;
+                        d_mean[r * k + j] = scale * gap;
+                        error += f64::from(gap * gap) / (n * k) as f64;
+                    }
+                }
+                let mut gradient = vec![0f32; np];
+                self.policy_passes.backward(&self.policy, &d_mean, &mut gradient);
+                let mut parameters = self.policy.parameters().to_vec();
+                adam.step_with(self.params.bc_learning_rate, &mut parameters, &mut gradient);
+                self.policy.parameters_mut().copy_from_slice(&parameters);
+            }
+        }
+        error
     }
 
     fn value_of(&self, observation: &[f64]) -> f64 {
@@ -934,6 +998,26 @@ mod tests {
         let w = straight.weights_file(&["position".into(), "target".into()]);
         assert_eq!(w.metadata["inputs"], "position,target");
         assert_eq!(w.arrays["policy.out.weight"].shape, vec![1, 64]);
+    }
+
+    /// Behaviour cloning fits the policy's mean to demonstrated actions (here a smooth function of
+    /// the observation) and leaves the log std where it started.
+    #[test]
+    fn behaviour_cloning_fits_the_demonstrated_actions() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let params = PpoParams { bc_epochs: 200, initial_log_std: -1.0, ..PpoParams::default() };
+        let mut ppo = Ppo::new(params, 3, 2, &mut rng);
+        let expert = |o: &[f64]| vec![(0.8 * o[0] - 0.5 * o[2]).tanh(), (0.6 * o[1]).tanh()];
+        let observations: Vec<Vec<f64>> = (0..500).map(|_| (0..3).map(|_| rng.gen_range(-2.0..2.0)).collect()).collect();
+        let actions: Vec<Vec<f64>> = observations.iter().map(|o| expert(o)).collect();
+        let untrained: f64 = observations.iter().zip(&actions).map(|(o, a)| (ppo.mean_action(o)[0] - a[0]).powi(2)).sum();
+        let error = ppo.clone_behaviour(&observations, &actions, &mut rng);
+        assert!(error < 0.005, "mean squared error after cloning {error}");
+        let test = [0.5, -1.0, 1.5];
+        let (got, want) = (ppo.mean_action(&test), expert(&test));
+        assert!((got[0] - want[0]).abs() < 0.1 && (got[1] - want[1]).abs() < 0.1, "{got:?} vs {want:?}");
+        assert!(untrained / 500.0 > 10.0 * error, "cloning changed the policy: {untrained} -> {error}");
+        assert_eq!(ppo.log_std(), &[-1.0, -1.0]);
     }
 
     #[test]

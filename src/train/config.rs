@@ -211,11 +211,11 @@ impl TrainConfig {
         if config.flat_shaping > 0.0 && config.meta != MetaKind::Flat {
             return Err(Error::malformed(path, "flat_shaping", "shapes the flat agent's reward only (meta = \"flat\")"));
         }
-        if config.simulator() == Simulator::AntMaze && config.demos.is_some() {
+        if config.simulator() == Simulator::AntMaze && config.demos.is_some() && config.ppo.bc_epochs == 0 {
             return Err(Error::malformed(
                 path,
                 "demos",
-                "the maze's PPO options do not learn from demonstrations (the room's DQN options do)",
+                "PPO learners use demonstrations only for behaviour cloning: set ppo.bc_epochs > 0",
             ));
         }
         config

@@ -1,5 +1,6 @@
 //! The demonstrations as experience for the options, or for the flat learner (config `demos`,
-//! used with `[dqn] demo_fraction`).
+//! used with `[dqn] demo_fraction`), and as (observation, action) pairs for behaviour cloning
+//! of PPO options (`[ppo] bc_epochs`).
 //!
 //! Each demonstration is cut where it reaches a subgoal, exactly as experience sharing cuts the
 //! agent's own steps: the steps since the previous subgoal become experiences of every option
@@ -80,6 +81,67 @@ fn demo_steps(demo: &Demonstration, env: &dyn Env, actions: ActionSet) -> Result
     crate::env::every_step(demo, "training on demonstrations")?;
     let observations = (0..demo.len()).map(|t| columns.iter().map(|&c| demo.row(t)[c]).collect()).collect();
     Ok(DemoSteps { observations, actions: indices })
+}
+
+/// Demonstrated (observation, action) pairs, for behaviour cloning of continuous-action options.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ActionPairs {
+    /// Observations, the simulator's features in its order.
+    pub observations: Vec<Vec<f64>>,
+    /// The action taken at each (`action_0..`).
+    pub actions: Vec<Vec<f64>>,
+}
+
+/// Every row of `demo` as an (observation, action) pair; rows may skip steps (`--every 5`).
+fn demo_pairs(demo: &Demonstration, env: &dyn Env) -> Result<ActionPairs> {
+    let file = &demo.source.file;
+    let missing = |name: &str| {
+        Error::malformed(file, "line 1", format!("no column \"{name}\": behaviour cloning needs every feature and action column"))
+    };
+    let find = |name: &str| demo.column_index(name).ok_or_else(|| missing(name));
+    let features = env.feature_names().iter().map(|n| find(n)).collect::<Result<Vec<usize>>>()?;
+    let actions = crate::env::action_columns(&env.action_space())
+        .iter()
+        .map(|n| find(n))
+        .collect::<Result<Vec<usize>>>()?;
+    let pick = |columns: &[usize], t: usize| columns.iter().map(|&c| demo.row(t)[c]).collect::<Vec<f64>>();
+    Ok(ActionPairs {
+        observations: (0..demo.len()).map(|t| pick(&features, t)).collect(),
+        actions: (0..demo.len()).map(|t| pick(&actions, t)).collect(),
+    })
+}
+
+/// Per option, the pairs of the demos' pieces that led to its subgoal: each demo cut where it
+/// reaches a subgoal, as [`option_experiences`] cuts it; the rows after the last subgoal belong
+/// to no option.
+pub fn option_action_pairs(demos: &[Demonstration], amdp: &AbstractMdp, env: &dyn Env) -> Result<Vec<ActionPairs>> {
+    let mut out = vec![ActionPairs::default(); amdp.options.len()];
+    for demo in demos {
+        let pairs = demo_pairs(demo, env)?;
+        let mut start = 0;
+        for t in 0..demo.len().saturating_sub(1) {
+            let reached = amdp.newly_reached(&pairs.observations[t], &pairs.observations[t + 1]);
+            for &o in &reached {
+                out[o].observations.extend_from_slice(&pairs.observations[start..=t]);
+                out[o].actions.extend_from_slice(&pairs.actions[start..=t]);
+            }
+            if !reached.is_empty() {
+                start = t + 1;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The flat agent's pairs: every row of every demo.
+pub fn flat_action_pairs(demos: &[Demonstration], env: &dyn Env) -> Result<ActionPairs> {
+    let mut out = ActionPairs::default();
+    for demo in demos {
+        let pairs = demo_pairs(demo, env)?;
+        out.observations.extend(pairs.observations);
+        out.actions.extend(pairs.actions);
+    }
+    Ok(out)
 }
 
 /// Per option (in the amdp's order), its experiences from `demos` (see [`demo_steps`] for

@@ -72,12 +72,28 @@ pub fn build(
         }
         ActionSpace::Continuous { dim, low, high } => {
             let inputs: Vec<String> = space.names.iter().map(|n| n.to_string()).collect();
-            Ok((0..count)
+            let mut learners: Vec<PpoOption> = (0..count)
                 .map(|_| {
                     let ppo = Ppo::new(config.ppo.clone(), space.names.len(), dim, &mut init);
-                    Box::new(PpoOption { ppo, inputs: inputs.clone(), low, high }) as Box<dyn OptionLearner>
+                    PpoOption { ppo, inputs: inputs.clone(), low, high }
                 })
-                .collect())
+                .collect();
+            // Behaviour cloning of the demos' pieces (of the whole demos for the flat agent),
+            // from the seed's third stream. On resume it is redone and then overwritten.
+            if let (Some(folder), true) = (&config.demos, with_demos) {
+                let files = demos::demo_files(&config.run_dir.join("config.toml"), folder)?;
+                let read = crate::demo::read_all(&files)?;
+                let pairs = match amdp {
+                    Some(amdp) => demos::option_action_pairs(&read, amdp, env)?,
+                    None => vec![demos::flat_action_pairs(&read, env)?],
+                };
+                let mut shuffle = ChaCha8Rng::seed_from_u64(config.seed);
+                shuffle.set_stream(2);
+                for (learner, p) in learners.iter_mut().zip(&pairs) {
+                    learner.ppo.clone_behaviour(&p.observations, &p.actions, &mut shuffle);
+                }
+            }
+            Ok(learners.into_iter().map(|l| Box::new(l) as Box<dyn OptionLearner>).collect())
         }
     }
 }
