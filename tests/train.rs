@@ -124,11 +124,16 @@ fn tensors(path: &Path) -> hsg::agent::tensors::TensorFile {
 fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrupted_one() {
     let dir = tempfile::tempdir().unwrap();
     let amdp = room_amdp(dir.path());
-    for (meta, weights) in [("policy_reuse", "x+y_0"), ("flat", "flat")] {
+    for (meta, weights) in [("policy_reuse", "x+y_0"), ("flat", "flat"), ("hdqn", "meta")] {
         let config_for = |name: &str| {
+            // h-DQN learns without demos; its pretraining ends before the stop.
+            let extra = match meta {
+                "hdqn" => "[hdqn]\npretrain_steps = 6000\n[hdqn.meta]\nbuffer_size = 500\n",
+                _ => "demos = \"demos/room\"\n[policy_reuse]\ndecay_steps = 40000\n",
+            };
             let text = format!(
                 "env = \"room\"\namdp = {amdp:?}\nmeta = \"{meta}\"\nsteps = 24_000\nseed = 3\nrun_dir = {:?}\n\
-                 option_timeout = 100\ncheckpoint_every = 0\ndemos = \"demos/room\"\n[policy_reuse]\ndecay_steps = 40000\n\
+                 option_timeout = 100\ncheckpoint_every = 0\n{extra}\
                  [dqn]\nlearning_starts = 500\ntarget_update = 1000\nepsilon_steps = 4000\nbuffer_size = 3000\n\
                  demo_fraction = 0.25\nbound_targets = true\ndemo_margin_weight = 1.0\nn_step = 5\n",
                 dir.path().join(name)
@@ -150,6 +155,10 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
         assert_eq!(rest.records, straight.records, "{meta}: the resumed run's episodes differ");
         let read = |run: &Path| std::fs::read_to_string(run.join("metrics.csv")).unwrap();
         assert_eq!(read(&parts.run_dir), read(&whole.run_dir));
+        if meta == "hdqn" {
+            let w = |run: &Path| tensors(&run.join("options/x+y_0.safetensors"));
+            assert_eq!(w(&parts.run_dir), w(&whole.run_dir), "h-DQN's shared controller differs");
+        }
         if meta != "flat" {
             let calls = |run: &Path| std::fs::read_to_string(run.join("options.csv")).unwrap();
             assert_eq!(calls(&parts.run_dir), calls(&whole.run_dir));
@@ -162,7 +171,8 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
                 files.iter().map(|f| (f.file_name().unwrap().to_owned(), tensors(f))).collect::<Vec<_>>()
             };
             let (resumed, straight_best) = (best(&parts.run_dir), best(&whole.run_dir));
-            assert!(!straight_best.is_empty(), "some option was called 100 times (so this can fail)");
+            let called_enough = meta != "hdqn"; // h-DQN's calls spread over every subgoal
+            assert!(!straight_best.is_empty() || !called_enough, "some option was called 100 times (so this can fail)");
             assert_eq!(resumed, straight_best, "{meta}: the best networks differ");
         }
         let w = |run: &Path| tensors(&run.join("options").join(format!("{weights}.safetensors")));

@@ -255,13 +255,26 @@ impl Dqn {
     /// A fresh learner over `space` with `n_actions` actions, its initial weights drawn from
     /// `rng` (PyTorch's default initialisation of `nn.Linear`).
     pub fn new(params: DqnParams, space: &ObservationSpace, n_actions: usize, rng: &mut impl Rng) -> Self {
-        let seen: Vec<usize> =
-            (0..space.names.len()).filter(|&i| !params.ignore_features.iter().any(|n| n == space.names[i])).collect();
+        let names: Vec<String> = space.names.iter().map(|n| n.to_string()).collect();
+        Self::with_inputs(params, &names, &space.low, &space.high, n_actions, rng)
+    }
+
+    /// A fresh learner whose inputs are the features `names` with ranges `low..high` (an
+    /// observation space's, or one with more inputs: h-DQN's goal).
+    pub fn with_inputs(
+        params: DqnParams,
+        names: &[String],
+        low: &[f64],
+        high: &[f64],
+        n_actions: usize,
+        rng: &mut impl Rng,
+    ) -> Self {
+        let seen: Vec<usize> = (0..names.len()).filter(|&i| !params.ignore_features.contains(&names[i])).collect();
         let mut sizes = vec![seen.len()];
         sizes.extend(&params.hidden);
         sizes.push(n_actions);
         let online = Mlp::new(&sizes, Activation::Relu, rng);
-        let span = space.low.iter().zip(&space.high).map(|(l, h)| (h - l).max(1e-9)).collect();
+        let span = low.iter().zip(high).map(|(l, h)| (h - l).max(1e-9)).collect();
         Dqn {
             buffer: ReplayBuffer::new(params.buffer_size),
             passes: Passes::new(params.backend, params.device, &online),
@@ -269,8 +282,8 @@ impl Dqn {
             gradient: vec![0.0; online.parameters().len()],
             params,
             n_actions,
-            names: space.names.iter().map(|n| n.to_string()).collect(),
-            low: space.low.clone(),
+            names: names.to_vec(),
+            low: low.to_vec(),
             span,
             seen,
             target: online.clone(),

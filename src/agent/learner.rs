@@ -61,6 +61,9 @@ pub trait OptionLearner: Send {
     }
     /// Stores a step another option took (with this option's reward for it).
     fn share(&mut self, _experience: Experience) {}
+    /// A call of this option in training ended, reaching its subgoal or not (h-DQN's
+    /// controller sets its exploration from this).
+    fn call_ended(&mut self, _reached: bool) {}
     /// The action in evaluation: epsilon-greedy with `epsilon` (DQN) or the policy's mean
     /// (PPO, which ignores `epsilon`).
     fn act_eval(&self, observation: &[f64], epsilon: f64, rng: &mut ChaCha8Rng) -> Action;

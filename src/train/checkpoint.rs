@@ -14,10 +14,14 @@ use super::config::resolved;
 use super::records::{write_metrics, write_option_calls, EpisodeRecord, OptionEnd, OptionRecord};
 use super::rollout::Hierarchy;
 use super::TrainConfig;
+use crate::agent::dqn::Dqn;
 use crate::agent::learner::OptionLearner;
 use crate::agent::meta::{QEntry, QTable};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
+
+/// The file name of h-DQN's meta-controller, among the learners' files.
+pub const META_CONTROLLER: &str = "meta.safetensors";
 
 /// Where a run keeps its checkpoint (removed when the run finishes).
 pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
@@ -66,9 +70,8 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
 pub(super) fn write(
     config: &TrainConfig,
     hierarchy: Option<&Hierarchy>,
-    names: &[String],
-    learners: &[Box<dyn OptionLearner>],
-    table: &QTable,
+    (names, learners): (&[String], &[Box<dyn OptionLearner>]),
+    (table, meta): (&QTable, Option<&Dqn>),
     state: &RunState,
 ) -> Result<()> {
     let dir = checkpoint_dir(&config.run_dir);
@@ -79,6 +82,9 @@ pub(super) fn write(
     std::fs::create_dir_all(fresh.join("learners")).map_err(io(&fresh))?;
     for (learner, name) in learners.iter().zip(names) {
         learner.checkpoint(&fresh.join("learners").join(format!("{name}.safetensors")))?;
+    }
+    if let Some(meta) = meta {
+        meta.checkpoint(&fresh.join("learners").join(META_CONTROLLER))?;
     }
     if let Some(h) = hierarchy {
         write_best(h, names, &fresh.join("learners"), ".best")?;
@@ -102,11 +108,15 @@ pub(super) fn restore(
     names: &[String],
     learners: &mut [Box<dyn OptionLearner>],
     hierarchy: Option<&mut Hierarchy>,
+    meta: Option<&mut Dqn>,
 ) -> Result<(RunState, QTable)> {
     let saved: StateFile<RunState> = crate::io::read_json(&dir.join("state.json"))?;
     let table = QTable::from_entries(names.len(), saved.q_table);
     for (learner, name) in learners.iter_mut().zip(names) {
         learner.restore(&dir.join("learners").join(format!("{name}.safetensors")))?;
+    }
+    if let Some(meta) = meta {
+        meta.restore(&dir.join("learners").join(META_CONTROLLER))?;
     }
     if let Some(h) = hierarchy {
         for call in saved.run.option_calls.iter().filter(|c| !c.acting_only) {

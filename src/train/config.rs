@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::demos;
 use crate::agent::dqn::DqnParams;
+use crate::agent::hdqn::HdqnParams;
 use crate::agent::meta::{MetaParams, PolicyReuse};
 use crate::agent::ppo::PpoParams;
 use crate::amdp::AbstractMdp;
@@ -39,7 +40,7 @@ impl Simulator {
     fn foreign_sections(self) -> &'static [&'static str] {
         match self {
             Simulator::Room => &["antmaze", "ppo", "flat_shaping"],
-            Simulator::AntMaze => &["room", "dqn"],
+            Simulator::AntMaze => &["room", "dqn", "hdqn"],
         }
     }
 }
@@ -56,6 +57,9 @@ pub enum MetaKind {
     Fixed,
     /// No hierarchy: the flat DQN baseline.
     Flat,
+    /// h-DQN (Kulkarni et al. 2016): a DQN meta-controller over the subgoals and one controller
+    /// DQN shared by all of them (`[hdqn]`; the controller is `[dqn]`).
+    Hdqn,
 }
 
 /// A training run, as configs/*.toml give it (unknown keys are rejected).
@@ -117,6 +121,9 @@ pub struct TrainConfig {
     /// environment's reward alone).
     #[serde(default)]
     pub flat_shaping: f64,
+    /// h-DQN's meta-controller, critic and exploration (meta = "hdqn").
+    #[serde(default)]
+    pub hdqn: HdqnParams,
 }
 
 fn default_num_envs() -> usize {
@@ -182,6 +189,10 @@ impl TrainConfig {
             };
             return Err(Error::malformed(path, *key, format!("does not apply to env = \"{env}\": {why}")));
         }
+        let meta = table.get("meta").and_then(toml::Value::as_str).unwrap_or_default();
+        if table.contains_key("hdqn") && meta != "hdqn" {
+            return Err(Error::malformed(path, "hdqn", format!("applies to meta = \"hdqn\" only, not \"{meta}\"")));
+        }
         let config = if overrides.is_empty() {
             toml::from_str(&text).map_err(located)?
         } else {
@@ -190,6 +201,14 @@ impl TrainConfig {
         };
         config.check(path, check_demos)?;
         Ok(config)
+    }
+
+    /// The primitive steps the run takes in all: `steps`, after h-DQN's pretraining if any.
+    pub fn budget(&self) -> u64 {
+        match self.meta {
+            MetaKind::Hdqn => self.steps.saturating_add(self.hdqn.pretrain_steps),
+            _ => self.steps,
+        }
     }
 
     /// The simulator `env` names (checked when the config was read).
@@ -202,6 +221,10 @@ impl TrainConfig {
         let config = self;
         config.dqn.check().map_err(|(key, message)| Error::malformed(path, format!("dqn.{key}"), message))?;
         config.ppo.check().map_err(|(key, message)| Error::malformed(path, format!("ppo.{key}"), message))?;
+        config.hdqn.check().map_err(|(key, message)| Error::malformed(path, format!("hdqn.{key}"), message))?;
+        if config.meta == MetaKind::Hdqn && config.demos.is_some() {
+            return Err(Error::malformed(path, "demos", "h-DQN learns without demonstrations (as its paper); remove demos"));
+        }
         if !(1..=1024).contains(&config.num_envs) {
             return Err(Error::malformed(path, "num_envs", "must lie in 1..=1024"));
         }
@@ -339,6 +362,9 @@ pub(super) fn resolved(config: &TrainConfig) -> Result<String> {
     let mut table = toml::Table::try_from(config).map_err(|e| failed(&e))?;
     for key in config.simulator().foreign_sections() {
         table.remove(*key);
+    }
+    if config.meta != MetaKind::Hdqn {
+        table.remove("hdqn");
     }
     let body = toml::to_string(&table).map_err(|e| failed(&e))?;
     Ok(format!("# The resolved config of this run (defaults filled in); `hsg train --resume` reads it.\n{body}"))

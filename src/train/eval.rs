@@ -104,7 +104,11 @@ impl Play<'_> {
         let amdp = hierarchy.as_ref().map(|h| &h.amdp);
         let names = learner_names(amdp);
         let mut learners = learners::build(config, &env, amdp, false)?;
+        let mut meta_dqn = learners::meta_controller(config, &env, amdp);
         let options = self.run_dir.join("options");
+        if let Some(meta) = &mut meta_dqn {
+            meta.load(&options.join(super::checkpoint::META_CONTROLLER))?;
+        }
         let steps_path = options.join("steps.json");
         let own_steps: Option<BTreeMap<String, u64>> = match self.exploration {
             Exploration::Epsilon(_) => None,
@@ -129,7 +133,7 @@ impl Play<'_> {
             });
         }
         let mut table = match (config.meta, &hierarchy) {
-            (MetaKind::Fixed, _) | (_, None) => QTable::new(names.len()),
+            (MetaKind::Fixed | MetaKind::Hdqn, _) | (_, None) => QTable::new(names.len()),
             _ => QTable::from_entries(names.len(), read_json::<Vec<QEntry>>(&self.run_dir.join("meta.json"))?),
         };
         let mut runner = Runner::new(config.num_envs, make);
@@ -139,7 +143,8 @@ impl Play<'_> {
         let mut next = 0u64;
         loop {
             let mode = Mode::Eval { epsilons: &epsilons, trace: self.trajectories.is_some() };
-            let mut agent = Agent::new(config, hierarchy.as_mut(), &mut learners, &mut table, mode);
+            let meta = (&mut table, meta_dqn.as_mut());
+            let mut agent = Agent::new(config, hierarchy.as_mut(), &mut learners, meta, mode);
             runner.start_episodes(&agent, self.seed, || {
                 ((next as usize) < self.episodes).then(|| {
                     next += 1;

@@ -1,15 +1,17 @@
 //! The learners of a run, one per option (or the flat agent's one): DQN for a simulator with
 //! discrete actions (the room), PPO for continuous ones (the maze). Their initial weights come
 //! from the seed's own stream; DQN options get their return bounds and the demonstrations'
-//! experiences here.
+//! experiences here; h-DQN's one shared controller is one learner per subgoal too, and its
+//! meta-controller is made here.
 
 use std::sync::Arc;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{demos, TrainConfig};
+use super::{demos, MetaKind, TrainConfig};
 use crate::agent::dqn::Dqn;
+use crate::agent::hdqn::GoalController;
 use crate::agent::learner::{OptionLearner, PpoOption};
 use crate::agent::ppo::Ppo;
 use crate::amdp::{AbstractMdp, SubgoalOption};
@@ -29,6 +31,15 @@ pub fn learner_names(amdp: Option<&AbstractMdp>) -> Vec<String> {
     }
 }
 
+/// h-DQN's meta-controller: a DQN from the observation to one Q-value per option of `amdp`
+/// (from the seed's fourth stream); `None` for other meta-controllers.
+pub fn meta_controller(config: &TrainConfig, env: &dyn Env, amdp: Option<&AbstractMdp>) -> Option<Dqn> {
+    let amdp = amdp.filter(|_| config.meta == MetaKind::Hdqn)?;
+    let mut init = ChaCha8Rng::seed_from_u64(config.seed);
+    init.set_stream(3);
+    Some(Dqn::new(config.hdqn.meta.clone(), &env.observation_space(), amdp.options.len(), &mut init))
+}
+
 /// Fresh learners for `config` over `env` (one per option of `amdp`, or one flat learner),
 /// with the demonstrations' experiences when `with_demos` and the config names them.
 pub fn build(
@@ -43,6 +54,20 @@ pub fn build(
     let mut init = ChaCha8Rng::seed_from_u64(config.seed);
     init.set_stream(1);
     match env.action_space() {
+        ActionSpace::Discrete(names) if config.meta == MetaKind::Hdqn => {
+            // One controller for every subgoal: the observation, then the goal's one-hot flags.
+            let goals = count;
+            let mut inputs: Vec<String> = space.names.iter().map(|n| n.to_string()).collect();
+            inputs.extend((0..goals).map(|g| format!("goal_{g}")));
+            let (mut low, mut high) = (space.low.clone(), space.high.clone());
+            low.extend(vec![0.0; goals]);
+            high.extend(vec![1.0; goals]);
+            let controller = Dqn::with_inputs(config.dqn.clone(), &inputs, &low, &high, names.len(), &mut init);
+            Ok(GoalController::for_each_goal(controller, goals, config.hdqn.goal_epsilon_floor)
+                .into_iter()
+                .map(|g| Box::new(g) as Box<dyn OptionLearner>)
+                .collect())
+        }
         ActionSpace::Discrete(names) => {
             let mut learners: Vec<Dqn> =
                 (0..count).map(|_| Dqn::new(config.dqn.clone(), &space, names.len(), &mut init)).collect();

@@ -130,9 +130,10 @@ fn run_in<E: Env + Send>(
     let mut hierarchy = config.abstract_mdp(&env)?.map(Hierarchy::new);
     let names = learners::learner_names(hierarchy.as_ref().map(|h| &h.amdp));
     let mut learners = learners::build(config, &env, hierarchy.as_ref().map(|h| &h.amdp), true)?;
+    let mut meta_dqn = learners::meta_controller(config, &env, hierarchy.as_ref().map(|h| &h.amdp));
     let mut runner = Runner::new(config.num_envs, make);
     let (mut state, mut table) = match from {
-        Some(dir) => checkpoint::restore(dir, &names, &mut learners, hierarchy.as_mut())?,
+        Some(dir) => checkpoint::restore(dir, &names, &mut learners, hierarchy.as_mut(), meta_dqn.as_mut())?,
         None => {
             write_atomic(&config.run_dir.join("config.toml"), resolved(config)?.as_bytes())?;
             (RunState::new(config.seed), QTable::new(names.len()))
@@ -143,21 +144,23 @@ fn run_in<E: Env + Send>(
     let mut draining = false;
     let mut stopping = false;
     loop {
-        let mut agent = Agent::new(config, hierarchy.as_mut(), &mut learners, &mut table, Mode::Train);
+        let meta = (&mut table, meta_dqn.as_mut());
+        let mut agent = Agent::new(config, hierarchy.as_mut(), &mut learners, meta, Mode::Train);
         if !draining {
             let (step, episode) = (state.step, &mut state.episode);
             runner.start_episodes(&agent, config.seed, || {
-                (step < config.steps).then(|| {
+                (step < config.budget()).then(|| {
                     *episode += 1;
                     *episode - 1
                 })
             });
         }
         if runner.idle() {
-            if state.step >= config.steps {
+            if state.step >= config.budget() {
                 break;
             }
-            checkpoint::write(config, hierarchy.as_ref(), &names, &learners, &table, &state)?;
+            let meta = (&table, meta_dqn.as_ref());
+            checkpoint::write(config, hierarchy.as_ref(), (&names, &learners), meta, &state)?;
             checkpointed_at = state.step;
             draining = false;
             if stopping {
@@ -167,7 +170,7 @@ fn run_in<E: Env + Send>(
         }
         let mut tally = Tally {
             step: &mut state.step,
-            budget: config.steps,
+            budget: config.budget(),
             rng: &mut state.rng,
             option_calls: &mut state.option_calls,
         };
@@ -179,7 +182,7 @@ fn run_in<E: Env + Send>(
             progress.episode(&f.record);
             state.records.push(f.record);
         }
-        if state.step < config.steps {
+        if state.step < config.budget() {
             stopping |= progress.stop_requested();
             let due = config.checkpoint_every > 0 && state.step - checkpointed_at >= config.checkpoint_every;
             draining |= stopping || due;
@@ -193,6 +196,9 @@ fn run_in<E: Env + Send>(
     let options = config.run_dir.join("options");
     for (learner, name) in learners.iter().zip(&names) {
         learner.weights().write(&options.join(format!("{name}.safetensors")))?;
+    }
+    if let Some(meta) = &meta_dqn {
+        meta.weights().write(&options.join(checkpoint::META_CONTROLLER))?;
     }
     // Each option's best network ([`best`]), for `hsg eval --best`.
     if let Some(h) = &hierarchy {

@@ -19,6 +19,7 @@
 
 use std::collections::BTreeSet;
 
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
@@ -26,6 +27,8 @@ use super::best::BestNetworks;
 use super::life::LifeWatch;
 use super::records::{EpisodeRecord, OptionEnd, OptionRecord};
 use super::{clip_reward, MetaKind, TrainConfig};
+use crate::agent::dqn::Dqn;
+use crate::agent::hdqn::{choose_subgoal, meta_transition};
 use crate::agent::learner::{OptionLearner, StepEnd, Transition};
 use crate::agent::meta::{DemoChoices, FixedController, OptionOutcome, QTable};
 use crate::agent::replay::{Experience, SharedSegment};
@@ -71,6 +74,8 @@ pub(super) struct Agent<'a> {
     pub hierarchy: Option<&'a mut Hierarchy>,
     pub learners: &'a mut [Box<dyn OptionLearner>],
     pub table: &'a mut QTable,
+    /// h-DQN's meta-controller (meta = "hdqn").
+    pub meta_dqn: Option<&'a mut Dqn>,
     pub mode: Mode<'a>,
 }
 
@@ -79,10 +84,10 @@ impl<'a> Agent<'a> {
         config: &'a TrainConfig,
         hierarchy: Option<&'a mut Hierarchy>,
         learners: &'a mut [Box<dyn OptionLearner>],
-        table: &'a mut QTable,
+        (table, meta_dqn): (&'a mut QTable, Option<&'a mut Dqn>),
         mode: Mode<'a>,
     ) -> Self {
-        Agent { config, hierarchy, learners, table, mode }
+        Agent { config, hierarchy, learners, table, meta_dqn, mode }
     }
 }
 
@@ -110,6 +115,11 @@ struct Call {
     start: AbstractState,
     discounted: f64,
     k: u32,
+    /// h-DQN: the observation the meta-controller chose at, the call's summed extrinsic
+    /// reward, and whether the meta-controller chose it (not pretraining's draw).
+    start_observation: Vec<f64>,
+    extrinsic: f64,
+    meta_chose: bool,
     /// The fixed sequence's last option acting on after its subgoal, not learning.
     finishing: bool,
 }
@@ -205,11 +215,12 @@ impl<E: Env + Send> Runner<E> {
             slot.action = None;
             let Some(episode) = &mut slot.episode else { continue };
             if episode.call.is_none() || *tally.step >= tally.budget {
+                let observation = slot.env.observation();
                 if let Some(call) = episode.call.take() {
                     // The budget ran out while another simulator stepped.
-                    end_call(agent, tally, episode, call, OptionEnd::Budget, false);
+                    end_call(agent, tally, episode, call, (OptionEnd::Budget, false), observation);
                 }
-                let started = *tally.step < tally.budget && start_call(agent, tally, episode);
+                let started = *tally.step < tally.budget && start_call(agent, tally, episode, observation);
                 if !started {
                     finished.push(finish(slot.episode.take().expect("in an episode"), *tally.step));
                     continue;
@@ -256,15 +267,21 @@ impl<E: Env + Send> Runner<E> {
 }
 
 /// Asks the meta-controller for the next option; false when none may start.
-fn start_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episode) -> bool {
+fn start_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episode, observation: &[f64]) -> bool {
     let config = agent.config;
+    let call = |option, start: &AbstractState, finishing, meta_chose| Call {
+        option,
+        start: start.clone(),
+        discounted: 0.0,
+        k: 0,
+        start_observation: if config.meta == MetaKind::Hdqn { observation.to_vec() } else { Vec::new() },
+        extrinsic: 0.0,
+        meta_chose,
+        finishing,
+    };
     let Some(h) = &agent.hierarchy else {
         // The flat agent: one call that lasts the episode.
-        if episode.options_run > 0 {
-            return false;
-        }
-        episode.options_run = 0;
-        episode.call = Some(Call { option: 0, start: episode.state.clone(), discounted: 0.0, k: 0, finishing: false });
+        episode.call = Some(call(0, &episode.state, false, false));
         return true;
     };
     let state = &episode.state;
@@ -275,9 +292,22 @@ fn start_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episod
     fixed.skip_held(state);
     let finishing = config.meta == MetaKind::Fixed && fixed.done();
     let rng = &mut *tally.rng;
+    let pretraining = config.meta == MetaKind::Hdqn && *tally.step < config.hdqn.pretrain_steps;
     let choice = match (config.meta, &agent.mode) {
         (MetaKind::Fixed, _) if finishing => fixed.finisher(),
         (MetaKind::Fixed, _) => fixed.choose(&allowed),
+        // h-DQN's pretraining: subgoals drawn uniformly for the controller to learn.
+        (MetaKind::Hdqn, Mode::Train) if pretraining => {
+            (!allowed.is_empty()).then(|| allowed[rng.gen_range(0..allowed.len())])
+        }
+        (MetaKind::Hdqn, mode) => {
+            let epsilon = match mode {
+                Mode::Train => config.hdqn.meta_epsilon(*tally.step - config.hdqn.pretrain_steps),
+                Mode::Eval { .. } => 0.0,
+            };
+            let meta = agent.meta_dqn.as_deref().expect("h-DQN has a meta-controller");
+            choose_subgoal(meta, observation, &allowed, epsilon, rng)
+        }
         (MetaKind::QLearning, Mode::Train) => agent.table.choose(&config.meta_params, state, &allowed, rng),
         (MetaKind::PolicyReuse, Mode::Train) => {
             config.policy_reuse.choose(*tally.step, &h.demos, agent.table, &config.meta_params, state, &allowed, rng)
@@ -286,7 +316,7 @@ fn start_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episod
     };
     let Some(option) = choice else { return false };
     episode.options_run += 1;
-    episode.call = Some(Call { option, start: state.clone(), discounted: 0.0, k: 0, finishing });
+    episode.call = Some(call(option, state, finishing, !pretraining));
     true
 }
 
@@ -317,8 +347,13 @@ fn option_step<E: Env>(
     let mut reached = option.reached(amdp, &next) && !call.finishing;
     let learning = matches!(agent.mode, Mode::Train);
     if learning && !call.finishing {
-        let penalty = if lost || fell { config.death_penalty } else { 0.0 };
-        let reward = option.intrinsic_reward(amdp, obs, &next) - penalty;
+        let reward = if config.meta == MetaKind::Hdqn {
+            // h-DQN's internal critic, not the abstract MDP's reward.
+            config.hdqn.critic(reached, lost || fell)
+        } else {
+            let penalty = if lost || fell { config.death_penalty } else { 0.0 };
+            option.intrinsic_reward(amdp, obs, &next) - penalty
+        };
         let end = if reached || s.terminated || lost {
             StepEnd::Terminal
         } else if s.truncated || call.k + 1 >= config.option_timeout || *tally.step + 1 >= tally.budget {
@@ -340,6 +375,7 @@ fn option_step<E: Env>(
         episode.reached.extend((0..amdp.options.len()).filter(|&p| amdp.options[p].reached(amdp, &next)));
     }
     call.discounted += config.meta_params.gamma.powi(call.k as i32) * s.reward;
+    call.extrinsic += s.reward;
     episode.ret += s.reward;
     episode.success |= success;
     call.k += 1;
@@ -375,7 +411,7 @@ fn option_step<E: Env>(
             OptionEnd::Budget
         };
         let call = episode.call.take().expect("an option is running");
-        end_call(agent, tally, episode, call, end, over);
+        end_call(agent, tally, episode, call, (end, over), env.observation());
         if respawned {
             episode.fixed.resync(&episode.state);
         }
@@ -384,9 +420,17 @@ fn option_step<E: Env>(
     Ok(false)
 }
 
-/// An option call is over: its row of options.csv, the best networks, the fixed sequence and
-/// the Q-table learn of it (in training).
-fn end_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episode, call: Call, end: OptionEnd, over: bool) {
+/// An option call is over (how, and whether the episode is), at `observation`: its row of
+/// options.csv, the best networks, the fixed sequence, the option's learner and the
+/// meta-controller learn of it (in training).
+fn end_call(
+    agent: &mut Agent<'_>,
+    tally: &mut Tally<'_>,
+    episode: &mut Episode,
+    call: Call,
+    (end, over): (OptionEnd, bool),
+    observation: &[f64],
+) {
     let Some(h) = agent.hierarchy.as_deref_mut() else { return };
     let reached = end == OptionEnd::Reached;
     episode.reached_count += u64::from(reached);
@@ -405,10 +449,16 @@ fn end_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episode,
         length: call.k,
         acting_only: call.finishing,
     });
-    if !call.finishing && h.best.record(o, reached) {
-        h.kept[o] = Some(agent.learners[o].weights());
+    if !call.finishing {
+        agent.learners[o].call_ended(reached);
+        if h.best.record(o, reached) {
+            h.kept[o] = Some(agent.learners[o].weights());
+        }
     }
-    if agent.config.meta != MetaKind::Fixed {
+    if let (Some(meta), true) = (agent.meta_dqn.as_deref_mut(), call.meta_chose) {
+        meta.observe(meta_transition(&call.start_observation, o, call.extrinsic, observation, over), tally.rng);
+    }
+    if !matches!(agent.config.meta, MetaKind::Fixed | MetaKind::Hdqn) {
         let next_allowed = h.amdp.allowed(&episode.state);
         agent.table.update(
             &agent.config.meta_params,

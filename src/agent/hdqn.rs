@@ -1,0 +1,332 @@
+//! h-DQN (Kulkarni et al. 2016), the paper's baseline, on the same subgoals as the hierarchical
+//! agent: a DQN meta-controller that picks a subgoal from the observation, and ONE controller
+//! DQN shared by all subgoals that sees the observation with the chosen subgoal appended
+//! (one-hot), rewarded by an internal critic for reaching it. Read top to bottom:
+//! [`HdqnParams`] (their reference code's values, github mrkulk/hierarchical-deep-RL), the
+//! critic ([`HdqnParams::critic`]), the meta-controller's exploration and choice, and
+//! [`GoalController`], the shared controller as one [`OptionLearner`] per subgoal, so that
+//! call-and-return, checkpoints and eval treat it as any option learner.
+//!
+//! Exploration as in their paper: the meta-controller's epsilon anneals from 1 to 0.1 over
+//! `meta_epsilon_steps` environment steps (after pretraining); each subgoal's controller
+//! epsilon is 1 minus its success rate over its last 100 calls, at least `goal_epsilon_floor`.
+
+use std::collections::VecDeque;
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::dqn::{Dqn, DqnParams};
+use super::learner::{OptionLearner, Transition};
+use super::tensors::{Array, TensorFile};
+use crate::env::Action;
+use crate::error::{Error, Result};
+
+/// Calls a subgoal's success rate is taken over, for its controller epsilon.
+pub const GOAL_WINDOW: usize = 100;
+
+/// h-DQN's settings (config table `[hdqn]`; the controller's DQN is `[dqn]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HdqnParams {
+    /// The meta-controller's DQN: observation in, one Q-value per subgoal out; it learns from
+    /// each call's summed extrinsic reward.
+    pub meta: DqnParams,
+    /// The internal critic's reward for reaching the chosen subgoal (their code: 50; their
+    /// paper says 1).
+    pub reached_reward: f64,
+    /// The critic's reward for every other step (their code: -0.1).
+    pub step_reward: f64,
+    /// The critic's reward for a step that loses a life (their code: -200).
+    pub failure_reward: f64,
+    /// Environment steps over which the meta-controller's epsilon falls from 1 to 0.1.
+    pub meta_epsilon_steps: u64,
+    /// The least a subgoal's controller epsilon gets.
+    pub goal_epsilon_floor: f64,
+    /// Steps of controller pretraining before the run: subgoals drawn uniformly, the
+    /// meta-controller neither acts nor learns (the seed paper's comparison: 2.5M). The run's
+    /// `steps` come after them.
+    pub pretrain_steps: u64,
+}
+
+impl Default for HdqnParams {
+    fn default() -> Self {
+        HdqnParams {
+            meta: DqnParams {
+                learning_rate: 5e-4,
+                batch_size: 128,
+                buffer_size: 50_000,
+                learning_starts: 100,
+                train_freq: 1,
+                target_update: 1_000,
+                ..DqnParams::default()
+            },
+            reached_reward: 50.0,
+            step_reward: -0.1,
+            failure_reward: -200.0,
+            meta_epsilon_steps: 200_000,
+            goal_epsilon_floor: 0.1,
+            pretrain_steps: 0,
+        }
+    }
+}
+
+impl HdqnParams {
+    /// Checks the parameters: `Err((key, what is wrong))` names the first bad one.
+    pub fn check(&self) -> std::result::Result<(), (String, String)> {
+        self.meta.check().map_err(|(k, m)| (format!("meta.{k}"), m))?;
+        let finite = [self.reached_reward, self.step_reward, self.failure_reward].iter().all(|x| x.is_finite());
+        if !finite {
+            return Err(("reached_reward".into(), "the critic's rewards must be finite numbers".into()));
+        }
+        if !(0.0..=1.0).contains(&self.goal_epsilon_floor) {
+            return Err(("goal_epsilon_floor".into(), "must lie in [0, 1]".into()));
+        }
+        if self.meta_epsilon_steps == 0 {
+            return Err(("meta_epsilon_steps".into(), "must be at least 1".into()));
+        }
+        Ok(())
+    }
+
+    /// The internal critic: the controller's reward for a step that `reached` the chosen
+    /// subgoal or `failed` (a life lost).
+    pub fn critic(&self, reached: bool, failed: bool) -> f64 {
+        if failed {
+            self.failure_reward
+        } else if reached {
+            self.reached_reward
+        } else {
+            self.step_reward
+        }
+    }
+
+    /// The meta-controller's epsilon after `steps` environment steps of the run proper.
+    pub fn meta_epsilon(&self, steps: u64) -> f64 {
+        let f = (steps as f64 / self.meta_epsilon_steps as f64).min(1.0);
+        1.0 - 0.9 * f
+    }
+}
+
+/// The meta-controller's choice among `allowed` subgoals: uniform with probability `epsilon`,
+/// else the highest Q-value (the first of equals).
+pub fn choose_subgoal(meta: &Dqn, observation: &[f64], allowed: &[usize], epsilon: f64, rng: &mut impl Rng) -> Option<usize> {
+    if allowed.is_empty() {
+        return None;
+    }
+    if rng.gen::<f64>() < epsilon {
+        return Some(allowed[rng.gen_range(0..allowed.len())]);
+    }
+    let q = meta.q_values(observation);
+    allowed.iter().copied().fold(None, |best: Option<usize>, o| match best {
+        Some(b) if q[b] >= q[o] => Some(b),
+        _ => Some(o),
+    })
+}
+
+/// The shared controller as the learner of subgoal `goal`: its inputs are the observation and
+/// the one-hot goal; its epsilon follows the goal's recent success rate.
+pub struct GoalController {
+    shared: Arc<Mutex<Dqn>>,
+    goal: usize,
+    goals: usize,
+    floor: f64,
+    recent: VecDeque<bool>,
+}
+
+impl GoalController {
+    /// One learner per goal over one controller `dqn` (whose inputs are the observation's
+    /// features then `goals` goal flags).
+    pub fn for_each_goal(dqn: Dqn, goals: usize, floor: f64) -> Vec<GoalController> {
+        let shared = Arc::new(Mutex::new(dqn));
+        (0..goals)
+            .map(|goal| GoalController { shared: Arc::clone(&shared), goal, goals, floor, recent: VecDeque::new() })
+            .collect()
+    }
+
+    /// The controller's input: `observation` with the goal's one-hot flags appended.
+    pub fn input(&self, observation: &[f64]) -> Vec<f64> {
+        let mut x = observation.to_vec();
+        x.extend((0..self.goals).map(|g| f64::from(u8::from(g == self.goal))));
+        x
+    }
+
+    /// The goal's controller epsilon: 1 minus its success rate over its last calls, at least
+    /// the floor (1 before any call).
+    pub fn epsilon(&self) -> f64 {
+        if self.recent.is_empty() {
+            return 1.0;
+        }
+        let rate = self.recent.iter().filter(|&&r| r).count() as f64 / self.recent.len() as f64;
+        (1.0 - rate).max(self.floor)
+    }
+
+    fn dqn(&self) -> std::sync::MutexGuard<'_, Dqn> {
+        self.shared.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+}
+
+impl OptionLearner for GoalController {
+    fn act(&mut self, _stream: usize, observation: &[f64], rng: &mut ChaCha8Rng) -> Action {
+        let x = self.input(observation);
+        Action::Discrete(self.dqn().act_with(&x, self.epsilon(), rng))
+    }
+
+    fn record(&mut self, stream: usize, t: &Transition<'_>, rng: &mut ChaCha8Rng) {
+        let (x, next) = (self.input(t.observation), self.input(t.next_observation));
+        let mut dqn = self.dqn();
+        OptionLearner::record(&mut *dqn, stream, &Transition { observation: &x, next_observation: &next, ..*t }, rng);
+    }
+
+    fn call_ended(&mut self, reached: bool) {
+        self.recent.push_back(reached);
+        if self.recent.len() > GOAL_WINDOW {
+            self.recent.pop_front();
+        }
+    }
+
+    fn act_eval(&self, observation: &[f64], epsilon: f64, rng: &mut ChaCha8Rng) -> Action {
+        Action::Discrete(self.dqn().act_with(&self.input(observation), epsilon, rng))
+    }
+
+    fn exploration_at(&self, _own_steps: u64) -> f64 {
+        self.epsilon()
+    }
+
+    fn steps(&self) -> u64 {
+        self.dqn().steps()
+    }
+
+    fn weights(&self) -> TensorFile {
+        let mut file = self.dqn().weights().to_file();
+        file.metadata.insert("goal".into(), format!("{} of {} (the last {} inputs are the one-hot goal)", self.goal, self.goals, self.goals));
+        file
+    }
+
+    fn load(&mut self, path: &Path) -> Result<()> {
+        self.dqn().load(path)
+    }
+
+    fn read_weights(&self, path: &Path) -> Result<TensorFile> {
+        Ok(self.dqn().read_weights(path)?.to_file())
+    }
+
+    /// Goal 0 writes the shared controller; every goal its recent outcomes.
+    fn checkpoint(&self, path: &Path) -> Result<()> {
+        if self.goal == 0 {
+            self.dqn().checkpoint(&path.with_extension("controller.safetensors"))?;
+        }
+        let mut file = TensorFile::default();
+        file.insert("recent", Array::i64(self.recent.iter().map(|&r| i64::from(r)).collect()));
+        file.write(path)
+    }
+
+    fn restore(&mut self, path: &Path) -> Result<()> {
+        if self.goal == 0 {
+            self.dqn().restore(&path.with_extension("controller.safetensors"))?;
+        }
+        let file = TensorFile::read(path)?;
+        let recent = file.i64("recent").map_err(|e| Error::unusable(path, e))?;
+        self.recent = recent.iter().map(|&r| r != 0).collect();
+        Ok(())
+    }
+}
+
+/// The meta-controller's experience of one call: from the observation it chose at, the summed
+/// extrinsic reward, to the observation the call ended at.
+pub fn meta_transition(start: &[f64], subgoal: usize, reward: f64, end: &[f64], over: bool) -> super::replay::Experience {
+    super::replay::Experience {
+        observation: start.to_vec(),
+        action: subgoal,
+        reward,
+        next_observation: end.to_vec(),
+        done: over,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::learner::StepEnd;
+    use crate::env::ObservationSpace;
+    use rand::SeedableRng;
+
+    fn controller(goals: usize) -> Vec<GoalController> {
+        let space = ObservationSpace { names: &["x", "y"], low: vec![0.0, 0.0], high: vec![10.0, 10.0] };
+        let mut names: Vec<String> = space.names.iter().map(|n| n.to_string()).collect();
+        names.extend((0..goals).map(|g| format!("goal_{g}")));
+        let (mut low, mut high) = (space.low.clone(), space.high.clone());
+        low.extend(vec![0.0; goals]);
+        high.extend(vec![1.0; goals]);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let dqn = Dqn::with_inputs(DqnParams::default(), &names, &low, &high, 3, &mut rng);
+        GoalController::for_each_goal(dqn, goals, 0.1)
+    }
+
+    #[test]
+    fn the_critic_pays_the_reference_codes_values() {
+        let p = HdqnParams::default();
+        assert_eq!(p.critic(true, false), 50.0);
+        assert_eq!(p.critic(false, false), -0.1);
+        assert_eq!(p.critic(true, true), -200.0);
+        assert_eq!(p.meta_epsilon(0), 1.0);
+        assert!((p.meta_epsilon(100_000) - 0.55).abs() < 1e-12);
+        assert!((p.meta_epsilon(1_000_000) - 0.1).abs() < 1e-12);
+    }
+
+    /// One network for every goal, told apart by the goal's flag in its input.
+    #[test]
+    fn each_goal_sees_its_one_hot_flag_and_shares_one_network() {
+        let goals = controller(3);
+        assert_eq!(goals[1].input(&[2.0, 3.0]), vec![2.0, 3.0, 0.0, 1.0, 0.0]);
+        assert_eq!(goals[2].input(&[2.0, 3.0]), vec![2.0, 3.0, 0.0, 0.0, 1.0]);
+        let q = |g: &GoalController| g.dqn().q_values(&g.input(&[2.0, 3.0]));
+        assert_ne!(q(&goals[0]), q(&goals[1]), "the goal flag changes the Q-values");
+        assert!(Arc::ptr_eq(&goals[0].shared, &goals[2].shared));
+        // A step recorded through goal 1 is the shared network's step.
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let mut g1 = controller(3).swap_remove(1);
+        let t = Transition {
+            observation: &[1.0, 1.0],
+            action: &Action::Discrete(2),
+            reward: -0.1,
+            next_observation: &[1.0, 2.0],
+            end: StepEnd::Continues,
+        };
+        OptionLearner::record(&mut g1, 0, &t, &mut rng);
+        assert_eq!(OptionLearner::steps(&g1), 1);
+    }
+
+    /// Each goal's epsilon is 1 minus its recent success rate, floored.
+    #[test]
+    fn a_goals_epsilon_follows_its_success_rate() {
+        let mut goals = controller(2);
+        assert_eq!(goals[0].epsilon(), 1.0);
+        for r in [true, false, true, true] {
+            goals[0].call_ended(r);
+        }
+        assert!((goals[0].epsilon() - 0.25).abs() < 1e-12);
+        for _ in 0..200 {
+            goals[0].call_ended(true);
+        }
+        assert_eq!(goals[0].recent.len(), GOAL_WINDOW);
+        assert_eq!(goals[0].epsilon(), 0.1);
+        assert_eq!(goals[1].epsilon(), 1.0, "each goal its own");
+    }
+
+    #[test]
+    fn the_meta_controller_chooses_among_allowed_subgoals() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let space = ObservationSpace { names: &["x", "y"], low: vec![0.0, 0.0], high: vec![10.0, 10.0] };
+        let meta = Dqn::new(DqnParams::default(), &space, 4, &mut rng);
+        let q = meta.q_values(&[1.0, 1.0]);
+        let greedy = choose_subgoal(&meta, &[1.0, 1.0], &[1, 3], 0.0, &mut rng).unwrap();
+        assert_eq!(greedy, if q[3] > q[1] { 3 } else { 1 });
+        for _ in 0..50 {
+            assert!([1, 3].contains(&choose_subgoal(&meta, &[1.0, 1.0], &[1, 3], 1.0, &mut rng).unwrap()));
+        }
+        assert_eq!(choose_subgoal(&meta, &[1.0, 1.0], &[], 0.5, &mut rng), None);
+    }
+}
