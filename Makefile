@@ -6,7 +6,8 @@
 #   make test    every test: unit, integration, CLI (cli-tests/)
 #   make run-antmaze  segment the shipped ant demos (demos/antmaze), draw them, build the abstract MDP (out/antmaze/);
 #                then `hsg train --config configs/ant.toml` trains PPO options on it
-#   make bench   criterion benchmarks, hsg against sklearn-based TSC on the same files, MuJoCo's Ant
+#   make bench   criterion benchmarks, hsg against sklearn-based TSC on the same files, MuJoCo's Ant,
+#                a Python + PyTorch DQN and CleanRL's PPO (the learner alone, and end to end on Ant-v5)
 #   make reproduce  the room experiment: every room config x seeds 0-4 (REPRO_SEEDS), 2M steps each
 #                (REPRO_STEPS), REPRO_JOBS at a time, through hsg sweep; each run evaluated; hsg report
 #                into docs/results/ (tables and figures). About 40 minutes on the 2-core machine.
@@ -113,6 +114,8 @@ bench: room-amdp $(VENV)/.sklearn $(VENV)/.mujoco $(VENV)/.torch
 	$(PYTHON) scripts/bench_segment.py --hsg $(HSG) --work $(CACHE)/bench --shipped demos/waypoints
 	$(PYTHON) scripts/bench_ant_mujoco.py
 	$(PYTHON) scripts/bench_dqn_torch.py --hsg $(HSG)
+	cargo build --release --locked --example ppo_standin
+	$(PYTHON) scripts/bench_ppo_torch.py --hsg $(HSG) --standin $(CARGO_TARGET_DIR)/release/examples/ppo_standin
 
 fixtures: $(VENV)/.sklearn
 	$(PYTHON) scripts/dpgmm_fixture.py
