@@ -11,7 +11,7 @@
 # Needs `make build run-antmaze` first (hsg, out/antmaze/amdp.json).
 set -euo pipefail
 hsg=${HSG:-${CARGO_TARGET_DIR:-$HOME/.cache/hsg/target}/release/hsg}
-configs=${CONFIGS:-ant-fixed ant ant-reuse ant-ppo ant-ppo-shaped}
+configs=${CONFIGS:-ant-fixed ant ant-reuse ant-ppo ant-ppo-shaped ant-fixed-paper ant-paper ant-ppo-paper}
 seeds=${SEEDS:-0 1 2 3 4}
 runs_dir=${RUNS:-runs/ant-experiment}
 report=${REPORT:-docs/results/ant}
