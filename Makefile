@@ -8,9 +8,10 @@
 #                then `hsg train --config configs/ant.toml` trains PPO options on it
 #   make bench   criterion benchmarks, hsg against sklearn-based TSC on the same files, MuJoCo's Ant,
 #                a Python + PyTorch DQN and CleanRL's PPO (the learner alone, and end to end on Ant-v5)
-#   make reproduce  the room experiment: every room config x seeds 0-4 (REPRO_SEEDS), 2M steps each
-#                (REPRO_STEPS), REPRO_JOBS at a time, through hsg sweep; each run evaluated; hsg report
-#                into docs/results/ (tables and figures). About 40 minutes on the 2-core machine.
+#   make reproduce  the room experiment (scripts/room-experiment.sh): every room config x seeds 0-4
+#                (REPRO_SEEDS), each config's budget (REPRO_STEPS overrides), REPRO_JOBS at a time,
+#                through hsg sweep; each run evaluated; hsg report into docs/results/. About an hour
+#                on the 2-core machine. The ant's experiment: scripts/ant-experiment.sh (hours; resumable).
 #   make rom     fetch Montezuma's Revenge's ROM from the ale-py wheel into ~/.cache/hsg/roms/
 #   make test-ale  build with feature `ale` (the real game) and compare it with the built-in room
 #
@@ -74,19 +75,14 @@ test-torch: $(LIBTORCH_DIR)/.complete
 	cargo test --release --locked --features torch
 
 # The room experiment through sweep and report (the ant's is not in hsg train yet).
-REPRO_CONFIGS ?= room-fixed room room-reuse room-dqn room-dqfd room-nodemos room-fixed-nodemos
+REPRO_CONFIGS ?= room-fixed room room-reuse room-dqn room-dqfd room-nodemos room-fixed-nodemos room-hdqn room-hdqn-pretrain
 REPRO_SEEDS   ?= 0-4
-REPRO_STEPS   ?= 2000000
+REPRO_STEPS   ?=
 REPRO_JOBS    ?= 2
 REPRO_RUNS    ?= runs/reproduce
 reproduce: room-amdp
-	mkdir -p $(REPRO_RUNS)
-	$(HSG) sweep --config $(foreach c,$(REPRO_CONFIGS),configs/$(c).toml) --seeds $(REPRO_SEEDS) \
-	  --set steps=$(REPRO_STEPS) --runs $(REPRO_RUNS) --hsg $(HSG) -o $(REPRO_RUNS)/jobs.txt
-	# Each job: train (--force: a rerun replaces its run), then eval over 100 episodes.
-	sed -e 's/ -q$$/ --force -q/' $(REPRO_RUNS)/jobs.txt | awk '{ for (i = 1; i < NF; i++) if ($$i ~ /^run_dir=/) d = substr($$i, 9); \
-	  print $$0 " && $(HSG) eval " d " --episodes 100 -q" }' | xargs -P $(REPRO_JOBS) -I{} sh -c '{}'
-	$(HSG) report $(foreach c,$(REPRO_CONFIGS),$(REPRO_RUNS)/$(c)-seed*) -o docs/results
+	HSG=$(HSG) CONFIGS="$(REPRO_CONFIGS)" SEEDS=$(REPRO_SEEDS) STEPS=$(REPRO_STEPS) JOBS=$(REPRO_JOBS) \
+	  RUNS=$(REPRO_RUNS) REPORT=docs/results scripts/room-experiment.sh
 
 # Python tools in a cached venv: numpy + scikit-learn (benchmark, fixtures), gymnasium +
 # MuJoCo (the ant benchmark), PyTorch (the DQN benchmark), cmake < 4 (the vendored ALE's CMakeLists predate CMake 4).
