@@ -444,3 +444,29 @@ fn rewards_are_clipped_to_their_sign_and_zero_stays_zero() {
     assert_eq!(hsg::train::clip_reward(300.0), 1.0);
     assert_eq!(hsg::train::clip_reward(-10.0), -1.0);
 }
+
+/// The room's DQN options on three simulators in lock step: the same seed and `num_envs` give
+/// the same run, and the learners take the steps of every simulator.
+#[test]
+fn dqn_options_on_three_simulators_give_the_same_run_twice() {
+    let dir = tempfile::tempdir().unwrap();
+    let amdp = room_amdp(dir.path());
+    let run = |name: &str| {
+        let text = format!(
+            "env = \"room\"\namdp = {amdp:?}\nmeta = \"q_learning\"\nsteps = 6_000\nseed = 4\nrun_dir = {:?}\n\
+             option_timeout = 200\ncheckpoint_every = 2_000\nnum_envs = 3\n[dqn]\nlearning_starts = 300\n",
+            dir.path().join(name)
+        );
+        let path = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let records = train(&TrainConfig::read(&path).unwrap(), false, &Quiet).unwrap().records;
+        let read = |f: &str| std::fs::read(dir.path().join(name).join(f)).unwrap();
+        (records, read("metrics.csv"), read("options.csv"), read("options/x+y_0.safetensors"))
+    };
+    let (a, b) = (run("a"), run("b"));
+    assert_eq!(a, b);
+    let steps: u64 = a.0.iter().map(|r| r.length).sum();
+    assert!((6_000..6_003).contains(&steps), "all simulators' steps count toward the budget: {steps}");
+    let steps_json = std::fs::read_to_string(dir.path().join("a/options/steps.json")).unwrap();
+    assert!(steps_json.contains("x+y_0"), "{steps_json}");
+}
