@@ -71,8 +71,13 @@ pub struct PpoParams {
     pub bc_epochs: usize,
     /// Adam's step size for behaviour cloning.
     pub bc_learning_rate: f64,
-    /// Pairs per behaviour-cloning minibatch.
+    /// Pairs per behaviour-cloning minibatch (and per demo term of a PPO minibatch).
     pub bc_batch_size: usize,
+    /// Weight of a demo term in every PPO minibatch's loss (Rajeswaran et al. 2018's DAPG, in
+    /// its behaviour-cloning form): the mean squared error of the policy's mean on
+    /// `bc_batch_size` demonstrated pairs, which keeps the fine-tuned policy near the
+    /// demonstrated gait (0: none).
+    pub demo_loss_weight: f64,
     /// Normalise observations by their running mean and spread (VecNormalize's `ob`).
     pub normalize_observations: bool,
     /// Divide rewards by the running spread of the discounted return (VecNormalize's `ret`).
@@ -104,6 +109,7 @@ impl Default for PpoParams {
             bc_epochs: 0,
             bc_learning_rate: 1e-3,
             bc_batch_size: 64,
+            demo_loss_weight: 0.0,
             normalize_observations: true,
             scale_rewards: true,
             backend: Backend::Rust,
@@ -117,7 +123,7 @@ impl PpoParams {
     /// first bad one.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         use super::params::{at_least_zero, first_failure, positive, unit, widths};
-        let checks: [(&'static str, bool, &str); 17] = [
+        let checks: [(&'static str, bool, &str); 18] = [
             ("hidden", widths(&self.hidden), "must list one or more widths > 0"),
             ("rollout_steps", self.rollout_steps > 0, "must be at least 1"),
             ("epochs", self.epochs > 0, "must be at least 1"),
@@ -139,6 +145,7 @@ impl PpoParams {
             ("initial_log_std", (-5.0..=2.0).contains(&self.initial_log_std), "must lie in [-5, 2]"),
             ("bc_learning_rate", positive(self.bc_learning_rate), "must be a number > 0"),
             ("bc_batch_size", self.bc_batch_size > 0, "must be at least 1"),
+            ("demo_loss_weight", at_least_zero(self.demo_loss_weight), "must be a number >= 0"),
         ];
         first_failure(&checks)?;
         super::backend::check(self.backend, self.device)
@@ -389,6 +396,8 @@ pub struct Ppo {
     return_stats: RunningMeanStd,
     rollout: Rollout,
     streams: Vec<Stream>,
+    /// Demonstrated (observation, action) pairs for the demo term (`demo_loss_weight`).
+    demonstrations: Vec<(Vec<f64>, Vec<f64>)>,
     steps: u64,
     updates: u64,
 }
@@ -427,6 +436,7 @@ impl Ppo {
             return_stats: RunningMeanStd::new(1),
             rollout: Rollout::default(),
             streams: Vec::new(),
+            demonstrations: Vec::new(),
             steps: 0,
             updates: 0,
         }
@@ -527,6 +537,12 @@ impl Ppo {
         }
     }
 
+    /// Keeps demonstrated pairs for the demo term of every PPO update (`demo_loss_weight`);
+    /// like the DQN's demonstrations, they are read again on resume, not checkpointed.
+    pub fn keep_demonstrations(&mut self, observations: &[Vec<f64>], actions: &[Vec<f64>]) {
+        self.demonstrations.extend(observations.iter().cloned().zip(actions.iter().cloned()));
+    }
+
     /// Behaviour cloning before training: the observation statistics take in the
     /// demonstrations' observations (so that the cloned policy sees the normalisation training
     /// starts from), then `bc_epochs` passes of minibatch Adam fit the policy's mean to the
@@ -615,7 +631,7 @@ impl Ppo {
                 let values = self.value_passes.forward(&self.value, &x, batch.len());
                 let (_, d_mean, d_log_std, d_value) =
                     minibatch_gradient(&means, &self.log_std, &values, &samples, &self.params);
-                self.step(&d_mean, &d_log_std, &d_value, learning_rate);
+                self.step(&d_mean, &d_log_std, &d_value, learning_rate, rng);
             }
         }
         self.updates += 1;
@@ -623,11 +639,30 @@ impl Ppo {
 
     /// One Adam step on all parameters, policy, log std and value end to end (one global norm
     /// to clip, as one optimizer over the joint loss has).
-    fn step(&mut self, d_mean: &[f32], d_log_std: &[f32], d_value: &[f32], learning_rate: f64) {
+    fn step(&mut self, d_mean: &[f32], d_log_std: &[f32], d_value: &[f32], learning_rate: f64, rng: &mut impl Rng) {
         let (np, nv) = (self.policy.parameters().len(), self.value.parameters().len());
         let k = self.log_std.len();
         let mut gradient = vec![0f32; np + k + nv];
         self.policy_passes.backward(&self.policy, d_mean, &mut gradient[..np]);
+        // The demo term, after the PPO backward pass (each pass differentiates its last forward).
+        if self.params.demo_loss_weight > 0.0 && !self.demonstrations.is_empty() {
+            let b = self.params.bc_batch_size;
+            let picks: Vec<usize> = (0..b).map(|_| rng.gen_range(0..self.demonstrations.len())).collect();
+            let x: Vec<f32> = picks.iter().flat_map(|&i| self.normalized(&self.demonstrations[i].0)).collect();
+            let means = self.policy_passes.forward(&self.policy, &x, b);
+            let scale = (2.0 * self.params.demo_loss_weight / (b * k) as f64) as f32;
+            let d_demo: Vec<f32> = picks
+                .iter()
+                .enumerate()
+                .flat_map(|(r, &i)| (0..k).map(move |j| (r, i, j)))
+                .map(|(r, i, j)| scale * (means[r * k + j] - self.demonstrations[i].1[j] as f32))
+                .collect();
+            let mut demo_gradient = vec![0f32; np];
+            self.policy_passes.backward(&self.policy, &d_demo, &mut demo_gradient);
+            for (g, d) in gradient[..np].iter_mut().zip(demo_gradient) {
+                *g += d;
+            }
+        }
         gradient[np..np + k].copy_from_slice(d_log_std);
         self.value_passes.backward(&self.value, d_value, &mut gradient[np + k..]);
         let mut parameters = Vec::with_capacity(np + k + nv);
@@ -1018,6 +1053,30 @@ mod tests {
         assert!((got[0] - want[0]).abs() < 0.1 && (got[1] - want[1]).abs() < 0.1, "{got:?} vs {want:?}");
         assert!(untrained / 500.0 > 10.0 * error, "cloning changed the policy: {untrained} -> {error}");
         assert_eq!(ppo.log_std(), &[-1.0, -1.0]);
+    }
+
+    /// The demo term pulls the policy toward the demonstrated actions during PPO updates, even
+    /// where the reward says nothing.
+    #[test]
+    fn the_demo_term_pulls_the_policy_toward_the_demonstrations() {
+        let expert = |o: &[f64]| vec![(0.9 * o[0]).tanh()];
+        let run = |weight: f64| {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+            let params = PpoParams { rollout_steps: 256, minibatches: 4, demo_loss_weight: weight, ..PpoParams::default() };
+            let mut ppo = Ppo::new(params, 2, 1, &mut rng);
+            let observations: Vec<Vec<f64>> = (0..300).map(|_| vec![rng.gen_range(-2.0..2.0), rng.gen_range(-1.0..1.0)]).collect();
+            let actions: Vec<Vec<f64>> = observations.iter().map(|o| expert(o)).collect();
+            ppo.keep_demonstrations(&observations, &actions);
+            for t in 0..2048 {
+                let o = [rng.gen_range(-2.0..2.0), rng.gen_range(-1.0..1.0)];
+                ppo.act(0, &o, &mut rng);
+                let end = if t % 64 == 63 { StepEnd::Truncated } else { StepEnd::Continues };
+                ppo.record(0, 0.0, end, &o, &mut rng);
+            }
+            observations.iter().zip(&actions).map(|(o, a)| (ppo.mean_action(o)[0] - a[0]).powi(2)).sum::<f64>() / 300.0
+        };
+        let (without, with) = (run(0.0), run(1.0));
+        assert!(with < 0.05 && with < without / 5.0, "mean squared error: {without} without the term, {with} with");
     }
 
     #[test]

@@ -234,11 +234,12 @@ impl TrainConfig {
         if config.flat_shaping > 0.0 && config.meta != MetaKind::Flat {
             return Err(Error::malformed(path, "flat_shaping", "shapes the flat agent's reward only (meta = \"flat\")"));
         }
-        if config.simulator() == Simulator::AntMaze && config.demos.is_some() && config.ppo.bc_epochs == 0 {
+        let uses_demos = config.ppo.bc_epochs > 0 || config.ppo.demo_loss_weight > 0.0;
+        if config.simulator() == Simulator::AntMaze && config.demos.is_some() && !uses_demos {
             return Err(Error::malformed(
                 path,
                 "demos",
-                "PPO learners use demonstrations only for behaviour cloning: set ppo.bc_epochs > 0",
+                "PPO learners use demonstrations for behaviour cloning or the demo term: set ppo.bc_epochs or ppo.demo_loss_weight",
             ));
         }
         config

@@ -116,6 +116,9 @@ pub fn build(
                 shuffle.set_stream(2);
                 for (learner, p) in learners.iter_mut().zip(&pairs) {
                     learner.ppo.clone_behaviour(&p.observations, &p.actions, &mut shuffle);
+                    if config.ppo.demo_loss_weight > 0.0 {
+                        learner.ppo.keep_demonstrations(&p.observations, &p.actions);
+                    }
                 }
             }
             Ok(learners.into_iter().map(|l| Box::new(l) as Box<dyn OptionLearner>).collect())
