@@ -71,22 +71,33 @@ fn over_runs(per_run: &[Vec<f64>], width: f64) -> Vec<(f64, f64, f64, f64)> {
         .collect()
 }
 
-/// The curves of `groups` (config name, its runs), over a common x axis up to the longest run.
+/// The curves of `groups` (config name, its runs), over a common x axis up to the longest run;
+/// each config's curve ends with its own longest run (a 2M-step config beside a 4.5M-step one
+/// is not drawn flat to 4.5M).
 pub fn curves(groups: &[(String, Vec<PathBuf>)]) -> Result<Vec<Curve>> {
     let all: Vec<Vec<Vec<(f64, f64)>>> = groups
         .iter()
         .map(|(_, runs)| runs.iter().map(|r| episodes(r)).collect::<Result<_>>())
         .collect::<Result<_>>()?;
-    let max_step = all.iter().flatten().flatten().map(|e| e.0).fold(1.0, f64::max);
+    Ok(curves_of(groups.iter().map(|(c, _)| c.clone()).zip(all).collect()))
+}
+
+/// [`curves`] from each config's runs' (step, return) episodes.
+fn curves_of(groups: Vec<(String, Vec<Vec<(f64, f64)>>)>) -> Vec<Curve> {
+    let last_step = |runs: &[Vec<(f64, f64)>]| runs.iter().flatten().map(|e| e.0).fold(0.0, f64::max);
+    let max_step = groups.iter().map(|(_, runs)| last_step(runs)).fold(1.0, f64::max);
     let width = max_step / BINS as f64;
-    Ok(groups
-        .iter()
-        .zip(&all)
-        .map(|((config, _), runs)| {
+    groups
+        .into_iter()
+        .map(|(config, runs)| {
             let per_run: Vec<Vec<f64>> = runs.iter().map(|e| binned(e, width)).collect();
-            Curve { config: config.clone(), points: over_runs(&per_run, width) }
+            let end = last_step(&runs);
+            let mut points = over_runs(&per_run, width);
+            // Bins that start after the config's last episode hold no data of its own.
+            points.retain(|p| p.0 - width < end);
+            Curve { config, points }
         })
-        .collect())
+        .collect()
 }
 
 /// The demonstrations' mean return, when `run`'s config.toml names a `demos` folder whose CSVs
@@ -271,6 +282,20 @@ fn plot<B: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Regression: h-DQN's 4.5M-step runs (pretraining included) drew every 2M-step config flat
+    /// from 2M to 4.5M.
+    #[test]
+    fn a_shorter_configs_curve_ends_where_its_runs_end() {
+        let long = vec![(1000.0, 1.0), (45_000.0, 2.0)];
+        let short = vec![(1000.0, 5.0), (20_000.0, 6.0)];
+        let c = curves_of(vec![("long".into(), vec![long]), ("short".into(), vec![short])]);
+        let width = 45_000.0 / BINS as f64;
+        assert_eq!(c[0].points.len(), BINS);
+        let last = c[1].points.last().unwrap().0;
+        assert!(last >= 20_000.0 && last < 20_000.0 + width, "the short curve ends at {last}");
+        assert_eq!(c[1].points.last().unwrap().1, 6.0);
+    }
 
     #[test]
     fn bins_average_their_episodes_and_carry_the_last_value_over_empty_ones() {
