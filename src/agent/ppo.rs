@@ -1079,6 +1079,46 @@ mod tests {
         assert!(with < 0.05 && with < without / 5.0, "mean squared error: {without} without the term, {with} with");
     }
 
+    /// Two simulators' steps stored as they came: grouped by stream, GAE gives each stream the
+    /// advantages it would get alone (no chaining across streams).
+    #[test]
+    fn interleaved_streams_are_grouped_into_their_own_trajectories_for_gae() {
+        let (r0, r1) = ([1.0, 0.0, 2.0], [0.5, 1.5, -1.0]);
+        let (v0, v1) = ([0.2, 0.4, 0.1], [1.0, -0.5, 0.3]);
+        let mut rollout = Rollout::default();
+        for t in 0..3 {
+            for (stream, r, v) in [(0, r0[t], v0[t]), (1, r1[t], v1[t])] {
+                rollout.observations.extend([stream as f32, t as f32]);
+                rollout.actions.push(t as f32);
+                rollout.log_probs.push(0.0);
+                rollout.values.push(v);
+                rollout.rewards.push(r);
+                // Stream 0 ends terminally; stream 1 is cut, bootstrapping from 2.0.
+                let last = t == 2;
+                rollout.ends.push(match (last, stream) {
+                    (false, _) => StepEnd::Continues,
+                    (true, 0) => StepEnd::Terminal,
+                    (true, _) => StepEnd::Truncated,
+                });
+                rollout.bootstrap.push(if last && stream == 1 { 2.0 } else { 0.0 });
+                rollout.streams.push(stream);
+            }
+        }
+        let grouped = rollout.grouped_by_stream();
+        assert_eq!(grouped.streams, vec![0, 0, 0, 1, 1, 1]);
+        assert_eq!(grouped.observations, vec![0.0, 0.0, 0.0, 1.0, 0.0, 2.0, 1.0, 0.0, 1.0, 1.0, 1.0, 2.0]);
+        let (adv, _) = gae(&grouped.rewards, &grouped.values, &grouped.ends, &grouped.bootstrap, 0.9, 0.8);
+        let alone = |r: &[f64], v: &[f64], end: StepEnd, boot: f64| {
+            let ends = [StepEnd::Continues, StepEnd::Continues, end];
+            gae(r, v, &ends, &[0.0, 0.0, boot], 0.9, 0.8).0
+        };
+        let want: Vec<f64> =
+            [alone(&r0, &v0, StepEnd::Terminal, 0.0), alone(&r1, &v1, StepEnd::Truncated, 2.0)].concat();
+        for (a, w) in adv.iter().zip(&want) {
+            assert!((a - w).abs() < 1e-12, "{adv:?} vs {want:?}");
+        }
+    }
+
     #[test]
     fn bad_parameters_name_their_key() {
         let bad = PpoParams { minibatches: 0, ..PpoParams::default() };
