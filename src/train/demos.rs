@@ -144,7 +144,7 @@ pub fn flat_action_pairs(demos: &[Demonstration], env: &dyn Env) -> Result<Actio
     Ok(out)
 }
 
-/// Per option (in the amdp's order), its experiences from `demos` (see [`demo_steps`] for
+/// Per option (in the amdp's order), its experiences from `demos` (see `demo_steps` for
 /// what the CSVs must hold).
 pub fn option_experiences(
     demos: &[Demonstration],

@@ -3,8 +3,8 @@
 //! config names; then the run directory a user reads.
 //!
 //! Follow a run through the files: [`config`] (the TOML a user writes, checked key by key),
-//! [`learners`] (one DQN or PPO learner per option), [`rollout`] (the episode runner that
-//! training and [`eval`] share: call-and-return on `num_envs` simulators in lock step),
+//! [`learners`] (one DQN or PPO learner per option), `rollout.rs` (the episode runner that
+//! training and `eval.rs` share: call-and-return on `num_envs` simulators in lock step),
 //! [`records`] (metrics.csv, options.csv), [`checkpoint`] (what [`resume`] continues from, bit
 //! for bit), [`best`] (each option's best network), [`life`] (lost lives), [`demos`] (the
 //! demonstrations as experience) and [`sweep`] (many runs as one job list).
