@@ -73,6 +73,10 @@ pub struct PpoParams {
     pub bc_learning_rate: f64,
     /// Pairs per behaviour-cloning minibatch (and per demo term of a PPO minibatch).
     pub bc_batch_size: usize,
+    /// The least the log standard deviation may become (an update that goes below is clamped;
+    /// -20: no floor in practice). With the entropy bonus at 0, PPO shrinks the ant options' std
+    /// to about 0.01, after which their success declined.
+    pub min_log_std: f64,
     /// Weight of a demo term in every PPO minibatch's loss (Rajeswaran et al. 2018's DAPG, in
     /// its behaviour-cloning form): the mean squared error of the policy's mean on
     /// `bc_batch_size` demonstrated pairs, which keeps the fine-tuned policy near the
@@ -110,6 +114,7 @@ impl Default for PpoParams {
             bc_learning_rate: 1e-3,
             bc_batch_size: 64,
             demo_loss_weight: 0.0,
+            min_log_std: -20.0,
             normalize_observations: true,
             scale_rewards: true,
             backend: Backend::Rust,
@@ -123,7 +128,7 @@ impl PpoParams {
     /// first bad one.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         use super::params::{at_least_zero, first_failure, positive, unit, widths};
-        let checks: [(&'static str, bool, &str); 18] = [
+        let checks: [(&'static str, bool, &str); 19] = [
             ("hidden", widths(&self.hidden), "must list one or more widths > 0"),
             ("rollout_steps", self.rollout_steps > 0, "must be at least 1"),
             ("epochs", self.epochs > 0, "must be at least 1"),
@@ -146,6 +151,7 @@ impl PpoParams {
             ("bc_learning_rate", positive(self.bc_learning_rate), "must be a number > 0"),
             ("bc_batch_size", self.bc_batch_size > 0, "must be at least 1"),
             ("demo_loss_weight", at_least_zero(self.demo_loss_weight), "must be a number >= 0"),
+            ("min_log_std", self.min_log_std.is_finite() && self.min_log_std <= self.initial_log_std, "must be a number <= initial_log_std"),
         ];
         first_failure(&checks)?;
         super::backend::check(self.backend, self.device)
@@ -671,7 +677,10 @@ impl Ppo {
         parameters.extend_from_slice(self.value.parameters());
         self.optimizer.step_with(learning_rate, &mut parameters, &mut gradient);
         self.policy.parameters_mut().copy_from_slice(&parameters[..np]);
-        self.log_std.copy_from_slice(&parameters[np..np + k]);
+        let floor = self.params.min_log_std as f32;
+        for (s, p) in self.log_std.iter_mut().zip(&parameters[np..np + k]) {
+            *s = p.max(floor);
+        }
         self.value.parameters_mut().copy_from_slice(&parameters[np + k..]);
     }
 
@@ -1117,6 +1126,22 @@ mod tests {
         for (a, w) in adv.iter().zip(&want) {
             assert!((a - w).abs() < 1e-12, "{adv:?} vs {want:?}");
         }
+    }
+
+    /// The point mass shrinks the policy's std as it learns; `min_log_std` holds it at the floor.
+    #[test]
+    fn the_log_std_stays_above_its_floor() {
+        let run = |floor: f64| {
+            let params = PpoParams { rollout_steps: 256, minibatches: 4, min_log_std: floor, ..PpoParams::default() };
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+            let mut ppo = Ppo::new(params, 2, 1, &mut rng);
+            point_mass_steps(&mut ppo, 300, &mut rng);
+            ppo.log_std()[0]
+        };
+        let (free, floored) = (run(-20.0), run(-0.05));
+        // The same seed: without the clamp the floored run would end where the free one does.
+        assert!(free < -0.05, "without a floor the std shrinks: log std {free}");
+        assert!(floored >= -0.05, "log std {floored} under its floor");
     }
 
     #[test]
