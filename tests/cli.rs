@@ -460,7 +460,9 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
         let run = dir.path().join(name);
         std::fs::create_dir_all(&run).unwrap();
         std::fs::write(run.join("metrics.csv"), format!("{header}{rows}")).unwrap();
-        std::fs::write(run.join("eval.json"), format!("{{\"mean_return\": {eval}, \"episodes\": 100}}")).unwrap();
+        let success = if eval >= 300.0 { 1.0 } else { 0.0 };
+        std::fs::write(run.join("eval.json"), format!("{{\"mean_return\": {eval}, \"success_rate\": {success}, \"episodes\": 100}}"))
+            .unwrap();
     }
     std::fs::write(
         dir.path().join("room-seed0/options.csv"),
@@ -481,10 +483,11 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
     assert!(options.contains("\nx+y/0\n") && options.contains("\nx+y/1\n"), "the legend names both options");
     assert!(dir.path().join("out/options-room.png").exists());
     let md = std::fs::read_to_string(dir.path().join("out/table.md")).unwrap();
-    assert!(md.contains("| room-seed0 | 320 | 4 | 250 | 0.500 | 400.0 |"), "{md}");
-    assert!(md.contains("| room-seed1 | 200 | 2 | never | 0.000 | 100.0 |"), "{md}");
-    // Mean 250, sample sd of (400, 100) = 212.1, min 100, max 400, one run with a success.
-    assert!(md.contains("| room | 2 | 250.0 | 212.1 | 100.0 | 400.0 | 1 |"), "{md}");
+    assert!(md.contains("| room-seed0 | 320 | 4 | 250 | 0.500 | 400.0 | 1.00 |"), "{md}");
+    assert!(md.contains("| room-seed1 | 200 | 2 | never | 0.000 | 100.0 | 0.00 |"), "{md}");
+    // Mean 250, sample sd of (400, 100) = 212.1, min 100, max 400, one run with a success, and
+    // half the eval episodes a success.
+    assert!(md.contains("| room | 2 | 250.0 | 212.1 | 100.0 | 400.0 | 1 | 0.50 |"), "{md}");
     // The curves: a PNG of the drawn size and an SVG naming each config in its legend.
     let png = png::Decoder::new(std::io::Cursor::new(std::fs::read(dir.path().join("out/curves.png")).unwrap()));
     let info = png.read_info().unwrap().info().clone();
@@ -498,7 +501,7 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
     let csv = std::fs::read_to_string(dir.path().join("out/table.csv")).unwrap();
     assert_eq!(
         csv,
-        "run,config,seed,steps,episodes,first_success,success_rate,eval_return\n\
-         room-seed0,room,0,320,4,250,0.5,400\nroom-seed1,room,1,200,2,,0,100\n"
+        "run,config,seed,steps,episodes,first_success,success_rate,eval_return,eval_success\n\
+         room-seed0,room,0,320,4,250,0.5,400,1\nroom-seed1,room,1,200,2,,0,100,0\n"
     );
 }

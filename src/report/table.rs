@@ -25,6 +25,9 @@ pub struct RunSummary {
     pub success_rate: f64,
     /// eval.json's mean return, if the run was evaluated.
     pub eval_return: Option<f64>,
+    /// eval.json's success rate (the maze's return is 0 or 1, so this is what tells its runs
+    /// apart), if it has one.
+    pub eval_success: Option<f64>,
 }
 
 /// Reads `run`'s metrics.csv (and eval.json when there is one).
@@ -61,15 +64,14 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
         }
     }
     let eval_path = run.join("eval.json");
-    let eval_return = if eval_path.exists() {
+    let (eval_return, eval_success) = if eval_path.exists() {
         let eval: serde_json::Value = crate::io::read_json(&eval_path)?;
-        Some(
-            eval["mean_return"]
-                .as_f64()
-                .ok_or_else(|| Error::malformed(&eval_path, "mean_return", "expected a number"))?,
-        )
+        let mean = eval["mean_return"]
+            .as_f64()
+            .ok_or_else(|| Error::malformed(&eval_path, "mean_return", "expected a number"))?;
+        (Some(mean), eval["success_rate"].as_f64())
     } else {
-        None
+        (None, None)
     };
     let name = run.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     let (config, seed) = match name.rsplit_once("-seed") {
@@ -85,6 +87,7 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
         first_success,
         success_rate: if episodes == 0 { 0.0 } else { successes as f64 / episodes as f64 },
         eval_return,
+        eval_success,
     })
 }
 
@@ -92,33 +95,38 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
 /// markdown.
 pub fn markdown(runs: &[RunSummary]) -> String {
     let mut s = String::from(
-        "| run | steps | episodes | first success (step) | success in training | eval return |\n|:--|--:|--:|--:|--:|--:|\n",
+        "| run | steps | episodes | first success (step) | success in training | eval return | eval success |\n|:--|--:|--:|--:|--:|--:|--:|\n",
     );
+    let rate = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |e| format!("{e:.2}"));
     for r in runs {
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {:.3} | {} |\n",
+            "| {} | {} | {} | {} | {:.3} | {} | {} |\n",
             r.run.display(),
             r.steps,
             r.episodes,
             r.first_success.map_or_else(|| "never".to_owned(), |s| s.to_string()),
             r.success_rate,
             r.eval_return.map_or_else(|| "-".to_owned(), |e| format!("{e:.1}")),
+            rate(r.eval_success),
         ));
     }
-    s.push_str("\n| config | runs | eval return, mean | sd | min | max | runs with a success in training |\n|:--|--:|--:|--:|--:|--:|--:|\n");
+    s.push_str("\n| config | runs | eval return, mean | sd | min | max | runs with a success in training | eval success, mean |\n|:--|--:|--:|--:|--:|--:|--:|--:|\n");
     for (config, group) in by_config(runs) {
         let evals: Vec<f64> = group.iter().filter_map(|r| r.eval_return).collect();
         let (mean, sd) = mean_sd(&evals);
         let (min, max) = evals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &e| (a.min(e), b.max(e)));
         let stat = |x: f64| if evals.is_empty() { "-".to_owned() } else { format!("{x:.1}") };
+        let successes: Vec<f64> = group.iter().filter_map(|r| r.eval_success).collect();
+        let success = (!successes.is_empty()).then(|| mean_sd(&successes).0);
         s.push_str(&format!(
-            "| {config} | {} | {} | {} | {} | {} | {} |\n",
+            "| {config} | {} | {} | {} | {} | {} | {} | {} |\n",
             group.len(),
             stat(mean),
             stat(sd),
             stat(min),
             stat(max),
-            group.iter().filter(|r| r.first_success.is_some()).count()
+            group.iter().filter(|r| r.first_success.is_some()).count(),
+            rate(success),
         ));
     }
     s
@@ -126,10 +134,10 @@ pub fn markdown(runs: &[RunSummary]) -> String {
 
 /// The per-run table as CSV.
 pub fn csv(runs: &[RunSummary]) -> String {
-    let mut s = String::from("run,config,seed,steps,episodes,first_success,success_rate,eval_return\n");
+    let mut s = String::from("run,config,seed,steps,episodes,first_success,success_rate,eval_return,eval_success\n");
     for r in runs {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{}\n",
             r.run.display(),
             r.config,
             r.seed.map_or_else(String::new, |x| x.to_string()),
@@ -138,6 +146,7 @@ pub fn csv(runs: &[RunSummary]) -> String {
             r.first_success.map_or_else(String::new, |x| x.to_string()),
             r.success_rate,
             r.eval_return.map_or_else(String::new, |x| x.to_string()),
+            r.eval_success.map_or_else(String::new, |x| x.to_string()),
         ));
     }
     s
