@@ -566,8 +566,7 @@ impl Ppo {
         }
         let inputs: Vec<Vec<f32>> = observations[..n].iter().map(|o| self.normalized(o)).collect();
         let k = self.log_std.len();
-        let np = self.policy.parameters().len();
-        let mut adam = Adam::new(np, self.params.bc_learning_rate, self.params.max_grad_norm);
+        let mut adam = Adam::new(self.policy.parameters().len(), self.params.bc_learning_rate, self.params.max_grad_norm);
         let mut order: Vec<usize> = (0..n).collect();
         let mut error = 0.0;
         for _ in 0..self.params.bc_epochs {
@@ -575,24 +574,36 @@ impl Ppo {
             error = 0.0;
             for batch in order.chunks(self.params.bc_batch_size) {
                 let x: Vec<f32> = batch.iter().flat_map(|&i| inputs[i].iter().copied()).collect();
-                let means = self.policy_passes.forward(&self.policy, &x, batch.len());
-                let scale = 2.0 / (batch.len() * k) as f32;
-                let mut d_mean = vec![0f32; batch.len() * k];
-                for (r, &i) in batch.iter().enumerate() {
-                    for j in 0..k {
-                        let gap = means[r * k + j] - actions[i][j] as f32;
-                        d_mean[r * k + j] = scale * gap;
-                        error += f64::from(gap * gap) / (n * k) as f64;
-                    }
-                }
-                let mut gradient = vec![0f32; np];
-                self.policy_passes.backward(&self.policy, &d_mean, &mut gradient);
+                let targets: Vec<&[f64]> = batch.iter().map(|&i| actions[i].as_slice()).collect();
+                let (mut gradient, squares) = self.imitation_gradient(&x, &targets, 1.0);
+                error += squares / (n * k) as f64;
                 let mut parameters = self.policy.parameters().to_vec();
                 adam.step_with(self.params.bc_learning_rate, &mut parameters, &mut gradient);
                 self.policy.parameters_mut().copy_from_slice(&parameters);
             }
         }
         error
+    }
+
+    /// The policy's parameter gradient of `weight` x the mean squared error between its means on
+    /// the normalised inputs `x` (one row per target) and the actions `targets`, and the sum of
+    /// the squared errors: behaviour cloning's loss and PPO's demo term.
+    fn imitation_gradient(&mut self, x: &[f32], targets: &[&[f64]], weight: f64) -> (Vec<f32>, f64) {
+        let (rows, k) = (targets.len(), self.log_std.len());
+        let means = self.policy_passes.forward(&self.policy, x, rows);
+        let scale = 2.0 * weight as f32 / (rows * k) as f32;
+        let mut squares = 0.0;
+        let mut d_mean = vec![0f32; rows * k];
+        for (r, target) in targets.iter().enumerate() {
+            for j in 0..k {
+                let gap = means[r * k + j] - target[j] as f32;
+                d_mean[r * k + j] = scale * gap;
+                squares += f64::from(gap * gap);
+            }
+        }
+        let mut gradient = vec![0f32; self.policy.parameters().len()];
+        self.policy_passes.backward(&self.policy, &d_mean, &mut gradient);
+        (gradient, squares)
     }
 
     fn value_of(&self, observation: &[f64]) -> f64 {
@@ -655,16 +666,10 @@ impl Ppo {
             let b = self.params.bc_batch_size;
             let picks: Vec<usize> = (0..b).map(|_| rng.gen_range(0..self.demonstrations.len())).collect();
             let x: Vec<f32> = picks.iter().flat_map(|&i| self.normalized(&self.demonstrations[i].0)).collect();
-            let means = self.policy_passes.forward(&self.policy, &x, b);
-            let scale = (2.0 * self.params.demo_loss_weight / (b * k) as f64) as f32;
-            let d_demo: Vec<f32> = picks
-                .iter()
-                .enumerate()
-                .flat_map(|(r, &i)| (0..k).map(move |j| (r, i, j)))
-                .map(|(r, i, j)| scale * (means[r * k + j] - self.demonstrations[i].1[j] as f32))
-                .collect();
-            let mut demo_gradient = vec![0f32; np];
-            self.policy_passes.backward(&self.policy, &d_demo, &mut demo_gradient);
+            let demos = std::mem::take(&mut self.demonstrations);
+            let targets: Vec<&[f64]> = picks.iter().map(|&i| demos[i].1.as_slice()).collect();
+            let (demo_gradient, _) = self.imitation_gradient(&x, &targets, self.params.demo_loss_weight);
+            self.demonstrations = demos;
             for (g, d) in gradient[..np].iter_mut().zip(demo_gradient) {
                 *g += d;
             }

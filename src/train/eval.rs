@@ -9,8 +9,8 @@ use serde::Serialize;
 
 use std::collections::BTreeMap;
 
-use super::learners::{self, learner_names};
-use super::rollout::{Agent, Hierarchy, Mode, Runner, Tally};
+use super::learners;
+use super::rollout::{Agent, Mode, Runner, Tally};
 use super::{MetaKind, Simulator, TrainConfig};
 use crate::agent::meta::{QEntry, QTable};
 use crate::env::antmaze::AntMaze;
@@ -98,13 +98,10 @@ struct Play<'a> {
 }
 
 impl Play<'_> {
-    fn on<E: Env + Send>(&self, config: &TrainConfig, mut make: impl FnMut() -> E) -> Result<Evaluation> {
-        let env = make();
-        let mut hierarchy = config.abstract_mdp(&env)?.map(Hierarchy::new);
-        let amdp = hierarchy.as_ref().map(|h| &h.amdp);
-        let names = learner_names(amdp);
-        let mut learners = learners::build(config, &env, amdp, false)?;
-        let mut meta_dqn = learners::meta_controller(config, &env, amdp);
+    fn on<E: Env + Send>(&self, config: &TrainConfig, make: impl FnMut() -> E) -> Result<Evaluation> {
+        let mut runner = Runner::new(config.num_envs, make);
+        let learners::Agents { mut hierarchy, names, mut learners, mut meta_dqn } =
+            learners::agents(config, runner.first_env(), false)?;
         let options = self.run_dir.join("options");
         if let Some(meta) = &mut meta_dqn {
             meta.load(&options.join(super::checkpoint::META_CONTROLLER))?;
@@ -136,7 +133,6 @@ impl Play<'_> {
             (MetaKind::Fixed | MetaKind::Hdqn, _) | (_, None) => QTable::new(names.len()),
             _ => QTable::from_entries(names.len(), read_json::<Vec<QEntry>>(&self.run_dir.join("meta.json"))?),
         };
-        let mut runner = Runner::new(config.num_envs, make);
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         let (mut step, mut calls) = (0u64, Vec::new());
         let mut played = Vec::with_capacity(self.episodes);
@@ -160,7 +156,7 @@ impl Play<'_> {
         played.sort_by_key(|f| f.record.episode);
         if let Some(dir) = self.trajectories {
             let mut header = vec!["t"];
-            header.extend(env.feature_names());
+            header.extend(runner.first_env().feature_names());
             for f in &played {
                 let rows = f.trace.iter().enumerate().map(|(t, o)| std::iter::once(t as f64).chain(o.iter().copied()).collect());
                 crate::demo::write_csv(&dir.join(format!("episode_{:03}.csv", f.record.episode)), &header, rows)?;

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use super::rollout::Hierarchy;
 use super::{demos, MetaKind, TrainConfig};
 use crate::agent::dqn::Dqn;
 use crate::agent::hdqn::GoalController;
@@ -29,6 +30,27 @@ pub fn learner_names(amdp: Option<&AbstractMdp>) -> Vec<String> {
         None => vec!["flat".to_owned()],
         Some(amdp) => amdp.options.iter().map(learner_name).collect(),
     }
+}
+
+/// What a run acts with, fresh: the abstract MDP's hierarchy (`None`: the flat agent), the
+/// learners' names, the learners, and h-DQN's meta-controller. Training and eval both start here.
+pub(super) struct Agents {
+    pub hierarchy: Option<Hierarchy>,
+    pub names: Vec<String>,
+    pub learners: Vec<Box<dyn OptionLearner>>,
+    pub meta_dqn: Option<Dqn>,
+}
+
+/// [`Agents`] for `config` over `env`, with the demonstrations when `with_demos` (training).
+pub(super) fn agents(config: &TrainConfig, env: &dyn Env, with_demos: bool) -> Result<Agents> {
+    let hierarchy = config.abstract_mdp(env)?.map(Hierarchy::new);
+    let amdp = hierarchy.as_ref().map(|h| &h.amdp);
+    Ok(Agents {
+        names: learner_names(amdp),
+        learners: build(config, env, amdp, with_demos)?,
+        meta_dqn: meta_controller(config, env, amdp),
+        hierarchy,
+    })
 }
 
 /// h-DQN's meta-controller: a DQN from the observation to one Q-value per option of `amdp`

@@ -36,7 +36,7 @@ use crate::io::write_atomic;
 use checkpoint::RunState;
 use config::{changed_key, resolved};
 use records::{write_metrics, write_option_calls};
-use rollout::{Agent, Hierarchy, Mode, Runner, Tally};
+use rollout::{Agent, Mode, Runner, Tally};
 
 /// Receives training progress (the binary draws it) and may ask the run to stop.
 pub trait TrainProgress {
@@ -124,14 +124,11 @@ fn run_in<E: Env + Send>(
     config: &TrainConfig,
     from: Option<&Path>,
     progress: &dyn TrainProgress,
-    mut make: impl FnMut() -> E,
+    make: impl FnMut() -> E,
 ) -> Result<TrainReport> {
-    let env = make();
-    let mut hierarchy = config.abstract_mdp(&env)?.map(Hierarchy::new);
-    let names = learners::learner_names(hierarchy.as_ref().map(|h| &h.amdp));
-    let mut learners = learners::build(config, &env, hierarchy.as_ref().map(|h| &h.amdp), true)?;
-    let mut meta_dqn = learners::meta_controller(config, &env, hierarchy.as_ref().map(|h| &h.amdp));
     let mut runner = Runner::new(config.num_envs, make);
+    let learners::Agents { mut hierarchy, names, mut learners, mut meta_dqn } =
+        learners::agents(config, runner.first_env(), true)?;
     let (mut state, mut table) = match from {
         Some(dir) => checkpoint::restore(dir, &names, &mut learners, hierarchy.as_mut(), meta_dqn.as_mut())?,
         None => {

@@ -165,6 +165,11 @@ impl<E: Env + Send> Runner<E> {
         Runner { slots }
     }
 
+    /// The first simulator (for what depends on the simulator's spaces alone).
+    pub fn first_env(&self) -> &E {
+        &self.slots[0].env
+    }
+
     /// True when no simulator is in an episode.
     pub fn idle(&self) -> bool {
         self.slots.iter().all(|s| s.episode.is_none())
