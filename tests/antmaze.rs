@@ -151,6 +151,34 @@ fn invalid_actions_are_refused() {
     assert!(env.step(&Action::Discrete(0)).is_err());
 }
 
+/// Regression (session 7): with gym's healthy range [0.2, 1.0] every option call that "fell"
+/// was a hop to 1.00-1.07 m from which the ant lands on its feet. A hop is not a fall; lying on
+/// the ground or tilting past 90 degrees is.
+#[test]
+fn a_hop_is_not_a_fall_and_a_flip_is() {
+    let mut env = AntMaze::new(AntMazeConfig::default());
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let (mut hops_survived, mut falls) = (0, 0);
+    for episode in 0..10 {
+        env.reset(episode);
+        for _ in 0..1000 {
+            let s = env.step(&random_action(&mut rng)).unwrap();
+            let (z, tilt) = (env.observation()[2], env.tilt_degrees());
+            if s.terminated {
+                assert!(z < 0.26 || tilt > 90.0, "ended standing: z {z}, tilt {tilt}");
+                falls += 1;
+                break;
+            }
+            assert!(z >= 0.26 && tilt <= 90.0, "still running at z {z}, tilt {tilt}");
+            if z > 1.0 {
+                hops_survived += 1;
+            }
+        }
+    }
+    assert!(hops_survived > 0, "random actions never lifted the torso above 1 m");
+    assert!(falls > 0, "random actions never flipped the ant");
+}
+
 #[test]
 fn leaving_the_healthy_height_range_ends_the_episode() {
     let mut env = AntMaze::new(AntMazeConfig { healthy_z: (0.2, 0.5), ..AntMazeConfig::default() });

@@ -19,8 +19,9 @@ use super::ant::WORLD_GROUP;
 
 /// Side of a cell in metres.
 pub const CELL: f64 = 4.0;
-/// Wall height in metres.
-pub const WALL_HEIGHT: f64 = 1.0;
+/// Wall height in metres: HIRO's maze's 4 m, so that no hop clears a wall (with no ceiling on
+/// the healthy height the ant hopped over 1 m walls; random actions toss its torso to 2.2 m).
+pub const WALL_HEIGHT: f64 = 4.0;
 /// The layout, row 0 at the top; `#` is a wall.
 pub const LAYOUT: [&str; 5] = ["#####", "#...#", "#.#.#", "#G#S#", "#####"];
 /// Where the torso starts.

@@ -4,8 +4,12 @@
 //!   position motors. Physics step 0.01 s, 5 physics steps per control step (20 Hz).
 //! - **Maze** ([`maze`]): start bottom right at (0, 0), goal bottom left at (-8, 0), 4 m cells.
 //! - **Reward**: 1 when the torso comes within 0.5 m of the goal point, which ends the episode
-//!   (`terminated`). The torso leaving its healthy height range [0.2, 1.0] also ends it
-//!   (`terminate_when_unhealthy`, on by default); `max_steps` control steps truncate it.
+//!   (`terminated`). A fall also ends it (`terminate_when_unhealthy`, on by default): the torso
+//!   lower than 0.26 m (on the ground: its radius is 0.25) or tilted past 90 degrees (on its side
+//!   or back). That is Roboschool's ant, the paper's simulator (alive while z > 0.26), not gym's
+//!   healthy range [0.2, 1.0]: with gym's ceiling every option call that "fell" was a hop of the
+//!   torso to 1.00-1.07 m from which the ant lands on its feet (see docs/results.md). The walls are
+//!   4 m high (HIRO's maze), so hops cannot clear them. `max_steps` control steps truncate it.
 //! - **Actions**: 8 values in [-1, 1], in ant.xml's motor order (hip 1, ankle 1, ..., hip 4,
 //!   ankle 4), each setting its joint's target across the joint's range: hips -30..30 degrees
 //!   (positive turns the leg counter-clockwise seen from above), ankles 30..70 degrees below level
@@ -89,9 +93,12 @@ pub const START_YAW: f64 = std::f64::consts::FRAC_PI_2;
 pub struct AntMazeConfig {
     /// Control steps after which an episode is truncated.
     pub max_steps: u64,
-    /// Healthy torso heights (z), inclusive.
+    /// Healthy torso heights (z), inclusive. The default has no ceiling (`inf`); gym's Ant-v5
+    /// uses [0.2, 1.0].
     pub healthy_z: (f64, f64),
-    /// End the episode when the torso leaves the healthy range.
+    /// The torso counts as fallen past this tilt from upright (degrees).
+    pub max_tilt_degrees: f64,
+    /// End the episode when the ant falls (leaves the healthy height range or tilts too far).
     pub terminate_when_unhealthy: bool,
     /// Velocity solver iterations per physics step (rapier's default is 4). The joints' servos
     /// are implicit springs, not constraints, so one iteration (contacts only) stands still
@@ -105,7 +112,8 @@ impl Default for AntMazeConfig {
     fn default() -> Self {
         AntMazeConfig {
             max_steps: 3000,
-            healthy_z: (0.2, 1.0),
+            healthy_z: (0.26, f64::INFINITY),
+            max_tilt_degrees: 90.0,
             terminate_when_unhealthy: true,
             solver_iterations: 1,
             reset_noise: 0.1,
@@ -212,10 +220,18 @@ impl AntMaze {
         (x - maze::GOAL.0).hypot(y - maze::GOAL.1)
     }
 
-    /// True while the torso height is in the healthy range.
+    /// The torso's tilt from upright (degrees): the angle between its own z axis and the world's.
+    pub fn tilt_degrees(&self) -> f64 {
+        let [x, y] = [self.observation[4], self.observation[5]];
+        // The z component of the torso's z axis, from the unit quaternion (w, x, y, z).
+        let up = (1.0 - 2.0 * (x * x + y * y)).clamp(-1.0, 1.0);
+        up.acos().to_degrees()
+    }
+
+    /// True while the torso height is in the healthy range and its tilt within the limit.
     pub fn healthy(&self) -> bool {
         let z = self.observation[2];
-        self.config.healthy_z.0 <= z && z <= self.config.healthy_z.1
+        self.config.healthy_z.0 <= z && z <= self.config.healthy_z.1 && self.tilt_degrees() <= self.config.max_tilt_degrees
     }
 }
 
@@ -228,7 +244,7 @@ impl Env for AntMaze {
         let [x0, y0, x1, y1] = maze::bounds();
         let mut low = vec![-10.0; FEATURES.len()];
         let mut high = vec![10.0; FEATURES.len()];
-        (low[0], high[0], low[1], high[1], low[2], high[2]) = (x0, x1, y0, y1, 0.0, 2.0);
+        (low[0], high[0], low[1], high[1], low[2], high[2]) = (x0, x1, y0, y1, 0.0, maze::WALL_HEIGHT);
         for i in 3..7 {
             (low[i], high[i]) = (-1.0, 1.0);
         }

@@ -74,7 +74,8 @@ pub fn robot_view(env: &AntMaze, width: usize, height: usize) -> Canvas {
         if (near(cx, x0, x1) - cx).abs() > 3.0 || (near(cy, y0, y1) - cy).abs() > 3.0 {
             continue;
         }
-        for z in [0.0, maze::WALL_HEIGHT * 0.5, maze::WALL_HEIGHT] {
+        // The walls' lowest metre: the 4 m walls drawn whole would fill the view.
+        for z in [0.0, 0.5, 1.0f64.min(maze::WALL_HEIGHT)] {
             let corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)].map(|(x, y)| {
                 project(Vector::new(x.clamp(cx - 3.0, cx + 3.0) as f32, y.clamp(cy - 3.0, cy + 3.0) as f32, z as f32))
             });
