@@ -135,7 +135,7 @@ build-ale: $(VENV)/.cmake
 	PATH="$(VENV)/bin:$$PATH" cargo build --release --locked --features ale
 
 test-ale: build-ale $(ROM)
-	PATH="$(VENV)/bin:$$PATH" HSG_ROM=$(ROM) cargo test --release --locked --features ale --test ale_fidelity -- --nocapture
+	PATH="$(VENV)/bin:$$PATH" HSG_ROM=$(ROM) cargo test --release --locked --features ale --test ale_fidelity --test ale_train -- --nocapture
 
 clean:
 	rm -rf $(OUT)

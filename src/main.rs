@@ -473,7 +473,7 @@ fn simulator(env: SimEnv, rom: Option<&Path>) -> Result<Box<dyn Env>, Error> {
         #[cfg(not(feature = "ale"))]
         SimEnv::AleMontezumaRevenge => {
             let _ = rom;
-            Err(Error::Usage("ale:montezuma_revenge needs hsg built with the `ale` feature (make build-ale)".into()))
+            Err(env::ale::not_built())
         }
     }
 }

@@ -14,6 +14,9 @@ fn cli_transcripts() {
     if cfg!(not(feature = "torch")) {
         cases.case("cli-tests/no-torch.md");
     }
+    if cfg!(not(feature = "ale")) {
+        cases.case("cli-tests/no-ale.md");
+    }
 }
 
 /// Ctrl-C stops a training run at the end of its episode with a checkpoint, and the exit code

@@ -188,6 +188,47 @@ impl AbstractMdp {
 
     /// Checks that the abstract MDP (read from `path`) was built for `env`, called `env_name`:
     /// the same simulator, and each factor feature where the binding says it is.
+    ///
+    /// One pair of simulators shares coordinates: the built-in room reads its features from the
+    /// real game's RAM addresses, so an abstract MDP built on the room binds to the real game
+    /// (and back), each factor feature found there by name (the question issue 14 asks: does
+    /// an abstraction learned in the simulator carry over?).
+    pub fn bind(&mut self, path: &Path, env: &dyn crate::env::Env, env_name: &str) -> Result<()> {
+        let names = env.feature_names();
+        let same_coordinates = |a: &str, b: &str| {
+            let pair = [crate::env::room::NAME, crate::env::ale::NAME];
+            pair.contains(&a) && pair.contains(&b)
+        };
+        if self.binding.env != env_name && same_coordinates(&self.binding.env, env_name) {
+            let mut indices = Vec::with_capacity(self.factors.len());
+            for (f, factor) in self.factors.iter().enumerate() {
+                let found: Result<Vec<usize>> = factor
+                    .features
+                    .iter()
+                    .enumerate()
+                    .map(|(j, feature)| {
+                        names.iter().position(|n| n == feature).ok_or_else(|| {
+                            Error::malformed(
+                                path,
+                                format!("factors[{f}].features[{j}]"),
+                                format!(
+                                    "built for {}: {env_name} has no feature \"{feature}\"; it has: {}",
+                                    self.binding.env,
+                                    names.join(", ")
+                                ),
+                            )
+                        })
+                    })
+                    .collect();
+                indices.push(found?);
+            }
+            self.binding = EnvBinding { env: env_name.to_owned(), observation_index: indices };
+        }
+        self.check_env(path, env, env_name)
+    }
+
+    /// Checks that the abstract MDP (read from `path`) was built for `env`, called `env_name`:
+    /// the same simulator, and each factor feature where the binding says it is.
     pub fn check_env(&self, path: &Path, env: &dyn crate::env::Env, env_name: &str) -> Result<()> {
         if self.binding.env != env_name {
             return Err(Error::malformed(

@@ -9,12 +9,25 @@
 //! The episode ends at game over or, with `end_on_door`, when a door opens (a +300 reward); it
 //! is truncated after `max_steps`.
 
+//!
+//! Without feature `ale` only the settings ([`AleConfig`]), the feature names and [`find_rom`]
+//! are built, so that a train config naming the real game is read and refused with the command
+//! that builds it (`make build-ale`).
+
+#[cfg(feature = "ale")]
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
 
+use serde::{Deserialize, Serialize};
+
+#[cfg(feature = "ale")]
 use super::{Action, ActionSpace, Env, Frame, InvalidAction, ObservationSpace, Step};
+#[cfg(feature = "ale")]
 use crate::env::room::actions::ATARI_ACTIONS;
 use crate::error::{Error, Result};
+
+/// The real game's name in `--env` and in train configs.
+pub const NAME: &str = "ale:montezuma_revenge";
 
 /// Feature names of the real game, in order.
 pub const FEATURES: [&str; 9] = ["x", "y", "has_key", "lives", "skull_x", "skull_y", "dying", "room", "facing"];
@@ -53,10 +66,23 @@ pub fn find_rom(given: Option<&Path>) -> Result<PathBuf> {
     })
 }
 
-/// Settings of the real game.
-#[derive(Debug, Clone, PartialEq)]
+/// `n` real games (at least one) on the ROM [`find_rom`] finds, for the simulators of a run.
+#[cfg(feature = "ale")]
+pub fn open_games(config: &AleConfig, n: usize) -> Result<Vec<Ale>> {
+    let rom = find_rom(None)?;
+    (0..n.max(1)).map(|_| Ale::open(&rom, config.clone())).collect()
+}
+
+/// The error of a build without feature `ale` asked for the real game.
+pub fn not_built() -> Error {
+    Error::Usage(format!("{NAME} needs hsg built with the `ale` feature (make build-ale; the ROM: make rom)"))
+}
+
+/// Settings of the real game (`[ale]` in a train config).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct AleConfig {
-    /// End the episode when a door opens.
+    /// End the episode when a door opens (the paper's reset rule).
     pub end_on_door: bool,
     /// Truncate after this many agent steps.
     pub max_steps: usize,
@@ -69,6 +95,7 @@ impl Default for AleConfig {
 }
 
 /// The real game.
+#[cfg(feature = "ale")]
 pub struct Ale {
     ale: *mut ale_sys::ALEInterface,
     rom: CString,
@@ -79,11 +106,22 @@ pub struct Ale {
     observation: [f64; FEATURES.len()],
 }
 
+// SAFETY: an `Ale` owns its ALE instance exclusively (created in `open`, freed in `drop`, never
+// shared), and ALE instances keep no state shared between them, so moving one to another thread
+// is sound; `Ale` is not `Sync`, so no two threads use one at once. The training runner steps
+// each simulator on a rayon thread.
+#[cfg(feature = "ale")]
+unsafe impl Send for Ale {}
+
+#[cfg(feature = "ale")]
 impl Ale {
     /// Loads the ROM at `rom`.
     pub fn open(rom: &Path, config: AleConfig) -> Result<Self> {
         let c_rom = CString::new(rom.as_os_str().to_string_lossy().into_owned())
             .map_err(|_| Error::unusable(rom, "the path contains a NUL byte"))?;
+        // ALE logs "Running ROM file..." to stdout at every ROM load: errors only, so that hsg's
+        // stdout (`hsg eval -o -`) stays its own. SAFETY: sets a global level; no preconditions.
+        unsafe { ale_sys::setLoggerMode(2) };
         // SAFETY: ALE_new has no preconditions; the pointer is owned by `Ale` and freed in Drop.
         let ale = unsafe { ale_sys::ALE_new() };
         if ale.is_null() {
@@ -133,6 +171,7 @@ impl Ale {
     }
 }
 
+#[cfg(feature = "ale")]
 impl Drop for Ale {
     fn drop(&mut self) {
         // SAFETY: created by ALE_new and not freed elsewhere.
@@ -140,6 +179,7 @@ impl Drop for Ale {
     }
 }
 
+#[cfg(feature = "ale")]
 impl Env for Ale {
     fn feature_names(&self) -> &'static [&'static str] {
         &FEATURES

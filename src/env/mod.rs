@@ -5,9 +5,8 @@
 //! `truncated` (a step limit). The observation is a vector of named features (`feature_names`),
 //! the same names demonstration CSVs use as columns. Simulators: [`room`] (Montezuma's Revenge's
 //! first room), [`antmaze`] (an ant robot in a U-shaped maze, rapier3d physics) and, with cargo
-//! feature `ale`, `ale` (the real game).
+//! feature `ale`, [`ale`] (the real game).
 
-#[cfg(feature = "ale")]
 pub mod ale;
 pub mod antmaze;
 mod replay;

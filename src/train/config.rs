@@ -12,6 +12,7 @@ use crate::agent::hdqn::HdqnParams;
 use crate::agent::meta::{MetaParams, PolicyReuse};
 use crate::agent::ppo::PpoParams;
 use crate::amdp::AbstractMdp;
+use crate::env::ale::AleConfig;
 use crate::env::antmaze::AntMazeConfig;
 use crate::env::room::RoomConfig;
 use crate::env::Env;
@@ -24,6 +25,8 @@ pub enum Simulator {
     Room,
     /// `antmaze`: the ant in its maze; PPO options.
     AntMaze,
+    /// `ale:montezuma_revenge`: the real game (cargo feature `ale`); DQN options, as the room's.
+    Ale,
 }
 
 impl Simulator {
@@ -32,6 +35,7 @@ impl Simulator {
         match name {
             "room" => Some(Simulator::Room),
             "antmaze" => Some(Simulator::AntMaze),
+            crate::env::ale::NAME => Some(Simulator::Ale),
             _ => None,
         }
     }
@@ -39,9 +43,15 @@ impl Simulator {
     /// The config sections that belong to another simulator or learner.
     fn foreign_sections(self) -> &'static [&'static str] {
         match self {
-            Simulator::Room => &["antmaze", "ppo", "flat_shaping"],
-            Simulator::AntMaze => &["room", "dqn", "hdqn"],
+            Simulator::Room => &["antmaze", "ppo", "flat_shaping", "ale"],
+            Simulator::AntMaze => &["room", "dqn", "hdqn", "ale"],
+            Simulator::Ale => &["room", "antmaze", "ppo", "flat_shaping"],
         }
+    }
+
+    /// True for the simulators whose options are DQN learners.
+    pub fn has_dqn_options(self) -> bool {
+        matches!(self, Simulator::Room | Simulator::Ale)
     }
 }
 
@@ -66,7 +76,8 @@ pub enum MetaKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainConfig {
-    /// Simulator: `room` (DQN options) or `antmaze` (PPO options).
+    /// Simulator: `room` (DQN options), `antmaze` (PPO options) or `ale:montezuma_revenge` (the
+    /// real game, DQN options; cargo feature `ale`).
     pub env: String,
     /// The abstract MDP (not used by `flat`).
     #[serde(default)]
@@ -124,6 +135,9 @@ pub struct TrainConfig {
     /// h-DQN's meta-controller, critic and exploration (meta = "hdqn").
     #[serde(default)]
     pub hdqn: HdqnParams,
+    /// The real game's settings.
+    #[serde(default)]
+    pub ale: AleConfig,
 }
 
 fn default_num_envs() -> usize {
@@ -180,12 +194,24 @@ impl TrainConfig {
         // The simulator first: it says which sections belong.
         let env = table.get("env").and_then(toml::Value::as_str).unwrap_or_default().to_owned();
         let simulator = Simulator::named(&env).ok_or_else(|| {
-            Error::malformed(path, "env", format!("unknown simulator \"{env}\"; expected \"room\" or \"antmaze\""))
+            Error::malformed(
+                path,
+                "env",
+                format!("unknown simulator \"{env}\"; expected \"room\", \"antmaze\" or \"{}\"", crate::env::ale::NAME),
+            )
         })?;
+        if simulator == Simulator::Ale && !cfg!(feature = "ale") {
+            return Err(Error::malformed(
+                path,
+                "env",
+                format!("{env} needs hsg built with the `ale` feature (make build-ale; the ROM: make rom)"),
+            ));
+        }
         if let Some(key) = simulator.foreign_sections().iter().find(|k| table.contains_key(**k)) {
             let why = match simulator {
                 Simulator::Room => "the room's options are DQN learners ([dqn], [room])",
                 Simulator::AntMaze => "the maze's options are PPO learners ([ppo], [antmaze])",
+                Simulator::Ale => "the real game's options are DQN learners ([dqn], [ale])",
             };
             return Err(Error::malformed(path, *key, format!("does not apply to env = \"{env}\": {why}")));
         }
@@ -252,12 +278,17 @@ impl TrainConfig {
         if let (Some(folder), true) = (&config.demos, check_demos) {
             demos::demo_files(path, folder)?;
         }
-        let features = crate::env::room::FEATURES;
-        if let (Simulator::Room, Some(unknown)) = (config.simulator(), config.dqn.ignore_features.iter().find(|n| !features.contains(&n.as_str()))) {
+        let features: &[&str] = match config.simulator() {
+            Simulator::Ale => &crate::env::ale::FEATURES,
+            _ => &crate::env::room::FEATURES,
+        };
+        if let (true, Some(unknown)) =
+            (config.simulator().has_dqn_options(), config.dqn.ignore_features.iter().find(|n| !features.contains(&n.as_str())))
+        {
             return Err(Error::malformed(
                 path,
                 "dqn.ignore_features",
-                format!("the room simulator has no feature \"{unknown}\"; it has: {}", features.join(", ")),
+                format!("the {} simulator has no feature \"{unknown}\"; it has: {}", config.env, features.join(", ")),
             ));
         }
         match &config.amdp {
@@ -274,6 +305,7 @@ impl TrainConfig {
                         match config.simulator() {
                             Simulator::Room => "make room-amdp",
                             Simulator::AntMaze => "make run-antmaze",
+                            Simulator::Ale => "make room-amdp, or segment and build the real-game demos",
                         }
                     ),
                 ));
@@ -314,8 +346,8 @@ impl TrainConfig {
         match (&self.amdp, self.meta) {
             (_, MetaKind::Flat) => Ok(None),
             (Some(path), _) => {
-                let amdp = AbstractMdp::read(path)?;
-                amdp.check_env(path, env, &self.env)?;
+                let mut amdp = AbstractMdp::read(path)?;
+                amdp.bind(path, env, &self.env)?;
                 Ok(Some(amdp))
             }
             (None, _) => Err(Error::Usage("a hierarchical run needs an amdp.json".into())),

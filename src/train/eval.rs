@@ -84,6 +84,13 @@ pub fn evaluate_into(
     match config.simulator() {
         Simulator::Room => play.on(&config, || Room::new(config.room.clone())),
         Simulator::AntMaze => play.on(&config, || AntMaze::new(config.antmaze.clone())),
+        #[cfg(feature = "ale")]
+        Simulator::Ale => {
+            let mut games = crate::env::ale::open_games(&config.ale, config.num_envs)?.into_iter();
+            play.on(&config, move || games.next().expect("one game per simulator"))
+        }
+        #[cfg(not(feature = "ale"))]
+        Simulator::Ale => Err(crate::env::ale::not_built()),
     }
 }
 

@@ -116,6 +116,14 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
     match config.simulator() {
         Simulator::Room => run_in(config, from, progress, || Room::new(config.room.clone())),
         Simulator::AntMaze => run_in(config, from, progress, || AntMaze::new(config.antmaze.clone())),
+        #[cfg(feature = "ale")]
+        Simulator::Ale => {
+            // Opened up front, so that a missing ROM is an error here and not in the runner.
+            let mut games = crate::env::ale::open_games(&config.ale, config.num_envs)?.into_iter();
+            run_in(config, from, progress, move || games.next().expect("one game per simulator"))
+        }
+        #[cfg(not(feature = "ale"))]
+        Simulator::Ale => Err(crate::env::ale::not_built()),
     }
 }
 

@@ -39,6 +39,9 @@ use self::actions::{controls, ActionSet, Controls};
 use self::geometry::*;
 use super::{Action, ActionSpace, Env, Frame, InvalidAction, ObservationSpace, Step};
 
+/// The room's name in `--env` and in train configs.
+pub const NAME: &str = "room";
+
 /// Walking speed, per step.
 pub const WALK: f64 = 4.0;
 /// Climbing speed on ladders.

@@ -1,0 +1,92 @@
+//! Training in the real game (cargo feature `ale`, ROM from `make rom`; `make test-ale`): the
+//! built-in room's abstract MDP binds to the game by feature name, a short run of
+//! configs/ale-room-sim-amdp.toml trains and writes its files, and a stopped and resumed run
+//! equals an uninterrupted one.
+#![cfg(feature = "ale")]
+
+use std::cell::Cell;
+use std::path::Path;
+
+mod common;
+
+use hsg::env::ale::{find_rom, open_games, AleConfig};
+use hsg::train::{resume, train, EpisodeRecord, TrainConfig, TrainProgress};
+
+struct Quiet;
+impl TrainProgress for Quiet {}
+
+/// Stops the run at the first check after `after` episodes.
+struct StopAfter {
+    after: usize,
+    seen: Cell<usize>,
+}
+
+impl TrainProgress for StopAfter {
+    fn episode(&self, _: &EpisodeRecord) {
+        self.seen.set(self.seen.get() + 1);
+    }
+    fn stop_requested(&self) -> bool {
+        self.seen.get() >= self.after
+    }
+}
+
+/// configs/ale-room-sim-amdp.toml on the room's amdp (written into `dir`), with `overrides`.
+fn config(dir: &Path, run: &str, overrides: &[&str]) -> TrainConfig {
+    let amdp = dir.join("amdp.json");
+    if !amdp.exists() {
+        common::room_amdp().write(&amdp).unwrap();
+    }
+    let mut set =
+        vec![format!("amdp={:?}", amdp.display().to_string()), format!("run_dir={:?}", dir.join(run).display().to_string())];
+    set.extend(overrides.iter().map(|s| s.to_string()));
+    TrainConfig::read_with_overrides(Path::new("configs/ale-room-sim-amdp.toml"), &set).unwrap()
+}
+
+fn rom_or_skip() -> bool {
+    if find_rom(None).is_err() {
+        eprintln!("skipped: no Montezuma's Revenge ROM (make rom)");
+        return false;
+    }
+    true
+}
+
+#[test]
+fn the_room_amdp_binds_to_the_real_game_by_feature_name() {
+    if !rom_or_skip() {
+        return;
+    }
+    let game = open_games(&AleConfig::default(), 1).unwrap().remove(0);
+    let mut amdp = common::room_amdp();
+    assert_eq!(amdp.binding.env, "room");
+    amdp.bind(Path::new("amdp.json"), &game, "ale:montezuma_revenge").unwrap();
+    assert_eq!(amdp.binding.env, "ale:montezuma_revenge");
+    let names = hsg::env::ale::FEATURES;
+    for (f, factor) in amdp.factors.iter().enumerate() {
+        for (j, feature) in factor.features.iter().enumerate() {
+            assert_eq!(names[amdp.binding.observation_index[f][j]], feature);
+        }
+    }
+}
+
+#[test]
+fn a_short_real_game_run_trains_and_a_stopped_run_resumes_to_the_same_bytes() {
+    if !rom_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let set = ["steps=3000", "checkpoint_every=1", "dqn.learning_starts=200"];
+    let straight = config(dir.path(), "straight", &set);
+    let records = train(&straight, false, &Quiet).unwrap().records;
+    assert!(records.len() >= 2, "{} episodes", records.len());
+    let resolved = std::fs::read_to_string(straight.run_dir.join("config.toml")).unwrap();
+    assert!(resolved.contains("[ale]") && !resolved.contains("[room]"), "{resolved}");
+    assert!(straight.run_dir.join("options/x+y_0.safetensors").exists());
+    let stopped = config(dir.path(), "stopped", &set);
+    let report = train(&stopped, false, &StopAfter { after: 1, seen: Cell::new(0) }).unwrap();
+    assert!(report.stopped);
+    resume(&stopped.run_dir, &Quiet).unwrap();
+    for file in ["metrics.csv", "options.csv", "meta.json", "options/x+y_0.safetensors"] {
+        let (a, b) = (std::fs::read(straight.run_dir.join(file)).unwrap(), std::fs::read(stopped.run_dir.join(file)).unwrap());
+        assert!(a == b, "{file} differs after the resume");
+    }
+}
