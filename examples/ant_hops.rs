@@ -1,5 +1,7 @@
-//! Probe: how long the ant stays healthy under random actions (episode length until the torso
-//! leaves its healthy range), for a few noise levels. `cargo run --release --example ant_hops`
+//! Steps until the ant tips over under random actions (20 episodes per noise level, no height
+//! ceiling; tipped over = torso below 0.3 m or tilted past 90 degrees), and how high hops lift
+//! the torso. scripts/ant_tip_over_mujoco.py measures MuJoCo's ant the same way (docs/results.md,
+//! "What counts as a fall"). `cargo run --release --example ant_hops`
 use hsg::env::antmaze::{AntMaze, AntMazeConfig};
 use hsg::env::{Action, Env};
 use rand::{Rng, SeedableRng};
