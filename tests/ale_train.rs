@@ -4,31 +4,16 @@
 //! equals an uninterrupted one.
 #![cfg(feature = "ale")]
 
-use std::cell::Cell;
 use std::path::Path;
 
 mod common;
 
 use hsg::env::ale::{find_rom, open_games, AleConfig};
-use hsg::train::{resume, train, EpisodeRecord, TrainConfig, TrainProgress};
+use common::StopAfter;
+use hsg::train::{resume, train, TrainConfig, TrainProgress};
 
 struct Quiet;
 impl TrainProgress for Quiet {}
-
-/// Stops the run at the first check after `after` episodes.
-struct StopAfter {
-    after: usize,
-    seen: Cell<usize>,
-}
-
-impl TrainProgress for StopAfter {
-    fn episode(&self, _: &EpisodeRecord) {
-        self.seen.set(self.seen.get() + 1);
-    }
-    fn stop_requested(&self) -> bool {
-        self.seen.get() >= self.after
-    }
-}
 
 /// configs/ale-room-sim-amdp.toml on the room's amdp (written into `dir`), with `overrides`.
 fn config(dir: &Path, run: &str, overrides: &[&str]) -> TrainConfig {
@@ -82,7 +67,7 @@ fn a_short_real_game_run_trains_and_a_stopped_run_resumes_to_the_same_bytes() {
     assert!(resolved.contains("[ale]") && !resolved.contains("[room]"), "{resolved}");
     assert!(straight.run_dir.join("options/x+y_0.safetensors").exists());
     let stopped = config(dir.path(), "stopped", &set);
-    let report = train(&stopped, false, &StopAfter { after: 1, seen: Cell::new(0) }).unwrap();
+    let report = train(&stopped, false, &StopAfter::new(1)).unwrap();
     assert!(report.stopped);
     resume(&stopped.run_dir, &Quiet).unwrap();
     for file in ["metrics.csv", "options.csv", "meta.json", "options/x+y_0.safetensors"] {

@@ -2,12 +2,12 @@
 //! smoke run) and its files say how to use them, runs are the same bytes for the same seed
 //! and `num_envs` (1 and 4), and a stopped and resumed run equals an uninterrupted one.
 
-use std::cell::Cell;
 use std::path::{Path, PathBuf};
 
 mod common;
 
-use hsg::train::{resume, train, EpisodeRecord, TrainConfig, TrainProgress};
+use common::StopAfter;
+use hsg::train::{resume, train, TrainConfig, TrainProgress};
 
 struct Quiet;
 impl TrainProgress for Quiet {}
@@ -97,21 +97,6 @@ fn the_same_seed_and_num_envs_give_the_same_bytes() {
     assert_ne!(one, four);
 }
 
-/// Stops the run at the first check after `after` episodes.
-struct StopAfter {
-    after: usize,
-    seen: Cell<usize>,
-}
-
-impl TrainProgress for StopAfter {
-    fn episode(&self, _: &EpisodeRecord) {
-        self.seen.set(self.seen.get() + 1);
-    }
-    fn stop_requested(&self) -> bool {
-        self.seen.get() >= self.after
-    }
-}
-
 #[test]
 fn a_stopped_and_resumed_ppo_run_equals_an_uninterrupted_one() {
     let dir = tempfile::tempdir().unwrap();
@@ -123,7 +108,7 @@ fn a_stopped_and_resumed_ppo_run_equals_an_uninterrupted_one() {
     let straight = config(dir.path(), "ant", "straight", &set);
     train(&straight, false, &Quiet).unwrap();
     let stopped = config(dir.path(), "ant", "stopped", &set);
-    let report = train(&stopped, false, &StopAfter { after: 40, seen: Cell::new(0) }).unwrap();
+    let report = train(&stopped, false, &StopAfter::new(40)).unwrap();
     assert!(report.stopped && report.records.len() >= 40);
     let learners = dir.path().join("stopped/checkpoint/learners");
     assert!(learners.join("x+y_0.safetensors").exists());

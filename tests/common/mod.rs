@@ -1,5 +1,7 @@
-//! Shared by the integration tests: the abstract MDPs of the shipped room and maze demos.
+//! Shared by the integration tests: the abstract MDPs of the shipped room and maze demos, and a
+//! progress that stops a training run.
 
+use std::cell::Cell;
 use std::path::Path;
 
 use hsg::amdp::{build, AbstractMdp, BuildParams};
@@ -8,6 +10,7 @@ use hsg::env::antmaze::{AntMaze, AntMazeConfig};
 use hsg::env::room::{Room, RoomConfig};
 use hsg::features::{identify_factors, FactorParams, FeatureSet};
 use hsg::progress::Silent;
+use hsg::train::{EpisodeRecord, TrainProgress};
 use hsg::tsc::{segment, TscParams};
 
 /// segment (defaults) then build over the default room, from demos/room.
@@ -34,4 +37,28 @@ fn subgoals_of(folder: &str, features: &[&str]) -> hsg::tsc::SubgoalsFile {
     let set = FeatureSet::select(&demos, Some(&features)).unwrap();
     let factors = identify_factors(&set, &FactorParams::default()).unwrap();
     segment(&set, &factors, &TscParams::default(), &Silent).unwrap()
+}
+
+/// Asks a training run to stop at the first check after `after` episodes.
+#[allow(dead_code)]
+pub struct StopAfter {
+    after: usize,
+    seen: Cell<usize>,
+}
+
+#[allow(dead_code)]
+impl StopAfter {
+    /// Stops after `after` episodes.
+    pub fn new(after: usize) -> Self {
+        StopAfter { after, seen: Cell::new(0) }
+    }
+}
+
+impl TrainProgress for StopAfter {
+    fn episode(&self, _: &EpisodeRecord) {
+        self.seen.set(self.seen.get() + 1);
+    }
+    fn stop_requested(&self) -> bool {
+        self.seen.get() >= self.after
+    }
 }
