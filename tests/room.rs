@@ -190,6 +190,32 @@ fn the_skull_kills_on_contact() {
     assert!((r.state().x - r.state().skull_x).abs() < SKULL_HALF_WIDTH + 4.0);
 }
 
+/// Regression (session 7): the observation carried the skull's x but not its direction, so an
+/// option could not tell an approaching skull from a receding one (policy reuse seed 2 lost all
+/// five lives jumping at it, each life the same way). `skull_dir` is the way it rolls: the sign
+/// of every change of `skull_x`, and it flips at each end of the skull's range.
+#[test]
+fn the_observation_says_which_way_the_skull_rolls() {
+    let mut r = room();
+    let names = r.feature_names();
+    let (x, dir) = (
+        names.iter().position(|n| *n == "skull_x").unwrap(),
+        names.iter().position(|n| *n == "skull_dir").unwrap(),
+    );
+    let (mut before, mut turns) = (r.observation().to_vec(), 0);
+    for _ in 0..400 {
+        r.step_atari(NOOP);
+        let now = r.observation().to_vec();
+        let moved = now[x] - before[x];
+        if moved != 0.0 {
+            assert_eq!(moved.signum(), now[dir], "skull moved {moved} with skull_dir {}", now[dir]);
+        }
+        turns += usize::from(now[dir] != before[dir]);
+        before = now;
+    }
+    assert!(turns >= 2, "the skull turned {turns} times in 400 steps");
+}
+
 #[test]
 fn every_expert_demo_gets_the_key_and_opens_a_door_without_dying() {
     let demos = expert::demonstrations(30, 7).unwrap();

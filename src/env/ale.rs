@@ -5,7 +5,8 @@
 //! (`repeat_action_probability` 0) so a replay is deterministic. Features, from RAM: `x` =
 //! ram[42], `y` = ram[43], `has_key` = a key bit of the inventory ram[65] (bits 1-4), `lives` =
 //! ram[58], `skull_x` = ram[47], `skull_y` = ram[46], `dying` = ram[55] != 0, `room` = ram[3],
-//! `facing` = ram[52].
+//! `facing` = ram[52], `skull_dir` = the sign of ram[47]'s last change (0 until the skull first
+//! moves; the built-in room's `skull_dir`).
 //! The episode ends at game over or, with `end_on_door`, when a door opens (a +300 reward); it
 //! is truncated after `max_steps`.
 
@@ -30,7 +31,8 @@ use crate::error::{Error, Result};
 pub const NAME: &str = "ale:montezuma_revenge";
 
 /// Feature names of the real game, in order.
-pub const FEATURES: [&str; 9] = ["x", "y", "has_key", "lives", "skull_x", "skull_y", "dying", "room", "facing"];
+pub const FEATURES: [&str; 10] =
+    ["x", "y", "has_key", "lives", "skull_x", "skull_y", "dying", "room", "facing", "skull_dir"];
 
 /// Emulator frames per agent step.
 pub const ACTION_REPEAT: usize = 4;
@@ -146,6 +148,13 @@ impl Ale {
 
     fn observe(&mut self) {
         let r = self.ram();
+        // The previous observation is the previous step's (0 at a reset).
+        let skull_dir = match f64::from(r[47]).partial_cmp(&self.observation[4]) {
+            _ if self.steps == 0 => 0.0,
+            Some(std::cmp::Ordering::Greater) => 1.0,
+            Some(std::cmp::Ordering::Less) => -1.0,
+            _ => self.observation[9],
+        };
         self.observation = [
             f64::from(r[42]),
             f64::from(r[43]),
@@ -156,6 +165,7 @@ impl Ale {
             if r[55] != 0 { 1.0 } else { 0.0 },
             f64::from(r[3]),
             f64::from(r[52]),
+            skull_dir,
         ];
     }
 
@@ -191,8 +201,10 @@ impl Env for Ale {
 
     fn observation_space(&self) -> ObservationSpace {
         let mut high = vec![255.0; FEATURES.len()];
+        let mut low = vec![0.0; FEATURES.len()];
         (high[2], high[6]) = (1.0, 1.0); // has_key, dying
-        ObservationSpace { names: &FEATURES, low: vec![0.0; FEATURES.len()], high }
+        (low[9], high[9]) = (-1.0, 1.0); // skull_dir
+        ObservationSpace { names: &FEATURES, low, high }
     }
 
     fn reset(&mut self, seed: u64) {

@@ -76,7 +76,7 @@ pub const KEY_REWARD: f64 = 100.0;
 pub const DOOR_REWARD: f64 = 300.0;
 
 /// Names of the observation features, in order.
-pub const FEATURES: [&str; 12] = [
+pub const FEATURES: [&str; 13] = [
     "x",               // ram[42]: horizontal position
     "y",               // ram[43]: height of the feet (up is positive)
     "has_key",         // 1 while the key is carried (ram[65] key bit)
@@ -89,6 +89,7 @@ pub const FEATURES: [&str; 12] = [
     "facing",          // 1 right, -1 left
     "left_door_open",  // 1 once the left door is open
     "right_door_open", // 1 once the right door is open
+    "skull_dir",       // the way the skull rolls: 1 right, -1 left (in the game: the sign of ram[47]'s last change)
 ];
 
 /// Settings of the room.
@@ -424,6 +425,10 @@ impl Room {
             s.facing,
             flag(s.doors_open[0]),
             flag(s.doors_open[1]),
+            // Without it the skull's x alone is half its state: an option timing a jump over the
+            // skull cannot tell an approaching skull from a receding one (policy reuse seed 2 lost
+            // all five lives on it, each life the same way).
+            s.skull_dir,
         ];
     }
 }
@@ -435,9 +440,9 @@ impl Env for Room {
 
     fn observation_space(&self) -> ObservationSpace {
         let skull = (SKULL_RANGE.0 - SKULL_RAM_OFFSET, SKULL_RANGE.1 - SKULL_RAM_OFFSET);
-        // x, y, has_key, lives, skull_x, five flags, facing, two doors.
-        let low = [0.0, 0.0, 0.0, 0.0, skull.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0];
-        let high = [152.0, TOP_FLOOR + 30.0, 1.0, 5.0, skull.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+        // x, y, has_key, lives, skull_x, five flags, facing, two doors, the skull's direction.
+        let low = [0.0, 0.0, 0.0, 0.0, skull.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, -1.0];
+        let high = [152.0, TOP_FLOOR + 30.0, 1.0, 5.0, skull.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
         ObservationSpace { names: &FEATURES, low: low.to_vec(), high: high.to_vec() }
     }
 
