@@ -66,20 +66,7 @@ pub fn build(
     let mut factors = Vec::new();
     let mut indices = Vec::new();
     for (f, factor) in subgoals.factors.iter().enumerate() {
-        let idx = factor
-            .features
-            .iter()
-            .enumerate()
-            .map(|(j, feat)| {
-                names.iter().position(|n| n == feat).ok_or_else(|| {
-                    Error::malformed(
-                        path,
-                        format!("factors[{f}].features[{j}]"),
-                        format!("the {env_name} simulator has no feature \"{feat}\"; it has: {}", names.join(", ")),
-                    )
-                })
-            })
-            .collect::<Result<Vec<usize>>>()?;
+        let idx = super::feature_indices(path, f, &factor.features, names, &format!("the {env_name} simulator"))?;
         indices.push(idx);
         factors.push(AbstractFactor {
             name: factor.name.clone(),

@@ -186,8 +186,8 @@ impl AbstractMdp {
         Ok(amdp)
     }
 
-    /// Checks that the abstract MDP (read from `path`) was built for `env`, called `env_name`:
-    /// the same simulator, and each factor feature where the binding says it is.
+    /// Binds the abstract MDP (read from `path`) to `env`, called `env_name`, then checks it as
+    /// [`Self::check_env`] does.
     ///
     /// One pair of simulators shares coordinates: the built-in room reads its features from the
     /// real game's RAM addresses, so an abstract MDP built on the room binds to the real game
@@ -200,28 +200,13 @@ impl AbstractMdp {
             pair.contains(&a) && pair.contains(&b)
         };
         if self.binding.env != env_name && same_coordinates(&self.binding.env, env_name) {
-            let mut indices = Vec::with_capacity(self.factors.len());
-            for (f, factor) in self.factors.iter().enumerate() {
-                let found: Result<Vec<usize>> = factor
-                    .features
-                    .iter()
-                    .enumerate()
-                    .map(|(j, feature)| {
-                        names.iter().position(|n| n == feature).ok_or_else(|| {
-                            Error::malformed(
-                                path,
-                                format!("factors[{f}].features[{j}]"),
-                                format!(
-                                    "built for {}: {env_name} has no feature \"{feature}\"; it has: {}",
-                                    self.binding.env,
-                                    names.join(", ")
-                                ),
-                            )
-                        })
-                    })
-                    .collect();
-                indices.push(found?);
-            }
+            let whose = format!("built for {}: {env_name}", self.binding.env);
+            let indices = self
+                .factors
+                .iter()
+                .enumerate()
+                .map(|(f, factor)| feature_indices(path, f, &factor.features, names, &whose))
+                .collect::<Result<Vec<_>>>()?;
             self.binding = EnvBinding { env: env_name.to_owned(), observation_index: indices };
         }
         self.check_env(path, env, env_name)
@@ -329,4 +314,22 @@ impl AbstractMdp {
         }
         Ok(())
     }
+}
+
+/// Where each of factor `f`'s `features` lies among a simulator's feature `names`; a missing one
+/// is an error naming `path`, the field and `whose` list it is missing from.
+pub(crate) fn feature_indices(path: &Path, f: usize, features: &[String], names: &[&str], whose: &str) -> Result<Vec<usize>> {
+    features
+        .iter()
+        .enumerate()
+        .map(|(j, feature)| {
+            names.iter().position(|n| n == feature).ok_or_else(|| {
+                Error::malformed(
+                    path,
+                    format!("factors[{f}].features[{j}]"),
+                    format!("{whose} has no feature \"{feature}\"; it has: {}", names.join(", ")),
+                )
+            })
+        })
+        .collect()
 }

@@ -75,9 +75,22 @@ pub fn open_games(config: &AleConfig, n: usize) -> Result<Vec<Ale>> {
     (0..n.max(1)).map(|_| Ale::open(&rom, config.clone())).collect()
 }
 
+/// [`open_games`] handed out one per call, as the episode runner makes its `n` simulators:
+/// opened up front, so that a missing ROM is an error here and not inside the runner.
+#[cfg(feature = "ale")]
+pub fn game_maker(config: &AleConfig, n: usize) -> Result<impl FnMut() -> Ale> {
+    let mut games = open_games(config, n)?.into_iter();
+    Ok(move || games.next().expect("the runner makes one simulator per opened game"))
+}
+
+/// Why a build without feature `ale` cannot run the real game.
+pub fn not_built_reason() -> String {
+    format!("{NAME} needs hsg built with the `ale` feature (make build-ale; the ROM: make rom)")
+}
+
 /// The error of a build without feature `ale` asked for the real game.
 pub fn not_built() -> Error {
-    Error::Usage(format!("{NAME} needs hsg built with the `ale` feature (make build-ale; the ROM: make rom)"))
+    Error::Usage(not_built_reason())
 }
 
 /// Settings of the real game (`[ale]` in a train config).

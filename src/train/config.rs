@@ -201,11 +201,7 @@ impl TrainConfig {
             )
         })?;
         if simulator == Simulator::Ale && !cfg!(feature = "ale") {
-            return Err(Error::malformed(
-                path,
-                "env",
-                format!("{env} needs hsg built with the `ale` feature (make build-ale; the ROM: make rom)"),
-            ));
+            return Err(Error::malformed(path, "env", crate::env::ale::not_built_reason()));
         }
         if let Some(key) = simulator.foreign_sections().iter().find(|k| table.contains_key(**k)) {
             let why = match simulator {

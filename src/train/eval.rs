@@ -85,10 +85,7 @@ pub fn evaluate_into(
         Simulator::Room => play.on(&config, || Room::new(config.room.clone())),
         Simulator::AntMaze => play.on(&config, || AntMaze::new(config.antmaze.clone())),
         #[cfg(feature = "ale")]
-        Simulator::Ale => {
-            let mut games = crate::env::ale::open_games(&config.ale, config.num_envs)?.into_iter();
-            play.on(&config, move || games.next().expect("one game per simulator"))
-        }
+        Simulator::Ale => play.on(&config, crate::env::ale::game_maker(&config.ale, config.num_envs)?),
         #[cfg(not(feature = "ale"))]
         Simulator::Ale => Err(crate::env::ale::not_built()),
     }

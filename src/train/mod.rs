@@ -117,11 +117,7 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         Simulator::Room => run_in(config, from, progress, || Room::new(config.room.clone())),
         Simulator::AntMaze => run_in(config, from, progress, || AntMaze::new(config.antmaze.clone())),
         #[cfg(feature = "ale")]
-        Simulator::Ale => {
-            // Opened up front, so that a missing ROM is an error here and not in the runner.
-            let mut games = crate::env::ale::open_games(&config.ale, config.num_envs)?.into_iter();
-            run_in(config, from, progress, move || games.next().expect("one game per simulator"))
-        }
+        Simulator::Ale => run_in(config, from, progress, crate::env::ale::game_maker(&config.ale, config.num_envs)?),
         #[cfg(not(feature = "ale"))]
         Simulator::Ale => Err(crate::env::ale::not_built()),
     }
