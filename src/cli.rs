@@ -277,6 +277,9 @@ pub enum DemoEnv {
     Room,
     /// The trotting, waypoint-following expert of the `antmaze` simulator.
     Antmaze,
+    /// The room's expert played in the real game, closed loop on its RAM (feature `ale`).
+    #[value(name = "ale:montezuma_revenge")]
+    AleMontezumaRevenge,
     /// Switched-linear motion through waypoints, with a binary factor (ground truth included).
     Waypoints,
 }

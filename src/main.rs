@@ -178,6 +178,13 @@ fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
             }
             demos.len()
         }
+        DemoEnv::AleMontezumaRevenge => {
+            let demos = env::ale::demonstrations(args.n, args.seed)?;
+            for demo in &demos {
+                demo.write(&args.output.join(&demo.source.file), None)?;
+            }
+            demos.len()
+        }
         DemoEnv::Room => {
             let demos = room::expert::demonstrations(args.n, args.seed)?;
             for demo in &demos {

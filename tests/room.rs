@@ -299,3 +299,16 @@ fn end_on_life_loss_ends_the_episode_at_the_first_death() {
     }
     assert!(ended && r.state().lives == 5, "the walk off the start platform ends the episode");
 }
+
+/// The shipped demos are what `hsg demos --env room --n 10 --seed 1` writes: the expert reads
+/// the room through the same `AgentView` the real game fills, and that must not move the room's.
+#[test]
+fn the_shipped_room_demos_are_what_the_expert_plays() {
+    let dir = tempfile::tempdir().unwrap();
+    for demo in expert::demonstrations(10, 1).unwrap() {
+        let written = dir.path().join(&demo.source.file);
+        demo.write(&written, None).unwrap();
+        let shipped = std::path::Path::new("demos/room").join(&demo.source.file);
+        assert!(std::fs::read(&written).unwrap() == std::fs::read(&shipped).unwrap(), "{} differs", shipped.display());
+    }
+}

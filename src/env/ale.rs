@@ -25,6 +25,8 @@ use serde::{Deserialize, Serialize};
 use super::{Action, ActionSpace, Env, Frame, InvalidAction, ObservationSpace, Step};
 #[cfg(feature = "ale")]
 use crate::env::room::actions::ATARI_ACTIONS;
+#[cfg(feature = "ale")]
+use crate::env::room::expert::{AgentView, Posture};
 use crate::error::{Error, Result};
 
 /// The real game's name in `--env` and in train configs.
@@ -33,6 +35,12 @@ pub const NAME: &str = "ale:montezuma_revenge";
 /// Feature names of the real game, in order.
 pub const FEATURES: [&str; 10] =
     ["x", "y", "has_key", "lives", "skull_x", "skull_y", "dying", "room", "facing", "skull_dir"];
+
+/// The skull's x in agent coordinates is ram[47] plus this. Measured by jumping over it from
+/// both sides (cleared from 10 to 14 units ahead of ram[47] + 35 walking left, 14 to 17 walking
+/// right: symmetric, 12 to 15 either way, about this offset). The built-in room uses 35
+/// (`room::geometry::SKULL_RAM_OFFSET`), so its skull stands 2 units right of the game's.
+pub const SKULL_OFFSET: f64 = 33.0;
 
 /// Emulator frames per agent step.
 pub const ACTION_REPEAT: usize = 4;
@@ -83,6 +91,54 @@ pub fn game_maker(config: &AleConfig, n: usize) -> Result<impl FnMut() -> Ale> {
     Ok(move || games.next().expect("the runner makes one simulator per opened game"))
 }
 
+/// `n` expert demonstrations played in the real game (columns `t`, the game's features,
+/// `action`, `reward`): the room's expert with the plan of seed `seed * 1000 + i` ([`Expert::for_real_game`]), closed loop on
+/// the game's RAM ([`Ale::agent_view`]), named `demo_II.csv`. Fails if a run does not collect
+/// the key and open a door without losing a life.
+#[cfg(feature = "ale")]
+pub fn demonstrations(n: usize, seed: u64) -> Result<Vec<crate::demo::Demonstration>> {
+    use crate::demo::DemoSource;
+    use crate::env::room::expert::Expert;
+    let mut game = Ale::open(&find_rom(None)?, AleConfig::default())?;
+    (0..n)
+        .map(|i| {
+            let demo_seed = seed.wrapping_mul(1000).wrapping_add(i as u64);
+            let mut expert = Expert::for_real_game(demo_seed);
+            let mut actions = Vec::new();
+            game.reset(0);
+            loop {
+                let a = Action::Discrete(expert.act(&game.agent_view()));
+                let step = game.step(&a).expect("the expert plays Atari actions");
+                actions.push(a);
+                if step.done() {
+                    break;
+                }
+            }
+            let source = DemoSource { file: format!("demo_{i:02}.csv").into(), episode: None };
+            let (demo, _) = super::replay(&mut game, &actions, 0, source)?;
+            let reward = demo.column_index("reward").expect("replay writes a reward column");
+            let total: f64 = (0..demo.len()).map(|t| demo.row(t)[reward]).sum();
+            let lives = game.observation()[3];
+            if total < 400.0 || lives < 5.0 {
+                return Err(Error::Failed(format!(
+                    "the expert failed in the real game on seed {demo_seed}: return {total}, {lives} lives left \
+                     after {} steps at x {}, y {}",
+                    demo.len(),
+                    game.observation()[0],
+                    game.observation()[1]
+                )));
+            }
+            Ok(demo)
+        })
+        .collect()
+}
+
+/// Without feature `ale`: the error that names the command that builds it.
+#[cfg(not(feature = "ale"))]
+pub fn demonstrations(_n: usize, _seed: u64) -> Result<Vec<crate::demo::Demonstration>> {
+    Err(not_built())
+}
+
 /// Why a build without feature `ale` cannot run the real game.
 pub fn not_built_reason() -> String {
     format!("{NAME} needs hsg built with the `ale` feature (make build-ale; the ROM: make rom)")
@@ -119,6 +175,7 @@ pub struct Ale {
     steps: usize,
     done: bool,
     observation: [f64; FEATURES.len()],
+    posture: Posture,
 }
 
 // SAFETY: an `Ale` owns its ALE instance exclusively (created in `open`, freed in `drop`, never
@@ -143,7 +200,16 @@ impl Ale {
             return Err(Error::Failed("the Arcade Learning Environment could not be created".into()));
         }
         let mut env =
-            Ale { ale, rom: c_rom, seed: None, config, steps: 0, done: false, observation: [0.0; FEATURES.len()] };
+            Ale {
+            ale,
+            rom: c_rom,
+            seed: None,
+            config,
+            steps: 0,
+            done: false,
+            observation: [0.0; FEATURES.len()],
+            posture: Posture::Standing,
+        };
         env.reset(0);
         if env.ram()[3] != 1 && env.ram()[42] == 0 {
             return Err(Error::unusable(rom, "this ROM does not look like Montezuma's Revenge"));
@@ -159,8 +225,26 @@ impl Ale {
         ram
     }
 
+    /// What the room's expert reads of the game now (`hsg demos --env ale:montezuma_revenge`).
+    pub fn agent_view(&self) -> AgentView {
+        let o = &self.observation;
+        AgentView { x: o[0], y: o[1], posture: self.posture, skull_x: o[4] + SKULL_OFFSET, skull_dir: o[9] }
+    }
+
     fn observe(&mut self) {
         let r = self.ram();
+        // The posture from RAM (read off the room's demos replayed in the game): ram[55] counts
+        // the death animation down, ram[56] is 255 in a jump, ram[53] is the sprite (10 on a
+        // ladder, 4 or 14 on the rope). A fall off an edge shows only as the feet moving.
+        let moved = self.steps > 0 && f64::from(r[43]) != self.observation[1];
+        self.posture = match r[53] {
+            _ if r[55] != 0 => Posture::Dying,
+            _ if r[56] == 255 => Posture::Airborne,
+            10 => Posture::Climbing,
+            4 | 14 => Posture::Rope,
+            _ if moved => Posture::Airborne,
+            _ => Posture::Standing,
+        };
         // The previous observation is the previous step's (0 at a reset).
         let skull_dir = match f64::from(r[47]).partial_cmp(&self.observation[4]) {
             _ if self.steps == 0 => 0.0,

@@ -5,6 +5,10 @@
 //! Each demonstration varies (from its seed): pauses before some legs, where on the rope it
 //! climbs to before jumping, how close to the skull it jumps, small back-and-forth detours on the
 //! bottom floor, and which door it opens.
+//!
+//! The expert plays closed loop on an [`AgentView`]: position, posture and the skull, which the
+//! built-in room reads off its state and the real game off its RAM (`ale::Ale::agent_view`), so
+//! that one route serves both and a timing difference between them is corrected, not replayed.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -12,6 +16,50 @@ use rand_chacha::ChaCha8Rng;
 use super::actions::{DOWN, FIRE, LEFT, LEFTFIRE, NOOP, RIGHT, RIGHTFIRE, UP};
 use super::geometry::*;
 use super::{Mode, Room, RoomState, ROPE_CLIMB, WALK};
+
+/// What the expert reads of the game at each step, in RAM coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgentView {
+    /// Agent x.
+    pub x: f64,
+    /// Agent feet height.
+    pub y: f64,
+    /// What the agent is doing.
+    pub posture: Posture,
+    /// Skull x in agent coordinates (where it touches the agent).
+    pub skull_x: f64,
+    /// The way the skull rolls: 1 right, -1 left (0: not yet known).
+    pub skull_dir: f64,
+}
+
+/// The agent's posture, as far as the expert needs it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Posture {
+    /// On a platform, free to walk, climb or jump.
+    Standing,
+    /// On a ladder.
+    Climbing,
+    /// Hanging on the rope.
+    Rope,
+    /// Jumping or falling.
+    Airborne,
+    /// In the death animation.
+    Dying,
+}
+
+impl AgentView {
+    /// The built-in room's view of its state.
+    pub fn of_room(s: &RoomState) -> Self {
+        let posture = match s.mode {
+            Mode::Standing => Posture::Standing,
+            Mode::Climbing(_) => Posture::Climbing,
+            Mode::Rope => Posture::Rope,
+            Mode::Airborne(_) => Posture::Airborne,
+            Mode::Dying(_) => Posture::Dying,
+        };
+        AgentView { x: s.x, y: s.y, posture, skull_x: s.skull_x, skull_dir: s.skull_dir }
+    }
+}
 
 /// One leg of the route.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,6 +87,9 @@ pub struct Expert {
     jumped: bool,
     /// Distance ahead of the agent at which it jumps over an approaching skull.
     skull_trigger: f64,
+    /// Stop walking a step short of the jump distance and let the skull roll in (the real
+    /// game's narrower window, see [`Expert::for_real_game`]).
+    wait_for_skull: bool,
 }
 
 impl Expert {
@@ -98,7 +149,18 @@ impl Expert {
             ]);
         }
         let skull_trigger = rng.gen_range(12.0..15.5);
-        Expert { legs, next: 0, paused: 0, jumped: false, skull_trigger }
+        Expert { legs, next: 0, paused: 0, jumped: false, skull_trigger, wait_for_skull: false }
+    }
+
+    /// The same plan for the real game, whose skull is cleared only by a jump from 12 to 15 units
+    /// ahead (measured both ways; the room's window is wider): the expert jumps from 12.5 to
+    /// 14.5 units (the room's draw mapped onto that range) and waits for the skull to roll in
+    /// rather than walking into the window, where one 5-unit step (walk and roll) can overshoot.
+    pub fn for_real_game(seed: u64) -> Self {
+        let mut expert = Expert::new(seed);
+        expert.skull_trigger = 12.5 + (expert.skull_trigger - 12.0) * (2.0 / 3.5);
+        expert.wait_for_skull = true;
+        expert
     }
 
     /// True when the plan is used up (the agent should have opened a door by then).
@@ -106,10 +168,9 @@ impl Expert {
         self.next >= self.legs.len()
     }
 
-    /// The Atari action for the room's current state.
-    pub fn act(&mut self, room: &Room) -> usize {
-        let s = room.state();
-        if matches!(s.mode, Mode::Dying(_)) {
+    /// The Atari action for what the agent sees now.
+    pub fn act(&mut self, s: &AgentView) -> usize {
+        if s.posture == Posture::Dying {
             return NOOP;
         }
         while let Some(&leg) = self.legs.get(self.next) {
@@ -124,18 +185,18 @@ impl Expert {
     }
 
     /// The action for `leg`, or `None` when it is done.
-    fn leg_action(&mut self, leg: Leg, s: &RoomState) -> Option<usize> {
-        let steady = matches!(s.mode, Mode::Standing | Mode::Rope);
+    fn leg_action(&mut self, leg: Leg, s: &AgentView) -> Option<usize> {
+        let steady = matches!(s.posture, Posture::Standing | Posture::Rope);
         match leg {
             Leg::Pause(n) => (self.paused < n).then(|| {
                 self.paused += 1;
                 NOOP
             }),
-            Leg::ClimbTo { action, y } => (!(s.mode == Mode::Standing && s.y == y)).then_some(action),
+            Leg::ClimbTo { action, y } => (!(s.posture == Posture::Standing && s.y == y)).then_some(action),
             Leg::WalkTo { x, tolerance } => {
                 let drift = platform_at(s.x, s.y).map_or(0.0, |p| p.drift);
                 let ahead = x - s.x;
-                if s.mode != Mode::Standing {
+                if s.posture != Posture::Standing {
                     return None;
                 }
                 if tolerance == 0.0 {
@@ -158,7 +219,7 @@ impl Expert {
                 (!steady).then_some(NOOP)
             }
             Leg::RopeTo { y } => {
-                if s.mode != Mode::Rope {
+                if s.posture != Posture::Rope {
                     return (!steady).then_some(NOOP);
                 }
                 // Within half a climbing step of the target is as close as it gets.
@@ -177,8 +238,8 @@ impl Expert {
 
     /// Walks along the bottom floor to `x`, waiting for the skull to come toward the agent and
     /// jumping over it at `skull_trigger` distance.
-    fn cross_floor(&mut self, s: &RoomState, x: f64) -> Option<usize> {
-        if s.mode != Mode::Standing {
+    fn cross_floor(&mut self, s: &AgentView, x: f64) -> Option<usize> {
+        if s.posture != Posture::Standing {
             return Some(NOOP); // in the middle of a jump
         }
         let dir = (x - s.x).signum();
@@ -197,6 +258,11 @@ impl Expert {
         let approaching = s.skull_dir * dir < 0.0 && room_to_roll >= 8.0;
         if approaching && ahead <= self.skull_trigger + 0.5 && ahead >= (self.skull_trigger - 5.0).max(7.5) {
             return Some(if dir > 0.0 { RIGHTFIRE } else { LEFTFIRE });
+        }
+        // A walking step closes WALK + 1 (the skull rolls 1): one that would land below the
+        // jump distance waits instead.
+        if self.wait_for_skull && approaching && ahead > self.skull_trigger + 0.5 && ahead - (WALK + 1.0) < self.skull_trigger - 0.5 {
+            return Some(NOOP);
         }
         // Close in while the skull rolls away or is far; keep a safe distance otherwise.
         let safe = if approaching { self.skull_trigger + 6.0 } else { 24.0 };
@@ -218,7 +284,7 @@ pub fn actions(seed: u64) -> Vec<usize> {
     let mut expert = Expert::new(seed);
     let mut actions = Vec::new();
     loop {
-        let a = expert.act(&room);
+        let a = expert.act(&AgentView::of_room(room.state()));
         actions.push(a);
         if room.step_atari(a).done() {
             break;

@@ -1,0 +1,56 @@
+//! The real game's demonstrations (cargo feature `ale`, ROM from `make rom`; `make test-ale`):
+//! the room's expert, closed loop on the game's RAM, plays every shipped demo again to the same
+//! bytes, each takes the key and opens a door without losing a life, and `hsg replay` in the game
+//! reproduces one exactly. Each test is skipped, saying so, when no ROM is found.
+#![cfg(feature = "ale")]
+
+use std::path::Path;
+use std::process::Command;
+
+use hsg::env::ale::{demonstrations, find_rom};
+
+fn rom_or_skip() -> bool {
+    if find_rom(None).is_err() {
+        eprintln!("skipped: no Montezuma's Revenge ROM (make rom)");
+        return false;
+    }
+    true
+}
+
+#[test]
+fn the_shipped_game_demos_are_what_the_expert_plays() {
+    if !rom_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let demos = demonstrations(10, 1).unwrap();
+    assert_eq!(demos.len(), std::fs::read_dir("demos/ale-room").unwrap().count());
+    for demo in &demos {
+        let (reward, lives) = (demo.column_index("reward").unwrap(), demo.column_index("lives").unwrap());
+        let rewards: Vec<f64> = (0..demo.len()).map(|t| demo.row(t)[reward]).filter(|&r| r != 0.0).collect();
+        assert_eq!(rewards, [100.0, 300.0], "{}", demo.source);
+        assert!((0..demo.len()).all(|t| demo.row(t)[lives] == 5.0), "{} lost a life", demo.source);
+        let written = dir.path().join(&demo.source.file);
+        demo.write(&written, None).unwrap();
+        let shipped = Path::new("demos/ale-room").join(&demo.source.file);
+        assert!(std::fs::read(&written).unwrap() == std::fs::read(&shipped).unwrap(), "{} differs", shipped.display());
+    }
+}
+
+#[test]
+fn a_game_demo_replays_to_the_same_bytes() {
+    if !rom_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (shipped, replayed) = (Path::new("demos/ale-room/demo_00.csv"), dir.path().join("replayed.csv"));
+    let out = Command::new(env!("CARGO_BIN_EXE_hsg"))
+        .args(["replay", "--env", "ale:montezuma_revenge", "--actions"])
+        .arg(shipped)
+        .arg("-o")
+        .arg(&replayed)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::read(&replayed).unwrap() == std::fs::read(shipped).unwrap(), "the replay differs");
+}
