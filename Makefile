@@ -14,6 +14,8 @@
 #                on the 2-core machine. The ant's experiment: scripts/ant-experiment.sh (hours; resumable).
 #   make rom     fetch Montezuma's Revenge's ROM from the ale-py wheel into ~/.cache/hsg/roms/
 #   make test-ale  build with feature `ale` (the real game) and compare it with the built-in room
+#   make ale-room-amdp  the real game's abstract MDP from its shipped demos (demos/ale-room) into
+#                out/ale-room/, what configs/ale-room*.toml train on (feature `ale` and the ROM)
 #
 #   make build-torch / test-torch  the libtorch backend of the option learners (feature `torch`,
 #                `backend = "torch"` in a config: CUDA): fetches a CPU libtorch from PyPI's torch
@@ -33,7 +35,7 @@ VENV             := $(CACHE)/venv
 PYTHON           := $(VENV)/bin/python
 OUT              ?= out
 
-.PHONY: all build build-torch run room-amdp run-waypoints run-antmaze test test-torch bench fixtures rom build-ale test-ale reproduce clean
+.PHONY: all build build-torch run room-amdp run-waypoints run-antmaze test test-torch bench fixtures rom build-ale ale-room-amdp test-ale reproduce clean
 
 all: build
 
@@ -134,8 +136,15 @@ $(LIBTORCH_DIR)/.complete:
 build-ale: $(VENV)/.cmake
 	PATH="$(VENV)/bin:$$PATH" cargo build --release --locked --features ale
 
+# The real game's pipeline on its shipped demos (demos/ale-room): the amdp.json configs/ale-room*.toml train on.
+ale-room-amdp: build-ale $(ROM)
+	$(HSG) extract demos/ale-room/demo_*.csv --features x,y,has_key -o $(OUT)/ale-room/features
+	$(HSG) segment $(OUT)/ale-room/features/demo_*.csv --factors $(OUT)/ale-room/features/factors.json -o $(OUT)/ale-room/subgoals.json
+	$(HSG) render --env ale:montezuma_revenge demos/ale-room/demo_*.csv --subgoals $(OUT)/ale-room/subgoals.json -o $(OUT)/ale-room/room.png
+	$(HSG) build $(OUT)/ale-room/subgoals.json --env ale:montezuma_revenge -o $(OUT)/ale-room/amdp.json
+
 test-ale: build-ale $(ROM)
-	PATH="$(VENV)/bin:$$PATH" HSG_ROM=$(ROM) cargo test --release --locked --features ale --test ale_fidelity --test ale_train -- --nocapture
+	PATH="$(VENV)/bin:$$PATH" HSG_ROM=$(ROM) cargo test --release --locked --features ale --test ale_fidelity --test ale_train --test ale_demos -- --nocapture
 
 clean:
 	rm -rf $(OUT)
