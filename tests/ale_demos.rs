@@ -7,19 +7,13 @@
 use std::path::Path;
 use std::process::Command;
 
-use hsg::env::ale::{demonstrations, find_rom};
+use hsg::env::ale::demonstrations;
 
-fn rom_or_skip() -> bool {
-    if find_rom(None).is_err() {
-        eprintln!("skipped: no Montezuma's Revenge ROM (make rom)");
-        return false;
-    }
-    true
-}
+mod common;
 
 #[test]
 fn the_shipped_game_demos_are_what_the_expert_plays() {
-    if !rom_or_skip() {
+    if !common::rom_or_skip() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -39,7 +33,7 @@ fn the_shipped_game_demos_are_what_the_expert_plays() {
 
 #[test]
 fn a_game_demo_replays_to_the_same_bytes() {
-    if !rom_or_skip() {
+    if !common::rom_or_skip() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

@@ -8,7 +8,7 @@ use std::path::Path;
 
 mod common;
 
-use hsg::env::ale::{find_rom, open_games, AleConfig};
+use hsg::env::ale::{open_games, AleConfig};
 use common::StopAfter;
 use hsg::train::{resume, train, TrainConfig, TrainProgress};
 
@@ -27,17 +27,9 @@ fn config(dir: &Path, run: &str, overrides: &[&str]) -> TrainConfig {
     TrainConfig::read_with_overrides(Path::new("configs/ale-room-sim-amdp.toml"), &set).unwrap()
 }
 
-fn rom_or_skip() -> bool {
-    if find_rom(None).is_err() {
-        eprintln!("skipped: no Montezuma's Revenge ROM (make rom)");
-        return false;
-    }
-    true
-}
-
 #[test]
 fn the_room_amdp_binds_to_the_real_game_by_feature_name() {
-    if !rom_or_skip() {
+    if !common::rom_or_skip() {
         return;
     }
     let game = open_games(&AleConfig::default(), 1).unwrap().remove(0);
@@ -55,7 +47,7 @@ fn the_room_amdp_binds_to_the_real_game_by_feature_name() {
 
 #[test]
 fn a_short_real_game_run_trains_and_a_stopped_run_resumes_to_the_same_bytes() {
-    if !rom_or_skip() {
+    if !common::rom_or_skip() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

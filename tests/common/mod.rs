@@ -62,3 +62,13 @@ impl TrainProgress for StopAfter {
         self.seen.get() >= self.after
     }
 }
+
+/// False, after saying so, when no Montezuma's Revenge ROM is found: the real game's tests skip.
+#[allow(dead_code)]
+pub fn rom_or_skip() -> bool {
+    if hsg::env::ale::find_rom(None).is_err() {
+        eprintln!("skipped: no Montezuma's Revenge ROM (make rom)");
+        return false;
+    }
+    true
+}
