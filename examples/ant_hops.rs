@@ -19,20 +19,31 @@ fn main() {
             let mut zmax = 0.0f64;
             loop {
                 let a: Vec<f64> = (0..8)
-                    .map(|_| if std < 0.0 { rng.gen_range(-1.0..1.0) } else { Normal::new(0.0, std).unwrap().sample(&mut rng).clamp(-1.0, 1.0) })
+                    .map(|_| {
+                        if std < 0.0 {
+                            rng.gen_range(-1.0..1.0)
+                        } else {
+                            Normal::new(0.0, std).unwrap().sample(&mut rng).clamp(-1.0, 1.0)
+                        }
+                    })
                     .collect();
                 let s = env.step(&Action::Continuous(a)).unwrap();
                 let o = env.observation();
                 zmax = zmax.max(o[2]);
                 let up = 1.0 - 2.0 * (o[4] * o[4] + o[5] * o[5]);
                 n += 1;
-                if up < 0.0 || o[2] < 0.3 || s.terminated || s.truncated || n >= 1000 { break; }
+                if up < 0.0 || o[2] < 0.3 || s.terminated || s.truncated || n >= 1000 {
+                    break;
+                }
             }
             lens.push(n);
             zmaxes.push(zmax);
         }
         lens.sort();
         zmaxes.sort_by(|a, b| a.partial_cmp(b).unwrap());
-        println!("{name}: episode lengths median {} min {} max {}; {:?} zmax median {:.2} max {:.2}", lens[10], lens[0], lens[19], lens, zmaxes[10], zmaxes[19]);
+        println!(
+            "{name}: episode lengths median {} min {} max {}; {:?} zmax median {:.2} max {:.2}",
+            lens[10], lens[0], lens[19], lens, zmaxes[10], zmaxes[19]
+        );
     }
 }

@@ -8,8 +8,8 @@ use std::path::Path;
 
 mod common;
 
-use hsg::env::ale::{open_games, AleConfig};
 use common::StopAfter;
+use hsg::env::ale::{open_games, AleConfig};
 use hsg::train::{resume, train, TrainConfig, TrainProgress};
 
 struct Quiet;
@@ -21,8 +21,10 @@ fn config(dir: &Path, run: &str, overrides: &[&str]) -> TrainConfig {
     if !amdp.exists() {
         common::room_amdp().write(&amdp).unwrap();
     }
-    let mut set =
-        vec![format!("amdp={:?}", amdp.display().to_string()), format!("run_dir={:?}", dir.join(run).display().to_string())];
+    let mut set = vec![
+        format!("amdp={:?}", amdp.display().to_string()),
+        format!("run_dir={:?}", dir.join(run).display().to_string()),
+    ];
     set.extend(overrides.iter().map(|s| s.to_string()));
     TrainConfig::read_with_overrides(Path::new("configs/ale-room-sim-amdp.toml"), &set).unwrap()
 }
@@ -63,7 +65,8 @@ fn a_short_real_game_run_trains_and_a_stopped_run_resumes_to_the_same_bytes() {
     assert!(report.stopped);
     resume(&stopped.run_dir, &Quiet).unwrap();
     for file in ["metrics.csv", "options.csv", "meta.json", "options/x+y_0.safetensors"] {
-        let (a, b) = (std::fs::read(straight.run_dir.join(file)).unwrap(), std::fs::read(stopped.run_dir.join(file)).unwrap());
+        let (a, b) =
+            (std::fs::read(straight.run_dir.join(file)).unwrap(), std::fs::read(stopped.run_dir.join(file)).unwrap());
         assert!(a == b, "{file} differs after the resume");
     }
 }

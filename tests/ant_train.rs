@@ -18,7 +18,10 @@ fn config(dir: &Path, name: &str, run: &str, overrides: &[&str]) -> TrainConfig 
     if !amdp.exists() {
         common::antmaze_amdp().write(&amdp).unwrap();
     }
-    let mut set = vec![format!("amdp={:?}", amdp.display().to_string()), format!("run_dir={:?}", dir.join(run).display().to_string())];
+    let mut set = vec![
+        format!("amdp={:?}", amdp.display().to_string()),
+        format!("run_dir={:?}", dir.join(run).display().to_string()),
+    ];
     set.extend(overrides.iter().map(|s| s.to_string()));
     TrainConfig::read_with_overrides(Path::new(&format!("configs/{name}.toml")), &set).unwrap()
 }
@@ -54,7 +57,10 @@ fn the_shipped_ant_config_trains_ppo_options_and_eval_reads_them_back() {
     assert!((20_000..20_002).contains(&steps), "the budget, give or take a simulator's step: {steps}");
     let run = dir.path().join("run");
     let calls = std::fs::read_to_string(run.join("options.csv")).unwrap();
-    assert!(calls.lines().skip(1).all(|l| ["reached", "timed_out", "fell", "episode_over", "budget"].iter().any(|e| l.contains(e))));
+    assert!(calls
+        .lines()
+        .skip(1)
+        .all(|l| ["reached", "timed_out", "fell", "episode_over", "budget"].iter().any(|e| l.contains(e))));
     // The weights say how to use them outside hsg.
     let file = hsg::agent::tensors::TensorFile::read(&run.join("options/x+y_0.safetensors")).unwrap();
     assert_eq!(file.metadata["inputs"].split(',').count(), 33);
@@ -102,7 +108,14 @@ fn a_stopped_and_resumed_ppo_run_equals_an_uninterrupted_one() {
     let dir = tempfile::tempdir().unwrap();
     // A checkpoint after every round that ends an episode, so that the stop falls on one in
     // both runs; two simulators, so that the stop waits for the other's episode.
-    let set = ["ppo.rollout_steps=256", "ppo.minibatches=4", "checkpoint_every=1", "steps=3000", "num_envs=2", "ppo.bc_epochs=20"];
+    let set = [
+        "ppo.rollout_steps=256",
+        "ppo.minibatches=4",
+        "checkpoint_every=1",
+        "steps=3000",
+        "num_envs=2",
+        "ppo.bc_epochs=20",
+    ];
     // Baselines' initial noise: the ant falls within tens of steps, so 3,000 steps hold many episodes.
     let set = [&set[..], &["ppo.initial_log_std=0"]].concat();
     let straight = config(dir.path(), "ant", "straight", &set);

@@ -464,8 +464,11 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
         std::fs::create_dir_all(&run).unwrap();
         std::fs::write(run.join("metrics.csv"), format!("{header}{rows}")).unwrap();
         let success = if eval >= 300.0 { 1.0 } else { 0.0 };
-        std::fs::write(run.join("eval.json"), format!("{{\"mean_return\": {eval}, \"success_rate\": {success}, \"episodes\": 100}}"))
-            .unwrap();
+        std::fs::write(
+            run.join("eval.json"),
+            format!("{{\"mean_return\": {eval}, \"success_rate\": {success}, \"episodes\": 100}}"),
+        )
+        .unwrap();
     }
     std::fs::write(
         dir.path().join("room-seed0/options.csv"),

@@ -198,10 +198,8 @@ fn the_skull_kills_on_contact() {
 fn the_observation_says_which_way_the_skull_rolls() {
     let mut r = room();
     let names = r.feature_names();
-    let (x, dir) = (
-        names.iter().position(|n| *n == "skull_x").unwrap(),
-        names.iter().position(|n| *n == "skull_dir").unwrap(),
-    );
+    let (x, dir) =
+        (names.iter().position(|n| *n == "skull_x").unwrap(), names.iter().position(|n| *n == "skull_dir").unwrap());
     let (mut before, mut turns) = (r.observation().to_vec(), 0);
     for _ in 0..400 {
         r.step_atari(NOOP);

@@ -112,7 +112,13 @@ impl HdqnParams {
 
 /// The meta-controller's choice among `allowed` subgoals: uniform with probability `epsilon`,
 /// else the highest Q-value (the first of equals).
-pub fn choose_subgoal(meta: &Dqn, observation: &[f64], allowed: &[usize], epsilon: f64, rng: &mut impl Rng) -> Option<usize> {
+pub fn choose_subgoal(
+    meta: &Dqn,
+    observation: &[f64],
+    allowed: &[usize],
+    epsilon: f64,
+    rng: &mut impl Rng,
+) -> Option<usize> {
     if allowed.is_empty() {
         return None;
     }
@@ -201,7 +207,10 @@ impl OptionLearner for GoalController {
 
     fn weights(&self) -> TensorFile {
         let mut file = self.dqn().weights().to_file();
-        file.metadata.insert("goal".into(), format!("{} of {} (the last {} inputs are the one-hot goal)", self.goal, self.goals, self.goals));
+        file.metadata.insert(
+            "goal".into(),
+            format!("{} of {} (the last {} inputs are the one-hot goal)", self.goal, self.goals, self.goals),
+        );
         file
     }
 
@@ -236,7 +245,13 @@ impl OptionLearner for GoalController {
 
 /// The meta-controller's experience of one call: from the observation it chose at, the summed
 /// extrinsic reward, to the observation the call ended at.
-pub fn meta_transition(start: &[f64], subgoal: usize, reward: f64, end: &[f64], over: bool) -> super::replay::Experience {
+pub fn meta_transition(
+    start: &[f64],
+    subgoal: usize,
+    reward: f64,
+    end: &[f64],
+    over: bool,
+) -> super::replay::Experience {
     super::replay::Experience {
         observation: start.to_vec(),
         action: subgoal,

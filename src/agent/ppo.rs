@@ -151,7 +151,11 @@ impl PpoParams {
             ("bc_learning_rate", positive(self.bc_learning_rate), "must be a number > 0"),
             ("bc_batch_size", self.bc_batch_size > 0, "must be at least 1"),
             ("demo_loss_weight", at_least_zero(self.demo_loss_weight), "must be a number >= 0"),
-            ("min_log_std", self.min_log_std.is_finite() && self.min_log_std <= self.initial_log_std, "must be a number <= initial_log_std"),
+            (
+                "min_log_std",
+                self.min_log_std.is_finite() && self.min_log_std <= self.initial_log_std,
+                "must be a number <= initial_log_std",
+            ),
         ];
         first_failure(&checks)?;
         super::backend::check(self.backend, self.device)
@@ -566,7 +570,8 @@ impl Ppo {
         }
         let inputs: Vec<Vec<f32>> = observations[..n].iter().map(|o| self.normalized(o)).collect();
         let k = self.log_std.len();
-        let mut adam = Adam::new(self.policy.parameters().len(), self.params.bc_learning_rate, self.params.max_grad_norm);
+        let mut adam =
+            Adam::new(self.policy.parameters().len(), self.params.bc_learning_rate, self.params.max_grad_norm);
         let mut order: Vec<usize> = (0..n).collect();
         let mut error = 0.0;
         for _ in 0..self.params.bc_epochs {
@@ -840,8 +845,15 @@ impl Ppo {
             streams: file.i64("rollout.streams").map_err(bad)?.iter().map(|&s| s.max(0) as usize).collect(),
         };
         let n = self.rollout.len();
-        let lengths = [self.rollout.log_probs.len(), self.rollout.values.len(), self.rollout.bootstrap.len(), self.rollout.ends.len(), self.rollout.streams.len()];
-        if lengths.iter().any(|&l| l != n) || self.streams.iter().any(|s| s.open.as_ref().is_some_and(|(i, _)| *i >= n)) {
+        let lengths = [
+            self.rollout.log_probs.len(),
+            self.rollout.values.len(),
+            self.rollout.bootstrap.len(),
+            self.rollout.ends.len(),
+            self.rollout.streams.len(),
+        ];
+        if lengths.iter().any(|&l| l != n) || self.streams.iter().any(|s| s.open.as_ref().is_some_and(|(i, _)| *i >= n))
+        {
             return Err(bad("the rollout's arrays disagree in length".into()));
         }
         let counters = file.i64("counters").map_err(bad)?;
@@ -1057,9 +1069,11 @@ mod tests {
         let params = PpoParams { bc_epochs: 200, initial_log_std: -1.0, ..PpoParams::default() };
         let mut ppo = Ppo::new(params, 3, 2, &mut rng);
         let expert = |o: &[f64]| vec![(0.8 * o[0] - 0.5 * o[2]).tanh(), (0.6 * o[1]).tanh()];
-        let observations: Vec<Vec<f64>> = (0..500).map(|_| (0..3).map(|_| rng.gen_range(-2.0..2.0)).collect()).collect();
+        let observations: Vec<Vec<f64>> =
+            (0..500).map(|_| (0..3).map(|_| rng.gen_range(-2.0..2.0)).collect()).collect();
         let actions: Vec<Vec<f64>> = observations.iter().map(|o| expert(o)).collect();
-        let untrained: f64 = observations.iter().zip(&actions).map(|(o, a)| (ppo.mean_action(o)[0] - a[0]).powi(2)).sum();
+        let untrained: f64 =
+            observations.iter().zip(&actions).map(|(o, a)| (ppo.mean_action(o)[0] - a[0]).powi(2)).sum();
         let error = ppo.clone_behaviour(&observations, &actions, &mut rng);
         assert!(error < 0.005, "mean squared error after cloning {error}");
         let test = [0.5, -1.0, 1.5];
@@ -1076,9 +1090,11 @@ mod tests {
         let expert = |o: &[f64]| vec![(0.9 * o[0]).tanh()];
         let run = |weight: f64| {
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
-            let params = PpoParams { rollout_steps: 256, minibatches: 4, demo_loss_weight: weight, ..PpoParams::default() };
+            let params =
+                PpoParams { rollout_steps: 256, minibatches: 4, demo_loss_weight: weight, ..PpoParams::default() };
             let mut ppo = Ppo::new(params, 2, 1, &mut rng);
-            let observations: Vec<Vec<f64>> = (0..300).map(|_| vec![rng.gen_range(-2.0..2.0), rng.gen_range(-1.0..1.0)]).collect();
+            let observations: Vec<Vec<f64>> =
+                (0..300).map(|_| vec![rng.gen_range(-2.0..2.0), rng.gen_range(-1.0..1.0)]).collect();
             let actions: Vec<Vec<f64>> = observations.iter().map(|o| expert(o)).collect();
             ppo.keep_demonstrations(&observations, &actions);
             for t in 0..2048 {

@@ -318,7 +318,13 @@ impl AbstractMdp {
 
 /// Where each of factor `f`'s `features` lies among a simulator's feature `names`; a missing one
 /// is an error naming `path`, the field and `whose` list it is missing from.
-pub(crate) fn feature_indices(path: &Path, f: usize, features: &[String], names: &[&str], whose: &str) -> Result<Vec<usize>> {
+pub(crate) fn feature_indices(
+    path: &Path,
+    f: usize,
+    features: &[String],
+    names: &[&str],
+    whose: &str,
+) -> Result<Vec<usize>> {
     features
         .iter()
         .enumerate()

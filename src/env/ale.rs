@@ -199,8 +199,7 @@ impl Ale {
         if ale.is_null() {
             return Err(Error::Failed("the Arcade Learning Environment could not be created".into()));
         }
-        let mut env =
-            Ale {
+        let mut env = Ale {
             ale,
             rom: c_rom,
             seed: None,

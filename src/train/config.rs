@@ -245,7 +245,11 @@ impl TrainConfig {
         config.ppo.check().map_err(|(key, message)| Error::malformed(path, format!("ppo.{key}"), message))?;
         config.hdqn.check().map_err(|(key, message)| Error::malformed(path, format!("hdqn.{key}"), message))?;
         if config.meta == MetaKind::Hdqn && config.demos.is_some() {
-            return Err(Error::malformed(path, "demos", "h-DQN learns without demonstrations (as its paper); remove demos"));
+            return Err(Error::malformed(
+                path,
+                "demos",
+                "h-DQN learns without demonstrations (as its paper); remove demos",
+            ));
         }
         if !(1..=1024).contains(&config.num_envs) {
             return Err(Error::malformed(path, "num_envs", "must lie in 1..=1024"));
@@ -254,7 +258,11 @@ impl TrainConfig {
             return Err(Error::malformed(path, "flat_shaping", "must be a number >= 0"));
         }
         if config.flat_shaping > 0.0 && config.meta != MetaKind::Flat {
-            return Err(Error::malformed(path, "flat_shaping", "shapes the flat agent's reward only (meta = \"flat\")"));
+            return Err(Error::malformed(
+                path,
+                "flat_shaping",
+                "shapes the flat agent's reward only (meta = \"flat\")",
+            ));
         }
         let uses_demos = config.ppo.bc_epochs > 0 || config.ppo.demo_loss_weight > 0.0;
         if config.simulator() == Simulator::AntMaze && config.demos.is_some() && !uses_demos {
@@ -278,9 +286,10 @@ impl TrainConfig {
             Simulator::Ale => &crate::env::ale::FEATURES,
             _ => &crate::env::room::FEATURES,
         };
-        if let (true, Some(unknown)) =
-            (config.simulator().has_dqn_options(), config.dqn.ignore_features.iter().find(|n| !features.contains(&n.as_str())))
-        {
+        if let (true, Some(unknown)) = (
+            config.simulator().has_dqn_options(),
+            config.dqn.ignore_features.iter().find(|n| !features.contains(&n.as_str())),
+        ) {
             return Err(Error::malformed(
                 path,
                 "dqn.ignore_features",
@@ -334,7 +343,6 @@ fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
     here.insert(parts[parts.len() - 1].to_owned(), parsed);
     Ok(())
 }
-
 
 impl TrainConfig {
     /// The abstract MDP a hierarchical run trains on (`None` for `flat`), checked against `env`.
@@ -398,4 +406,3 @@ pub(super) fn resolved(config: &TrainConfig) -> Result<String> {
     let body = toml::to_string(&table).map_err(|e| failed(&e))?;
     Ok(format!("# The resolved config of this run (defaults filled in); `hsg train --resume` reads it.\n{body}"))
 }
-

@@ -96,14 +96,16 @@ pub struct ActionPairs {
 fn demo_pairs(demo: &Demonstration, env: &dyn Env) -> Result<ActionPairs> {
     let file = &demo.source.file;
     let missing = |name: &str| {
-        Error::malformed(file, "line 1", format!("no column \"{name}\": behaviour cloning needs every feature and action column"))
+        Error::malformed(
+            file,
+            "line 1",
+            format!("no column \"{name}\": behaviour cloning needs every feature and action column"),
+        )
     };
     let find = |name: &str| demo.column_index(name).ok_or_else(|| missing(name));
     let features = env.feature_names().iter().map(|n| find(n)).collect::<Result<Vec<usize>>>()?;
-    let actions = crate::env::action_columns(&env.action_space())
-        .iter()
-        .map(|n| find(n))
-        .collect::<Result<Vec<usize>>>()?;
+    let actions =
+        crate::env::action_columns(&env.action_space()).iter().map(|n| find(n)).collect::<Result<Vec<usize>>>()?;
     let pick = |columns: &[usize], t: usize| columns.iter().map(|&c| demo.row(t)[c]).collect::<Vec<f64>>();
     Ok(ActionPairs {
         observations: (0..demo.len()).map(|t| pick(&features, t)).collect(),

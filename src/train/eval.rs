@@ -162,7 +162,11 @@ impl Play<'_> {
             let mut header = vec!["t"];
             header.extend(runner.first_env().feature_names());
             for f in &played {
-                let rows = f.trace.iter().enumerate().map(|(t, o)| std::iter::once(t as f64).chain(o.iter().copied()).collect());
+                let rows = f
+                    .trace
+                    .iter()
+                    .enumerate()
+                    .map(|(t, o)| std::iter::once(t as f64).chain(o.iter().copied()).collect());
                 crate::demo::write_csv(&dir.join(format!("episode_{:03}.csv", f.record.episode)), &header, rows)?;
             }
         }

@@ -229,4 +229,3 @@ pub fn clip_reward(reward: f64) -> f64 {
         0.0
     }
 }
-

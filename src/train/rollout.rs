@@ -64,7 +64,10 @@ impl Hierarchy {
 pub(super) enum Mode<'a> {
     Train,
     /// `trace`: keep every observation of each episode ([`Finished::trace`]).
-    Eval { epsilons: &'a [f64], trace: bool },
+    Eval {
+        epsilons: &'a [f64],
+        trace: bool,
+    },
 }
 
 /// What the runner acts with: the config, the hierarchy (`None`: the flat agent), the
@@ -367,7 +370,11 @@ fn option_step<E: Env>(
             StepEnd::Continues
         };
         let learner = &mut agent.learners[o];
-        learner.record(stream, &Transition { observation: obs, action, reward, next_observation: &next, end }, tally.rng);
+        learner.record(
+            stream,
+            &Transition { observation: obs, action, reward, next_observation: &next, end },
+            tally.rng,
+        );
         if let (true, Action::Discrete(a)) = (learner.accepts_shared(), action) {
             episode.segment.record(obs, *a, &next);
             let others: Vec<usize> = amdp.newly_reached(obs, &next).into_iter().filter(|&p| p != o).collect();

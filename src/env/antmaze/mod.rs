@@ -231,7 +231,9 @@ impl AntMaze {
     /// True while the torso height is in the healthy range and its tilt within the limit.
     pub fn healthy(&self) -> bool {
         let z = self.observation[2];
-        self.config.healthy_z.0 <= z && z <= self.config.healthy_z.1 && self.tilt_degrees() <= self.config.max_tilt_degrees
+        self.config.healthy_z.0 <= z
+            && z <= self.config.healthy_z.1
+            && self.tilt_degrees() <= self.config.max_tilt_degrees
     }
 }
 

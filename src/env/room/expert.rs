@@ -261,7 +261,11 @@ impl Expert {
         }
         // A walking step closes WALK + 1 (the skull rolls 1): one that would land below the
         // jump distance waits instead.
-        if self.wait_for_skull && approaching && ahead > self.skull_trigger + 0.5 && ahead - (WALK + 1.0) < self.skull_trigger - 0.5 {
+        if self.wait_for_skull
+            && approaching
+            && ahead > self.skull_trigger + 0.5
+            && ahead - (WALK + 1.0) < self.skull_trigger - 0.5
+        {
             return Some(NOOP);
         }
         // Close in while the skull rolls away or is far; keep a safe distance otherwise.
