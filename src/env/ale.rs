@@ -92,9 +92,9 @@ pub fn game_maker(config: &AleConfig, n: usize) -> Result<impl FnMut() -> Ale> {
 }
 
 /// `n` expert demonstrations played in the real game (columns `t`, the game's features,
-/// `action`, `reward`): the room's expert with the plan of seed `seed * 1000 + i` ([`Expert::for_real_game`]), closed loop on
-/// the game's RAM ([`Ale::agent_view`]), named `demo_II.csv`. Fails if a run does not collect
-/// the key and open a door without losing a life.
+/// `action`, `reward`): the room's expert with the plan of seed `seed * 1000 + i`
+/// (`Expert::for_real_game`), closed loop on the game's RAM ([`Ale::agent_view`]), named
+/// `demo_II.csv`. Fails if a run does not collect the key and open a door without losing a life.
 #[cfg(feature = "ale")]
 pub fn demonstrations(n: usize, seed: u64) -> Result<Vec<crate::demo::Demonstration>> {
     use crate::demo::DemoSource;
