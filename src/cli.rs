@@ -265,6 +265,10 @@ pub struct DemosArgs {
     /// small; 1 writes every step, which `hsg replay` and `hsg render --actions` need).
     #[arg(long, value_name = "K")]
     pub every: Option<usize>,
+    /// The Montezuma's Revenge ROM (ale:montezuma_revenge only; default: $HSG_ROM, the installed
+    /// ale_py package, or ~/.cache/hsg/roms/).
+    #[arg(long, value_name = "FILE")]
+    pub rom: Option<PathBuf>,
     /// Output folder.
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,

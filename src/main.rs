@@ -167,6 +167,9 @@ fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
     if args.every.is_some() && !matches!(args.env, DemoEnv::Antmaze) {
         return Err(Error::Usage("--every applies to --env antmaze only".into()));
     }
+    if args.rom.is_some() && !matches!(args.env, DemoEnv::AleMontezumaRevenge) {
+        return Err(Error::Usage("--rom applies to --env ale:montezuma_revenge only".into()));
+    }
     if (args.noise.is_some() || args.speed.is_some()) && !matches!(args.env, DemoEnv::Waypoints) {
         return Err(Error::Usage("--noise and --speed apply to --env waypoints only".into()));
     }
@@ -179,7 +182,7 @@ fn demos(args: DemosArgs, quiet: bool) -> Result<(), Error> {
             demos.len()
         }
         DemoEnv::AleMontezumaRevenge => {
-            let demos = env::ale::demonstrations(args.n, args.seed)?;
+            let demos = env::ale::demonstrations(args.n, args.seed, args.rom.as_deref())?;
             for demo in &demos {
                 demo.write(&args.output.join(&demo.source.file), None)?;
             }

@@ -17,7 +17,7 @@ fn the_shipped_game_demos_are_what_the_expert_plays() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let demos = demonstrations(10, 1).unwrap();
+    let demos = demonstrations(10, 1, None).unwrap();
     assert_eq!(demos.len(), std::fs::read_dir("demos/ale-room").unwrap().count());
     for demo in &demos {
         let (reward, lives) = (demo.column_index("reward").unwrap(), demo.column_index("lives").unwrap());

@@ -94,12 +94,13 @@ pub fn game_maker(config: &AleConfig, n: usize) -> Result<impl FnMut() -> Ale> {
 /// `n` expert demonstrations played in the real game (columns `t`, the game's features,
 /// `action`, `reward`): the room's expert with the plan of seed `seed * 1000 + i`
 /// (`Expert::for_real_game`), closed loop on the game's RAM ([`Ale::agent_view`]), named
-/// `demo_II.csv`. Fails if a run does not collect the key and open a door without losing a life.
+/// `demo_II.csv`, on the ROM [`find_rom`] finds from `rom`. Fails if a run does not collect the
+/// key and open a door without losing a life.
 #[cfg(feature = "ale")]
-pub fn demonstrations(n: usize, seed: u64) -> Result<Vec<crate::demo::Demonstration>> {
+pub fn demonstrations(n: usize, seed: u64, rom: Option<&Path>) -> Result<Vec<crate::demo::Demonstration>> {
     use crate::demo::DemoSource;
     use crate::env::room::expert::Expert;
-    let mut game = Ale::open(&find_rom(None)?, AleConfig::default())?;
+    let mut game = Ale::open(&find_rom(rom)?, AleConfig::default())?;
     (0..n)
         .map(|i| {
             let demo_seed = seed.wrapping_mul(1000).wrapping_add(i as u64);
@@ -135,7 +136,7 @@ pub fn demonstrations(n: usize, seed: u64) -> Result<Vec<crate::demo::Demonstrat
 
 /// Without feature `ale`: the error that names the command that builds it.
 #[cfg(not(feature = "ale"))]
-pub fn demonstrations(_n: usize, _seed: u64) -> Result<Vec<crate::demo::Demonstration>> {
+pub fn demonstrations(_n: usize, _seed: u64, _rom: Option<&Path>) -> Result<Vec<crate::demo::Demonstration>> {
     Err(not_built())
 }
 
