@@ -5,7 +5,8 @@
 
 use hsg::demo::{read_demonstrations, DemoSource, Demonstration};
 use hsg::env::ale::{find_rom, Ale, AleConfig};
-use hsg::env::room::{Room, RoomConfig};
+use hsg::env::room::expert::{AgentView, Posture};
+use hsg::env::room::{Room, RoomConfig, RoomState};
 use hsg::env::{discrete_actions, replay, Action, Env};
 
 /// Scripts that each exercise one mechanic: (Atari action, repeat).
@@ -66,4 +67,73 @@ fn the_room_follows_the_real_game_for_sixty_steps() {
         worst = worst.max(dx).max(dy);
     }
     assert!(worst <= 4.0, "largest difference {worst}");
+}
+
+/// Plays `actions` from reset and returns the view (position, posture) after each step.
+fn views<E: Env>(env: &mut E, view: impl Fn(&E) -> AgentView, actions: &[usize]) -> Vec<AgentView> {
+    env.reset(0);
+    actions
+        .iter()
+        .map(|&a| {
+            env.step(&Action::Discrete(a)).unwrap();
+            view(env)
+        })
+        .collect()
+}
+
+/// The height at which the first of `views` on the rope hangs.
+fn rope_hold(views: &[AgentView]) -> Option<f64> {
+    views.iter().find(|v| v.posture == Posture::Rope).map(|v| v.y)
+}
+
+/// Regression (issue 14): the room caught the rope at step ends and held the agent at most at
+/// 198, the game frame by frame up to 209 (the issue's recording: 203 against 198). Every
+/// take-off the game reaches by walking on the conveyor (jumping right) or the right ledge
+/// (jumping left): the room starts where the game stands and makes the same jump.
+#[test]
+fn the_rope_holds_the_agent_where_the_real_game_does() {
+    let rom = find_rom(None).expect("the ROM: run `make rom`");
+    let mut ale = Ale::open(&rom, AleConfig::default()).unwrap();
+    const RIGHTFIRE: usize = 11;
+    const LEFTFIRE: usize = 12;
+    let repeat = |parts: &[(usize, usize)]| -> Vec<usize> {
+        parts.iter().flat_map(|&(a, n)| std::iter::repeat_n(a, n)).collect()
+    };
+    let mut walks = Vec::new();
+    for k in 1..12 {
+        walks.push((repeat(&[(5, 8), (3, k)]), RIGHTFIRE)); // down the ladder, right along the belt
+    }
+    let ledge = [(5, 8), (3, 6), (11, 1), (0, 8), (2, 3), (11, 1), (0, 8), (3, 3)];
+    for k in 0..6 {
+        walks.push((repeat(&[&ledge[..], &[(4, k)]].concat()), LEFTFIRE)); // the right ledge, walking left
+    }
+    println!("{:>10} {:>10} {:>10} {:>10}", "take-off", "jump", "game", "room");
+    let mut wrong = Vec::new();
+    for (walk, jump) in walks {
+        let actions = [walk.clone(), vec![jump], vec![0; 12]].concat();
+        let game = views(&mut ale, |e: &Ale| e.agent_view(), &actions);
+        let take_off = game[walk.len() - 1];
+        let mut state = RoomState::initial();
+        (state.x, state.y, state.facing) = (take_off.x, take_off.y, if jump == RIGHTFIRE { 1.0 } else { -1.0 });
+        let mut room = Room::with_state(RoomConfig::default(), state);
+        let ours: Vec<AgentView> = actions[walk.len()..]
+            .iter()
+            .map(|&a| {
+                room.step(&Action::Discrete(a)).unwrap();
+                AgentView::of_room(room.state())
+            })
+            .collect();
+        let (g, r) = (rope_hold(&game[walk.len()..]), rope_hold(&ours));
+        println!(
+            "{:>10} {:>10} {:>10} {:>10}",
+            take_off.x,
+            if jump == RIGHTFIRE { "right" } else { "left" },
+            format!("{g:?}"),
+            format!("{r:?}")
+        );
+        if g != r {
+            wrong.push((take_off.x, g, r));
+        }
+    }
+    assert!(wrong.is_empty(), "the room holds the agent elsewhere on the rope (take-off x, game, room): {wrong:?}");
 }

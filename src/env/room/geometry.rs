@@ -102,8 +102,15 @@ pub const ROPE_X: f64 = 109.0;
 pub const ROPE_BOTTOM: f64 = 173.0;
 /// Highest feet height on the rope.
 pub const ROPE_TOP: f64 = 208.0;
-/// How far from the rope a jumping agent catches it (measured: 5 catches, 6 does not).
-pub const ROPE_CATCH: f64 = 5.0;
+/// Where a jumping agent's x catches the rope, frame by frame (one frame later, at that frame's
+/// height): within 3 of it coming from the left, 4 from the right (measured in the real game:
+/// take-offs from the conveyor and the right ledge, tests/ale_fidelity.rs).
+pub const ROPE_REACH: (f64, f64) = (ROPE_X - 3.0, ROPE_X + 4.0);
+/// The same once the jump's arc is over and the agent falls: one further either way (measured).
+pub const ROPE_REACH_FALLING: (f64, f64) = (ROPE_X - 4.0, ROPE_X + 5.0);
+/// The heights at which a catch holds (measured: 209 the highest; below about 178 the agent
+/// falls past the rope).
+pub const ROPE_CATCH_HEIGHTS: (f64, f64) = (178.0, 209.0);
 
 /// The key, hanging above the left ledge: reached by jumping from the ledge (+100).
 pub const KEY: Region = Region { x0: 10.0, x1: 16.0, y0: 215.0, y1: 229.0 };

@@ -13,8 +13,10 @@
 //!   real game); so do the conveyor's left end (44) and letting go of the rope's end (25).
 //! - **Ladders**: UP or DOWN within 3 of a ladder's x snaps onto it; climbing moves 4 per step
 //!   after a first step of 12 (down) or 9 (up).
-//! - **Rope**: a jumping or falling agent within 5 of the rope catches it; UP/DOWN move 4 along
-//!   it; RIGHTFIRE/LEFTFIRE jump off; DOWN at its lower end lets go.
+//! - **Rope**: caught frame by frame, as the real game does: one frame after a jumping or falling
+//!   agent comes within reach of it ([`ROPE_REACH`]), held at that frame's height if that is in
+//!   [`ROPE_CATCH_HEIGHTS`]; UP/DOWN move 4 along it; RIGHTFIRE/LEFTFIRE jump off; DOWN at its
+//!   lower end lets go.
 //! - **Skull**: rolls 1 per step between its range's ends on the bottom floor, standing still for
 //!   the step it turns; it freezes while the agent dies and starts over at the respawn; touching
 //!   it kills.
@@ -62,8 +64,16 @@ pub const JUMP_VX: [f64; 5] = [3.0, 4.0, 4.0, 4.0, 4.0];
 pub const FALL_DY: [f64; 2] = [9.0, 8.0];
 /// Sideways speed of a directional jump once falling freely (1 on the first step, then 2).
 pub const FALL_VX: [f64; 2] = [1.0, 2.0];
-/// The highest hold on the rope a catch gives (measured: catches from above end at 198).
-pub const ROPE_CATCH_TOP: f64 = 198.0;
+/// [`JUMP_DY`] frame by frame (4 frames a step), as the real game moves the feet.
+pub const JUMP_FRAME_DY: [[f64; 4]; 5] = [
+    [0.0, 3.0, 3.0, 3.0],
+    [2.0, 2.0, 2.0, 1.0],
+    [1.0, 0.0, 0.0, 0.0],
+    [0.0, -1.0, -1.0, -2.0],
+    [-2.0, -2.0, -3.0, -3.0],
+];
+/// [`FALL_DY`] frame by frame.
+pub const FALL_FRAME_DY: [[f64; 4]; 2] = [[-3.0, -2.0, -2.0, -2.0], [-2.0; 4]];
 /// The deepest free fall (from where the arc ended, or the edge walked off) the agent survives.
 pub const FATAL_FALL: f64 = 20.0;
 /// Steps of the death animation before the respawn.
@@ -172,7 +182,8 @@ pub struct RoomState {
 }
 
 impl RoomState {
-    fn initial() -> Self {
+    /// The state at the start of an episode.
+    pub fn initial() -> Self {
         RoomState {
             x: START.0,
             y: START.1,
@@ -206,6 +217,14 @@ impl Room {
     pub fn new(config: RoomConfig) -> Self {
         let mut room = Room { config, state: RoomState::initial(), observation: [0.0; FEATURES.len()] };
         room.reset(0);
+        room
+    }
+
+    /// A room in `state` (tests start it where the real game stands, to compare the two from
+    /// the same point).
+    pub fn with_state(config: RoomConfig, state: RoomState) -> Self {
+        let mut room = Room { config, state, observation: [0.0; FEATURES.len()] };
+        room.observe();
         room
     }
 
@@ -355,7 +374,8 @@ impl Room {
             Self::start_falling(s);
             Self::fly(s, JUMP_DY.len() + 1);
         } else {
-            s.y = (s.y + f64::from(c.vertical) * ROPE_CLIMB).clamp(ROPE_BOTTOM, ROPE_TOP);
+            // A catch can hold the agent above the top a climb reaches; climbing up stays there.
+            s.y = (s.y + f64::from(c.vertical) * ROPE_CLIMB).clamp(ROPE_BOTTOM, ROPE_TOP.max(s.y));
         }
     }
 
@@ -365,9 +385,8 @@ impl Room {
             (Some(&dy), Some(&vx)) => (dy, vx),
             _ => (-FALL_DY[(i - JUMP_DY.len()).min(1)], FALL_VX[(i - JUMP_DY.len()).min(1)]),
         };
-        if s.rope_cooldown == 0 && (s.x - ROPE_X).abs() <= ROPE_CATCH && (ROPE_BOTTOM..=ROPE_TOP).contains(&s.y) {
-            // Caught halfway through the step's drop (measured: within 3 of the real game).
-            (s.x, s.y, s.mode) = (ROPE_X, (s.y + dy / 2.0).clamp(ROPE_BOTTOM, ROPE_CATCH_TOP), Mode::Rope);
+        if let Some(y) = Self::rope_catch(s, i) {
+            (s.x, s.y, s.mode) = (ROPE_X, y, Mode::Rope);
             return false;
         }
         if i == JUMP_DY.len() {
@@ -386,6 +405,38 @@ impl Room {
         }
         (s.x, s.y, s.mode) = (new_x, new_y, Mode::Airborne(i + 1));
         false
+    }
+
+    /// The height at which step `i` of a flight catches the rope, if it does. The game tests
+    /// every frame: a frame that starts within reach ([`ROPE_REACH`], or [`ROPE_REACH_FALLING`]
+    /// after the arc) holds the agent at the height that frame ends at. Testing only at step ends
+    /// held the agent up to 11 too low (a take-off from x 94 on the conveyor: 198, the game 207).
+    fn rope_catch(s: &RoomState, i: usize) -> Option<f64> {
+        if s.rope_cooldown > 0 {
+            return None;
+        }
+        let within = |x: f64, step: usize| {
+            let (lo, hi) = if step < JUMP_DY.len() { ROPE_REACH } else { ROPE_REACH_FALLING };
+            (lo..=hi).contains(&x)
+        };
+        let (mut x, mut y) = (s.x, s.y);
+        let mut reaching = i > 0 && within(x, i - 1);
+        for frame in 0..4 {
+            let (dy, vx) = match JUMP_FRAME_DY.get(i) {
+                // 1 sideways a frame, none in the take-off frame ([`JUMP_VX`]: 3, then 4 a step).
+                Some(dys) => (dys[frame], if i == 0 && frame == 0 { 0.0 } else { 1.0 }),
+                None => {
+                    let fall = (i - JUMP_DY.len()).min(1);
+                    (FALL_FRAME_DY[fall][frame], FALL_VX[fall] / 4.0)
+                }
+            };
+            (x, y) = (x + s.flight_dir * vx, y + dy);
+            if reaching && (ROPE_CATCH_HEIGHTS.0..=ROPE_CATCH_HEIGHTS.1).contains(&y) {
+                return Some(y);
+            }
+            reaching = within(x, i);
+        }
+        None
     }
 
     /// Closed doors are walls; touching one with the key opens it. Returns the reward.
