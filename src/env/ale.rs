@@ -98,40 +98,9 @@ pub fn game_maker(config: &AleConfig, n: usize) -> Result<impl FnMut() -> Ale> {
 /// key and open a door without losing a life.
 #[cfg(feature = "ale")]
 pub fn demonstrations(n: usize, seed: u64, rom: Option<&Path>) -> Result<Vec<crate::demo::Demonstration>> {
-    use crate::demo::DemoSource;
-    use crate::env::room::expert::Expert;
+    use crate::env::room::expert::{play_demonstrations, Expert};
     let mut game = Ale::open(&find_rom(rom)?, AleConfig::default())?;
-    (0..n)
-        .map(|i| {
-            let demo_seed = seed.wrapping_mul(1000).wrapping_add(i as u64);
-            let mut expert = Expert::for_real_game(demo_seed);
-            let mut actions = Vec::new();
-            game.reset(0);
-            loop {
-                let a = Action::Discrete(expert.act(&game.agent_view()));
-                let step = game.step(&a).expect("the expert plays Atari actions");
-                actions.push(a);
-                if step.done() {
-                    break;
-                }
-            }
-            let source = DemoSource { file: format!("demo_{i:02}.csv").into(), episode: None };
-            let (demo, _) = super::replay(&mut game, &actions, 0, source)?;
-            let reward = demo.column_index("reward").expect("replay writes a reward column");
-            let total: f64 = (0..demo.len()).map(|t| demo.row(t)[reward]).sum();
-            let lives = game.observation()[3];
-            if total < 400.0 || lives < 5.0 {
-                return Err(Error::Failed(format!(
-                    "the expert failed in the real game on seed {demo_seed}: return {total}, {lives} lives left \
-                     after {} steps at x {}, y {}",
-                    demo.len(),
-                    game.observation()[0],
-                    game.observation()[1]
-                )));
-            }
-            Ok(demo)
-        })
-        .collect()
+    play_demonstrations(&mut game, n, seed, Expert::for_real_game, Ale::agent_view)
 }
 
 /// Without feature `ale`: the error that names the command that builds it.

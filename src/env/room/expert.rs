@@ -16,6 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use super::actions::{DOWN, FIRE, LEFT, LEFTFIRE, NOOP, RIGHT, RIGHTFIRE, UP};
 use super::geometry::*;
 use super::{Mode, Room, RoomState, ROPE_CLIMB, WALK};
+use crate::env::{Action, Env};
 
 /// What the expert reads of the game at each step, in RAM coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -301,24 +302,46 @@ pub fn actions(seed: u64) -> Vec<usize> {
 /// played with seed `seed * 1000 + i` and named `demo_II.csv`. Fails if an expert run does not
 /// collect the key and open a door without losing a life.
 pub fn demonstrations(n: usize, seed: u64) -> crate::Result<Vec<crate::demo::Demonstration>> {
+    let mut room = Room::new(super::RoomConfig::default());
+    play_demonstrations(&mut room, n, seed, Expert::new, |r| AgentView::of_room(r.state()))
+}
+
+/// `n` demonstrations of `expert(seed * 1000 + i)` played closed loop in `env` (the room or the
+/// real game: `view` reads what the expert needs from it), each from a reset with seed 0 and
+/// recorded by replaying its actions, named `demo_II.csv`. Fails, naming the seed, if a run does
+/// not collect the key and open a door without losing a life.
+pub fn play_demonstrations<E: Env>(
+    env: &mut E,
+    n: usize,
+    seed: u64,
+    expert: impl Fn(u64) -> Expert,
+    view: impl Fn(&E) -> AgentView,
+) -> crate::Result<Vec<crate::demo::Demonstration>> {
     use crate::demo::DemoSource;
+    let lives = env.feature_names().iter().position(|&f| f == "lives").expect("both Montezuma simulators count lives");
     (0..n)
         .map(|i| {
             let demo_seed = seed.wrapping_mul(1000).wrapping_add(i as u64);
+            let mut expert = expert(demo_seed);
+            let mut actions = Vec::new();
+            env.reset(0);
+            loop {
+                let a = Action::Discrete(expert.act(&view(env)));
+                let step = env.step(&a).expect("the expert plays Atari actions");
+                actions.push(a);
+                if step.done() {
+                    break;
+                }
+            }
             let source = DemoSource { file: format!("demo_{i:02}.csv").into(), episode: None };
-            let mut room = Room::new(super::RoomConfig::default());
-            let (demo, _) = crate::env::replay(
-                &mut room,
-                &actions(demo_seed).into_iter().map(crate::env::Action::Discrete).collect::<Vec<_>>(),
-                0,
-                source,
-            )?;
+            let (demo, _) = crate::env::replay(env, &actions, 0, source)?;
             let reward = demo.column_index("reward").expect("replay writes a reward column");
             let total: f64 = (0..demo.len()).map(|t| demo.row(t)[reward]).sum();
-            if total < super::KEY_REWARD + super::DOOR_REWARD || room.state().lives < 5 {
+            let (left, x, y) = (env.observation()[lives], env.observation()[0], env.observation()[1]);
+            if total < super::KEY_REWARD + super::DOOR_REWARD || left < 5.0 {
                 return Err(crate::Error::Failed(format!(
-                    "the room expert failed on seed {demo_seed}: return {total}, {} lives left",
-                    room.state().lives
+                    "the expert failed on seed {demo_seed}: return {total}, {left} lives left after {} steps at x {x}, y {y}",
+                    demo.len()
                 )));
             }
             Ok(demo)
