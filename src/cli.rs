@@ -371,6 +371,11 @@ pub struct EvalArgs {
     /// Instead of --epsilon, each option explores as it did at the end of training.
     #[arg(long, conflicts_with = "epsilon")]
     pub as_trained: bool,
+    /// Exploration of a learning meta-controller (Q-learning, policy reuse, h-DQN): a random
+    /// allowed option with this probability, else its greedy one (0: greedy). Training's own
+    /// (`meta_params.epsilon`, 0.1) tells a greedy loop from bad values.
+    #[arg(long, default_value_t = 0.0, value_parser = unit_interval)]
+    pub meta_epsilon: f64,
     /// Each option's best network by its success rate over 100 calls in training
     /// (RUN/options/best/), instead of the networks the run ended with.
     #[arg(long)]

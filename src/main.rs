@@ -372,6 +372,7 @@ fn eval(args: EvalArgs, quiet: bool) -> Result<(), Error> {
         args.episodes as usize,
         args.seed,
         exploration,
+        args.meta_epsilon,
         networks,
         args.trajectories.as_deref(),
     )?;

@@ -70,7 +70,7 @@ fn the_shipped_ant_config_trains_ppo_options_and_eval_reads_them_back() {
     assert!(resolved.contains("[ppo]") && !resolved.contains("[dqn]") && !resolved.contains("[room]"), "{resolved}");
     let paths = dir.path().join("paths");
     let (explore, networks) = (hsg::train::Exploration::Epsilon(0.0), hsg::train::Networks::Final);
-    let e = hsg::train::evaluate_into(&run, 2, 0, explore, networks, Some(&paths)).unwrap();
+    let e = hsg::train::evaluate_into(&run, 2, 0, explore, 0.0, networks, Some(&paths)).unwrap();
     assert_eq!(e.episodes, 2);
     // The paths are demo CSVs: the first observation and one per step.
     let demos = hsg::demo::read_all(&[paths.join("episode_000.csv"), paths.join("episode_001.csv")]).unwrap();

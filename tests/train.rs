@@ -470,3 +470,28 @@ fn dqn_options_on_three_simulators_give_the_same_run_twice() {
     let steps_json = std::fs::read_to_string(dir.path().join("a/options/steps.json")).unwrap();
     assert!(steps_json.contains("x+y_0"), "{steps_json}");
 }
+
+/// `hsg eval --meta-epsilon`: 0 is the greedy meta-controller eval has always played (the same
+/// evaluation to the byte), and exploring picks other options from the same Q-table.
+#[test]
+fn eval_explores_a_learned_meta_controller_only_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let amdp = room_amdp(dir.path());
+    let text = format!(
+        "env = \"room\"\namdp = {amdp:?}\nmeta = \"q_learning\"\nsteps = 6_000\nseed = 4\nrun_dir = {:?}\n\
+         option_timeout = 200\ncheckpoint_every = 0\n[dqn]\nlearning_starts = 300\n[room]\nmax_steps = 1000\n",
+        dir.path().join("run")
+    );
+    let path = dir.path().join("q.toml");
+    std::fs::write(&path, text).unwrap();
+    train(&TrainConfig::read(&path).unwrap(), false, &Quiet).unwrap();
+    let run = dir.path().join("run");
+    let (explore, networks) = (hsg::train::Exploration::Epsilon(0.05), hsg::train::Networks::Final);
+    let eval = |meta_epsilon: f64| {
+        let e = hsg::train::evaluate_into(&run, 5, 7, explore, meta_epsilon, networks, None).unwrap();
+        hsg::io::to_json(&e)
+    };
+    let greedy = hsg::io::to_json(&hsg::train::evaluate(&run, 5, 7, explore, networks).unwrap());
+    assert_eq!(eval(0.0), greedy);
+    assert_ne!(eval(1.0), greedy, "uniformly random options play as the greedy ones do");
+}

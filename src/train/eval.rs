@@ -65,22 +65,26 @@ pub fn evaluate(
     exploration: Exploration,
     networks: Networks,
 ) -> Result<Evaluation> {
-    evaluate_into(run_dir, episodes, seed, exploration, networks, None)
+    evaluate_into(run_dir, episodes, seed, exploration, 0.0, networks, None)
 }
 
 /// As [`evaluate`], and writes each episode's observations to `trajectories/episode_NNN.csv`
 /// when given, in the demonstration CSV format (`t` and the simulator's features), so that
-/// `hsg render` draws the agent's paths as it draws the demos'.
+/// `hsg render` draws the agent's paths as it draws the demos'. A learning meta-controller
+/// (Q-learning, policy reuse, h-DQN) picks a random allowed option with probability
+/// `meta_epsilon` ([`evaluate`]: 0, greedy): training's own epsilon there tells a greedy loop
+/// from bad values.
 pub fn evaluate_into(
     run_dir: &Path,
     episodes: usize,
     seed: u64,
     exploration: Exploration,
+    meta_epsilon: f64,
     networks: Networks,
     trajectories: Option<&Path>,
 ) -> Result<Evaluation> {
     let config = TrainConfig::read_run(&run_dir.join("config.toml"))?;
-    let play = Play { run_dir, episodes, seed, exploration, networks, trajectories };
+    let play = Play { run_dir, episodes, seed, exploration, meta_epsilon, networks, trajectories };
     match config.simulator() {
         Simulator::Room => play.on(&config, || Room::new(config.room.clone())),
         Simulator::AntMaze => play.on(&config, || AntMaze::new(config.antmaze.clone())),
@@ -97,6 +101,7 @@ struct Play<'a> {
     episodes: usize,
     seed: u64,
     exploration: Exploration,
+    meta_epsilon: f64,
     networks: Networks,
     trajectories: Option<&'a Path>,
 }
@@ -142,7 +147,8 @@ impl Play<'_> {
         let mut played = Vec::with_capacity(self.episodes);
         let mut next = 0u64;
         loop {
-            let mode = Mode::Eval { epsilons: &epsilons, trace: self.trajectories.is_some() };
+            let mode =
+                Mode::Eval { epsilons: &epsilons, trace: self.trajectories.is_some(), meta_epsilon: self.meta_epsilon };
             let meta = (&mut table, meta_dqn.as_mut());
             let mut agent = Agent::new(config, hierarchy.as_mut(), &mut learners, meta, mode);
             runner.start_episodes(&agent, self.seed, || {

@@ -30,6 +30,7 @@ use super::{clip_reward, MetaKind, TrainConfig};
 use crate::agent::dqn::Dqn;
 use crate::agent::hdqn::{choose_subgoal, meta_transition};
 use crate::agent::learner::{OptionLearner, StepEnd, Transition};
+use crate::agent::meta::MetaParams;
 use crate::agent::meta::{DemoChoices, FixedController, OptionOutcome, QTable};
 use crate::agent::replay::{Experience, SharedSegment};
 use crate::agent::tensors::TensorFile;
@@ -63,10 +64,13 @@ impl Hierarchy {
 /// Whether the runner learns (training) or only plays (eval, each learner with its epsilon).
 pub(super) enum Mode<'a> {
     Train,
-    /// `trace`: keep every observation of each episode ([`Finished::trace`]).
+    /// `trace`: keep every observation of each episode ([`Finished::trace`]); `meta_epsilon`:
+    /// how often a learning meta-controller (Q-learning, policy reuse, h-DQN) picks a random
+    /// allowed option instead of its greedy one.
     Eval {
         epsilons: &'a [f64],
         trace: bool,
+        meta_epsilon: f64,
     },
 }
 
@@ -311,7 +315,7 @@ fn start_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episod
         (MetaKind::Hdqn, mode) => {
             let epsilon = match mode {
                 Mode::Train => config.hdqn.meta_epsilon(*tally.step - config.hdqn.pretrain_steps),
-                Mode::Eval { .. } => 0.0,
+                Mode::Eval { meta_epsilon, .. } => *meta_epsilon,
             };
             let meta = agent.meta_dqn.as_deref().expect("h-DQN has a meta-controller");
             choose_subgoal(meta, observation, &allowed, epsilon, rng)
@@ -319,6 +323,11 @@ fn start_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episod
         (MetaKind::QLearning, Mode::Train) => agent.table.choose(&config.meta_params, state, &allowed, rng),
         (MetaKind::PolicyReuse, Mode::Train) => {
             config.policy_reuse.choose(*tally.step, &h.demos, agent.table, &config.meta_params, state, &allowed, rng)
+        }
+        // Eval with exploration: the table's values, chosen as training chose (--meta-epsilon).
+        (MetaKind::QLearning | MetaKind::PolicyReuse, Mode::Eval { meta_epsilon, .. }) if *meta_epsilon > 0.0 => {
+            let explore = MetaParams { epsilon: *meta_epsilon, ..config.meta_params.clone() };
+            agent.table.choose(&explore, state, &allowed, rng)
         }
         (_, _) => agent.table.greedy_random_ties(state, &allowed, rng),
     };
