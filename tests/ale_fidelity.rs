@@ -69,9 +69,8 @@ fn the_room_follows_the_real_game_for_sixty_steps() {
     assert!(worst <= 4.0, "largest difference {worst}");
 }
 
-/// Plays `actions` from reset and returns the view (position, posture) after each step.
+/// Plays `actions` from where `env` stands and returns the view (position, posture) after each step.
 fn views<E: Env>(env: &mut E, view: impl Fn(&E) -> AgentView, actions: &[usize]) -> Vec<AgentView> {
-    env.reset(0);
     actions
         .iter()
         .map(|&a| {
@@ -111,18 +110,13 @@ fn the_rope_holds_the_agent_where_the_real_game_does() {
     let mut wrong = Vec::new();
     for (walk, jump) in walks {
         let actions = [walk.clone(), vec![jump], vec![0; 12]].concat();
-        let game = views(&mut ale, |e: &Ale| e.agent_view(), &actions);
+        ale.reset(0);
+        let game = views(&mut ale, Ale::agent_view, &actions);
         let take_off = game[walk.len() - 1];
         let mut state = RoomState::initial();
         (state.x, state.y, state.facing) = (take_off.x, take_off.y, if jump == RIGHTFIRE { 1.0 } else { -1.0 });
         let mut room = Room::with_state(RoomConfig::default(), state);
-        let ours: Vec<AgentView> = actions[walk.len()..]
-            .iter()
-            .map(|&a| {
-                room.step(&Action::Discrete(a)).unwrap();
-                AgentView::of_room(room.state())
-            })
-            .collect();
+        let ours = views(&mut room, |r: &Room| AgentView::of_room(r.state()), &actions[walk.len()..]);
         let (g, r) = (rope_hold(&game[walk.len()..]), rope_hold(&ours));
         println!(
             "{:>10} {:>10} {:>10} {:>10}",

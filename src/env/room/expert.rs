@@ -286,16 +286,26 @@ impl Expert {
 /// actions (the episode ends when a door opens, or at the step limit if the expert failed).
 pub fn actions(seed: u64) -> Vec<usize> {
     let mut room = Room::new(super::RoomConfig::default());
-    let mut expert = Expert::new(seed);
+    play(&mut room, &mut Expert::new(seed), room_view)
+}
+
+/// The room's view of itself, as the expert reads it.
+fn room_view(room: &Room) -> AgentView {
+    AgentView::of_room(room.state())
+}
+
+/// Plays `expert` closed loop in `env` from where it stands until the episode ends; its Atari
+/// actions.
+fn play<E: Env>(env: &mut E, expert: &mut Expert, view: impl Fn(&E) -> AgentView) -> Vec<usize> {
     let mut actions = Vec::new();
     loop {
-        let a = expert.act(&AgentView::of_room(room.state()));
+        let a = expert.act(&view(env));
+        let step = env.step(&Action::Discrete(a)).expect("the expert plays Atari actions");
         actions.push(a);
-        if room.step_atari(a).done() {
-            break;
+        if step.done() {
+            return actions;
         }
     }
-    actions
 }
 
 /// `n` expert demonstrations (columns `t`, the room's features, `action`, `reward`), the i-th
@@ -303,7 +313,7 @@ pub fn actions(seed: u64) -> Vec<usize> {
 /// collect the key and open a door without losing a life.
 pub fn demonstrations(n: usize, seed: u64) -> crate::Result<Vec<crate::demo::Demonstration>> {
     let mut room = Room::new(super::RoomConfig::default());
-    play_demonstrations(&mut room, n, seed, Expert::new, |r| AgentView::of_room(r.state()))
+    play_demonstrations(&mut room, n, seed, Expert::new, room_view)
 }
 
 /// `n` demonstrations of `expert(seed * 1000 + i)` played closed loop in `env` (the room or the
@@ -322,26 +332,19 @@ pub fn play_demonstrations<E: Env>(
     (0..n)
         .map(|i| {
             let demo_seed = seed.wrapping_mul(1000).wrapping_add(i as u64);
-            let mut expert = expert(demo_seed);
-            let mut actions = Vec::new();
             env.reset(0);
-            loop {
-                let a = Action::Discrete(expert.act(&view(env)));
-                let step = env.step(&a).expect("the expert plays Atari actions");
-                actions.push(a);
-                if step.done() {
-                    break;
-                }
-            }
+            let actions: Vec<Action> = play(env, &mut expert(demo_seed), &view).into_iter().map(Action::Discrete).collect();
             let source = DemoSource { file: format!("demo_{i:02}.csv").into(), episode: None };
             let (demo, _) = crate::env::replay(env, &actions, 0, source)?;
             let reward = demo.column_index("reward").expect("replay writes a reward column");
             let total: f64 = (0..demo.len()).map(|t| demo.row(t)[reward]).sum();
-            let (left, x, y) = (env.observation()[lives], env.observation()[0], env.observation()[1]);
+            let (left, at) = (env.observation()[lives], view(env));
             if total < super::KEY_REWARD + super::DOOR_REWARD || left < 5.0 {
                 return Err(crate::Error::Failed(format!(
-                    "the expert failed on seed {demo_seed}: return {total}, {left} lives left after {} steps at x {x}, y {y}",
-                    demo.len()
+                    "the expert failed on seed {demo_seed}: return {total}, {left} lives left after {} steps at x {}, y {}",
+                    demo.len(),
+                    at.x,
+                    at.y
                 )));
             }
             Ok(demo)

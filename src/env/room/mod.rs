@@ -56,15 +56,8 @@ pub const MOUNT_UP: f64 = 9.0;
 pub const LADDER_END_SNAP: f64 = 3.0;
 /// Climbing speed on the rope.
 pub const ROPE_CLIMB: f64 = 4.0;
-/// Height change per step of a jump's arc; after it the agent falls freely.
-pub const JUMP_DY: [f64; 5] = [9.0, 7.0, 1.0, -4.0, -10.0];
-/// Sideways speed per step of a directional jump's arc.
-pub const JUMP_VX: [f64; 5] = [3.0, 4.0, 4.0, 4.0, 4.0];
-/// Drop per step of a free fall: 9 on the first step after a jump's arc, then 8 (measured).
-pub const FALL_DY: [f64; 2] = [9.0, 8.0];
-/// Sideways speed of a directional jump once falling freely (1 on the first step, then 2).
-pub const FALL_VX: [f64; 2] = [1.0, 2.0];
-/// [`JUMP_DY`] frame by frame (4 frames a step), as the real game moves the feet.
+/// Height change of the feet per frame (4 frames a step) in a jump's arc, as the real game
+/// moves them; after it the agent falls freely ([`FALL_FRAME_DY`]).
 pub const JUMP_FRAME_DY: [[f64; 4]; 5] = [
     [0.0, 3.0, 3.0, 3.0],
     [2.0, 2.0, 2.0, 1.0],
@@ -72,8 +65,43 @@ pub const JUMP_FRAME_DY: [[f64; 4]; 5] = [
     [0.0, -1.0, -1.0, -2.0],
     [-2.0, -2.0, -3.0, -3.0],
 ];
-/// [`FALL_DY`] frame by frame.
+/// Sideways motion per frame of a directional jump's arc: 1, none in the take-off frame.
+pub const JUMP_FRAME_VX: [[f64; 4]; 5] = [[0.0, 1.0, 1.0, 1.0], [1.0; 4], [1.0; 4], [1.0; 4], [1.0; 4]];
+/// Height change per frame of a free fall: its first step, then every later one (measured).
 pub const FALL_FRAME_DY: [[f64; 4]; 2] = [[-3.0, -2.0, -2.0, -2.0], [-2.0; 4]];
+/// Sideways motion per frame of a directional jump once falling freely.
+pub const FALL_FRAME_VX: [[f64; 4]; 2] = [[0.25; 4], [0.5; 4]];
+/// Height change per step of a jump's arc: +9, +7, +1, -4, -10.
+pub const JUMP_DY: [f64; 5] = per_step(JUMP_FRAME_DY);
+/// Sideways speed per step of a directional jump's arc: 3, then 4.
+pub const JUMP_VX: [f64; 5] = per_step(JUMP_FRAME_VX);
+/// Height change per step of a free fall: -9 on the first step after a jump's arc, then -8.
+pub const FALL_DY: [f64; 2] = per_step(FALL_FRAME_DY);
+/// Sideways speed of a directional jump once falling freely (1 on the first step, then 2).
+pub const FALL_VX: [f64; 2] = per_step(FALL_FRAME_VX);
+
+/// Each step's sum of its frames.
+const fn per_step<const N: usize>(frames: [[f64; 4]; N]) -> [f64; N] {
+    let mut steps = [0.0; N];
+    let mut i = 0;
+    while i < N {
+        steps[i] = frames[i][0] + frames[i][1] + frames[i][2] + frames[i][3];
+        i += 1;
+    }
+    steps
+}
+
+/// Step `i` of a flight frame by frame: (height change, sideways motion) per frame.
+fn flight_frames(i: usize) -> (&'static [f64; 4], &'static [f64; 4]) {
+    match (JUMP_FRAME_DY.get(i), JUMP_FRAME_VX.get(i)) {
+        (Some(dy), Some(vx)) => (dy, vx),
+        _ => {
+            let fall = (i - JUMP_DY.len()).min(1);
+            (&FALL_FRAME_DY[fall], &FALL_FRAME_VX[fall])
+        }
+    }
+}
+
 /// The deepest free fall (from where the arc ended, or the edge walked off) the agent survives.
 pub const FATAL_FALL: f64 = 20.0;
 /// Steps of the death animation before the respawn.
@@ -381,10 +409,8 @@ impl Room {
 
     /// Step `i` of a flight; true when the landing killed.
     fn fly(s: &mut RoomState, i: usize) -> bool {
-        let (dy, vx) = match (JUMP_DY.get(i), JUMP_VX.get(i)) {
-            (Some(&dy), Some(&vx)) => (dy, vx),
-            _ => (-FALL_DY[(i - JUMP_DY.len()).min(1)], FALL_VX[(i - JUMP_DY.len()).min(1)]),
-        };
+        let (dys, vxs) = flight_frames(i);
+        let (dy, vx): (f64, f64) = (dys.iter().sum(), vxs.iter().sum());
         if let Some(y) = Self::rope_catch(s, i) {
             (s.x, s.y, s.mode) = (ROPE_X, y, Mode::Rope);
             return false;
@@ -421,15 +447,8 @@ impl Room {
         };
         let (mut x, mut y) = (s.x, s.y);
         let mut reaching = i > 0 && within(x, i - 1);
-        for frame in 0..4 {
-            let (dy, vx) = match JUMP_FRAME_DY.get(i) {
-                // 1 sideways a frame, none in the take-off frame ([`JUMP_VX`]: 3, then 4 a step).
-                Some(dys) => (dys[frame], if i == 0 && frame == 0 { 0.0 } else { 1.0 }),
-                None => {
-                    let fall = (i - JUMP_DY.len()).min(1);
-                    (FALL_FRAME_DY[fall][frame], FALL_VX[fall] / 4.0)
-                }
-            };
+        let (dys, vxs) = flight_frames(i);
+        for (dy, vx) in dys.iter().zip(vxs) {
             (x, y) = (x + s.flight_dir * vx, y + dy);
             if reaching && (ROPE_CATCH_HEIGHTS.0..=ROPE_CATCH_HEIGHTS.1).contains(&y) {
                 return Some(y);
