@@ -131,3 +131,50 @@ fn the_rope_holds_the_agent_where_the_real_game_does() {
     }
     assert!(wrong.is_empty(), "the room holds the agent elsewhere on the rope (take-off x, game, room): {wrong:?}");
 }
+
+/// The top floor's gaps beside the start platform, which both doors' options must jump: every
+/// take-off the game reaches by walking from the start (then one jump left or right) lands on the
+/// same side of the gap in the room, within 1 unit (the room lands at step ends, the game
+/// mid-step), or falls in both. Not compared: x 89, the start platform's right end, where the
+/// game's agent has already walked off (it falls whatever it does next) and the room's stands
+/// and can still jump (a known difference: docs/results.md).
+#[test]
+fn jumps_across_the_top_gaps_land_where_the_real_games_do() {
+    let rom = find_rom(None).expect("the ROM: run `make rom`");
+    let mut ale = Ale::open(&rom, AleConfig::default()).unwrap();
+    const LEFT: usize = 4;
+    const RIGHT: usize = 3;
+    const LEFTFIRE: usize = 12;
+    const RIGHTFIRE: usize = 11;
+    // Where the feet come down: the first standing view on the top floor, or None (a fall).
+    let landing = |views: &[AgentView]| {
+        views.iter().skip(1).find(|v| v.posture == Posture::Standing && v.y == 235.0).map(|v| v.x)
+    };
+    let mut checked = 0;
+    let mut wrong = Vec::new();
+    for (walk_action, jump) in [(LEFT, LEFTFIRE), (RIGHT, RIGHTFIRE)] {
+        for wait in 0..3 {
+            for k in 0..4 {
+                let walk = [vec![0; wait], vec![walk_action; k]].concat();
+                let actions = [walk.clone(), vec![jump], vec![0; 16]].concat();
+                ale.reset(0);
+                let game = views(&mut ale, Ale::agent_view, &actions);
+                let take_off = walk.len().checked_sub(1).map_or(AgentView { x: 77.0, y: 235.0, ..game[0] }, |i| game[i]);
+                if take_off.posture != Posture::Standing || take_off.y != 235.0 || take_off.x == 89.0 {
+                    continue; // walked off the edge before the jump
+                }
+                let mut state = RoomState::initial();
+                (state.x, state.facing) = (take_off.x, if jump == RIGHTFIRE { 1.0 } else { -1.0 });
+                let mut room = Room::with_state(RoomConfig::default(), state);
+                let ours = views(&mut room, |r: &Room| AgentView::of_room(r.state()), &actions[walk.len()..]);
+                let (g, r) = (landing(&game[walk.len()..]), landing(&ours));
+                checked += 1;
+                if !matches!((g, r), (None, None)) && !matches!((g, r), (Some(g), Some(r)) if (g - r).abs() <= 1.0) {
+                    wrong.push((take_off.x, g, r));
+                }
+            }
+        }
+    }
+    assert!(checked >= 12, "only {checked} take-offs");
+    assert!(wrong.is_empty(), "landings differ (take-off x, game, room): {wrong:?}");
+}

@@ -4,9 +4,12 @@
 //! One step is 4 emulator frames (action repeat 4, rewards summed); sticky actions are off
 //! (`repeat_action_probability` 0) so a replay is deterministic. Features, from RAM: `x` =
 //! ram[42], `y` = ram[43], `has_key` = a key bit of the inventory ram[65] (bits 1-4), `lives` =
-//! ram[58], `skull_x` = ram[47], `skull_y` = ram[46], `dying` = ram[55] != 0, `room` = ram[3],
-//! `facing` = ram[52], `skull_dir` = the sign of ram[47]'s last change (0 until the skull first
-//! moves; the built-in room's `skull_dir`).
+//! ram[58], `skull_x` = ram[47], `skull_y` = ram[46], `on_ladder` / `on_rope` / `airborne` = the
+//! agent's posture (ram[53], ram[56]; as the built-in room's flags), `dying` = ram[55] != 0,
+//! `room` = ram[3], `facing` = 1 right / -1 left (ram[52]'s bits 7 and 6; the last direction while
+//! climbing, whose codes carry none), `skull_dir` = the sign of ram[47]'s last change (0 until
+//! the skull first moves; the built-in room's `skull_dir`). Shared features have the room's
+//! bounds, so that the options' inputs scale alike in both.
 //! The episode ends at game over or, with `end_on_door`, when a door opens (a +300 reward); it
 //! is truncated after `max_steps`.
 
@@ -27,14 +30,18 @@ use super::{Action, ActionSpace, Env, Frame, InvalidAction, ObservationSpace, St
 use crate::env::room::actions::ATARI_ACTIONS;
 #[cfg(feature = "ale")]
 use crate::env::room::expert::{AgentView, Posture};
+#[cfg(feature = "ale")]
+use crate::env::room::{Room, RoomConfig};
 use crate::error::{Error, Result};
 
 /// The real game's name in `--env` and in train configs.
 pub const NAME: &str = "ale:montezuma_revenge";
 
 /// Feature names of the real game, in order.
-pub const FEATURES: [&str; 10] =
-    ["x", "y", "has_key", "lives", "skull_x", "skull_y", "dying", "room", "facing", "skull_dir"];
+pub const FEATURES: [&str; 13] = [
+    "x", "y", "has_key", "lives", "skull_x", "skull_y", "on_ladder", "on_rope", "airborne", "dying", "room", "facing",
+    "skull_dir",
+];
 
 /// The skull's x in agent coordinates is ram[47] plus this. Measured by jumping over it from
 /// both sides (cleared from 10 to 14 units ahead of ram[47] + 35 walking left, 14 to 17 walking
@@ -197,7 +204,7 @@ impl Ale {
     /// What the room's expert reads of the game now (`hsg demos --env ale:montezuma_revenge`).
     pub fn agent_view(&self) -> AgentView {
         let o = &self.observation;
-        AgentView { x: o[0], y: o[1], posture: self.posture, skull_x: o[4] + SKULL_OFFSET, skull_dir: o[9] }
+        AgentView { x: o[0], y: o[1], posture: self.posture, skull_x: o[4] + SKULL_OFFSET, skull_dir: o[12] }
     }
 
     fn observe(&mut self) {
@@ -219,8 +226,17 @@ impl Ale {
             _ if self.steps == 0 => 0.0,
             Some(std::cmp::Ordering::Greater) => 1.0,
             Some(std::cmp::Ordering::Less) => -1.0,
-            _ => self.observation[9],
+            _ => self.observation[12],
         };
+        // ram[52] is the sprite's state: bit 7 facing right, bit 6 left, neither on a ladder or
+        // the rope (climbing codes 16-44) or at the start (8), where the room keeps its facing.
+        let facing = match r[52] {
+            f if f & 0x80 != 0 => 1.0,
+            f if f & 0x40 != 0 => -1.0,
+            _ if self.steps == 0 => 1.0,
+            _ => self.observation[11],
+        };
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
         self.observation = [
             f64::from(r[42]),
             f64::from(r[43]),
@@ -228,9 +244,12 @@ impl Ale {
             f64::from(r[58]),
             f64::from(r[47]),
             f64::from(r[46]),
-            if r[55] != 0 { 1.0 } else { 0.0 },
+            flag(self.posture == Posture::Climbing),
+            flag(self.posture == Posture::Rope),
+            flag(self.posture == Posture::Airborne),
+            flag(r[55] != 0),
             f64::from(r[3]),
-            f64::from(r[52]),
+            facing,
             skull_dir,
         ];
     }
@@ -266,10 +285,15 @@ impl Env for Ale {
     }
 
     fn observation_space(&self) -> ObservationSpace {
-        let mut high = vec![255.0; FEATURES.len()];
-        let mut low = vec![0.0; FEATURES.len()];
-        (high[2], high[6]) = (1.0, 1.0); // has_key, dying
-        (low[9], high[9]) = (-1.0, 1.0); // skull_dir
+        // The built-in room's bounds where it has the feature; the rest are RAM bytes.
+        let room = Room::new(RoomConfig::default()).observation_space();
+        let (low, high) = FEATURES
+            .iter()
+            .map(|name| match room.names.iter().position(|n| n == name) {
+                Some(i) => (room.low[i], room.high[i]),
+                None => (0.0, 255.0),
+            })
+            .unzip();
         ObservationSpace { names: &FEATURES, low, high }
     }
 
