@@ -132,3 +132,18 @@ fn a_stopped_and_resumed_ppo_run_equals_an_uninterrupted_one() {
         assert!(x == y, "{} differs after the resume", path.display());
     }
 }
+
+#[test]
+fn egocentric_targets_are_two_more_inputs_that_eval_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut set: Vec<&str> = SMALL.to_vec();
+    set.extend(["steps=3000", "ppo.egocentric_target=true"]);
+    let c = config(dir.path(), "ant-fixed", "run", &set);
+    train(&c, false, &Quiet).unwrap();
+    let file = hsg::agent::tensors::TensorFile::read(&c.run_dir.join("options/x+y_1.safetensors")).unwrap();
+    let inputs: Vec<&str> = file.metadata["inputs"].split(',').collect();
+    assert_eq!((inputs.len(), &inputs[33..]), (35, &["target_ahead", "target_left"][..]));
+    assert_eq!(file.arrays["policy.l0.weight"].shape, vec![64, 35]);
+    let (explore, networks) = (hsg::train::Exploration::Epsilon(0.0), hsg::train::Networks::Final);
+    assert_eq!(hsg::train::evaluate_into(&c.run_dir, 1, 0, explore, 0.0, networks, None).unwrap().episodes, 1);
+}

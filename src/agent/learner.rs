@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::dqn::Dqn;
+use super::egocentric::EgocentricTarget;
 use super::ppo::Ppo;
 use super::replay::Experience;
 use super::tensors::TensorFile;
@@ -155,26 +156,38 @@ pub struct PpoOption {
     pub low: f64,
     /// The action range.
     pub high: f64,
+    /// The target as the robot sees it, appended to every observation (`[ppo] egocentric_target`).
+    pub target: Option<EgocentricTarget>,
 }
 
 impl PpoOption {
     fn clipped(&self, action: Vec<f64>) -> Action {
         Action::Continuous(action.into_iter().map(|a| a.clamp(self.low, self.high)).collect())
     }
+
+    /// What the networks see of `observation`.
+    fn input<'a>(&self, observation: &'a [f64]) -> std::borrow::Cow<'a, [f64]> {
+        match &self.target {
+            Some(t) => t.extend(observation).into(),
+            None => observation.into(),
+        }
+    }
 }
 
 impl OptionLearner for PpoOption {
     fn act(&mut self, stream: usize, observation: &[f64], rng: &mut ChaCha8Rng) -> Action {
-        let action = self.ppo.act(stream, observation, rng);
+        let input = self.input(observation);
+        let action = self.ppo.act(stream, &input, rng);
         self.clipped(action)
     }
 
     fn record(&mut self, stream: usize, t: &Transition<'_>, rng: &mut ChaCha8Rng) {
-        self.ppo.record(stream, t.reward, t.end, t.next_observation, rng);
+        let next = self.input(t.next_observation);
+        self.ppo.record(stream, t.reward, t.end, &next, rng);
     }
 
     fn act_eval(&self, observation: &[f64], _epsilon: f64, _rng: &mut ChaCha8Rng) -> Action {
-        self.clipped(self.ppo.mean_action(observation))
+        self.clipped(self.ppo.mean_action(&self.input(observation)))
     }
 
     fn exploration_at(&self, _own_steps: u64) -> f64 {

@@ -6,6 +6,7 @@
 pub mod adam;
 pub mod backend;
 pub mod dqn;
+pub mod egocentric;
 pub mod hdqn;
 pub mod learner;
 pub mod meta;

@@ -82,6 +82,10 @@ pub struct PpoParams {
     /// `bc_batch_size` demonstrated pairs, which keeps the fine-tuned policy near the
     /// demonstrated gait (0: none).
     pub demo_loss_weight: f64,
+    /// Each option's (and the flat agent's) target also as the torso sees it: how far ahead
+    /// and to its left (two more inputs; [`crate::agent::egocentric`]). Beyond the paper, whose
+    /// options see the ant's state alone (false).
+    pub egocentric_target: bool,
     /// Normalise observations by their running mean and spread (VecNormalize's `ob`).
     pub normalize_observations: bool,
     /// Divide rewards by the running spread of the discounted return (VecNormalize's `ret`).
@@ -115,6 +119,7 @@ impl Default for PpoParams {
             bc_batch_size: 64,
             demo_loss_weight: 0.0,
             min_log_std: -20.0,
+            egocentric_target: false,
             normalize_observations: true,
             scale_rewards: true,
             backend: Backend::Rust,

@@ -12,12 +12,13 @@ use rand_chacha::ChaCha8Rng;
 use super::rollout::Hierarchy;
 use super::{demos, MetaKind, TrainConfig};
 use crate::agent::dqn::Dqn;
+use crate::agent::egocentric::{self, EgocentricTarget};
 use crate::agent::hdqn::GoalController;
 use crate::agent::learner::{OptionLearner, PpoOption};
 use crate::agent::ppo::Ppo;
 use crate::amdp::{AbstractMdp, SubgoalOption};
 use crate::env::{ActionSpace, Env};
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 /// The file name (without extension) of an option's learner: its id, `/` made `_`.
 pub fn learner_name(option: &SubgoalOption) -> String {
@@ -118,11 +119,16 @@ pub fn build(
             Ok(learners.into_iter().map(|l| Box::new(l) as Box<dyn OptionLearner>).collect())
         }
         ActionSpace::Continuous { dim, low, high } => {
-            let inputs: Vec<String> = space.names.iter().map(|n| n.to_string()).collect();
-            let mut learners: Vec<PpoOption> = (0..count)
-                .map(|_| {
-                    let ppo = Ppo::new(config.ppo.clone(), space.names.len(), dim, &mut init);
-                    PpoOption { ppo, inputs: inputs.clone(), low, high }
+            let targets = egocentric_targets(config, env, amdp, count)?;
+            let mut inputs: Vec<String> = space.names.iter().map(|n| n.to_string()).collect();
+            if config.ppo.egocentric_target {
+                inputs.extend(egocentric::INPUTS.iter().map(|n| n.to_string()));
+            }
+            let mut learners: Vec<PpoOption> = targets
+                .into_iter()
+                .map(|target| {
+                    let ppo = Ppo::new(config.ppo.clone(), inputs.len(), dim, &mut init);
+                    PpoOption { ppo, inputs: inputs.clone(), low, high, target }
                 })
                 .collect();
             // Behaviour cloning of the demos' pieces (of the whole demos for the flat agent),
@@ -137,13 +143,57 @@ pub fn build(
                 let mut shuffle = ChaCha8Rng::seed_from_u64(config.seed);
                 shuffle.set_stream(2);
                 for (learner, p) in learners.iter_mut().zip(&pairs) {
-                    learner.ppo.clone_behaviour(&p.observations, &p.actions, &mut shuffle);
+                    let observations: Vec<Vec<f64>> = match &learner.target {
+                        Some(t) => p.observations.iter().map(|o| t.extend(o)).collect(),
+                        None => p.observations.clone(),
+                    };
+                    learner.ppo.clone_behaviour(&observations, &p.actions, &mut shuffle);
                     if config.ppo.demo_loss_weight > 0.0 {
-                        learner.ppo.keep_demonstrations(&p.observations, &p.actions);
+                        learner.ppo.keep_demonstrations(&observations, &p.actions);
                     }
                 }
             }
             Ok(learners.into_iter().map(|l| Box::new(l) as Box<dyn OptionLearner>).collect())
+        }
+    }
+}
+
+/// Each PPO learner's target in the robot's frame when `[ppo] egocentric_target` asks for it:
+/// its option's subgoal, or the flat agent's goal; `None` each otherwise.
+fn egocentric_targets(
+    config: &TrainConfig,
+    env: &dyn Env,
+    amdp: Option<&AbstractMdp>,
+    count: usize,
+) -> Result<Vec<Option<EgocentricTarget>>> {
+    if !config.ppo.egocentric_target {
+        return Ok(vec![None; count]);
+    }
+    let space = env.observation_space();
+    let names = env.feature_names();
+    let planar = |features: &[&str], center: &[f64]| -> Option<EgocentricTarget> {
+        (features == ["x", "y"]).then_some(())?;
+        EgocentricTarget::new(&space, [center[0], center[1]])
+    };
+    let refuse = |what: String| {
+        Error::Parameter {
+            name: "ppo.egocentric_target".into(),
+            message: format!("needs targets in x, y and a torso quaternion (qw, qx, qy, qz): {what}"),
+        }
+    };
+    match amdp {
+        Some(amdp) => amdp
+            .options
+            .iter()
+            .map(|o| {
+                let features: Vec<&str> =
+                    amdp.binding.observation_index[o.factor].iter().map(|&i| names[i]).collect();
+                planar(&features, &o.target).map(Some).ok_or_else(|| refuse(format!("option {} is over {features:?}", o.id)))
+            })
+            .collect(),
+        None => {
+            let goal = env.goal_region().ok_or_else(|| refuse("this simulator has no goal region".into()))?;
+            Ok(vec![Some(planar(goal.features, &goal.center).ok_or_else(|| refuse(format!("the goal is over {:?}", goal.features)))?)])
         }
     }
 }
