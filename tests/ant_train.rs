@@ -63,7 +63,8 @@ fn the_shipped_ant_config_trains_ppo_options_and_eval_reads_them_back() {
         .all(|l| ["reached", "timed_out", "fell", "episode_over", "budget"].iter().any(|e| l.contains(e))));
     // The weights say how to use them outside hsg.
     let file = hsg::agent::tensors::TensorFile::read(&run.join("options/x+y_0.safetensors")).unwrap();
-    assert_eq!(file.metadata["inputs"].split(',').count(), 33);
+    // The simulator's 33 features, then the subgoal in the torso's frame (ppo.egocentric_target).
+    assert_eq!(file.metadata["inputs"].split(',').count(), 35);
     assert_eq!(file.metadata["action_range"], "-1,1");
     assert_eq!(file.arrays["policy.out.weight"].shape, vec![8, 64]);
     let resolved = std::fs::read_to_string(run.join("config.toml")).unwrap();
@@ -138,7 +139,7 @@ fn egocentric_targets_are_two_more_inputs_that_eval_reads_back() {
     let dir = tempfile::tempdir().unwrap();
     let mut set: Vec<&str> = SMALL.to_vec();
     set.extend(["steps=3000", "ppo.egocentric_target=true"]);
-    let c = config(dir.path(), "ant-fixed", "run", &set);
+    let c = config(dir.path(), "ant-fixed-paper", "run", &set);
     train(&c, false, &Quiet).unwrap();
     let file = hsg::agent::tensors::TensorFile::read(&c.run_dir.join("options/x+y_1.safetensors")).unwrap();
     let inputs: Vec<&str> = file.metadata["inputs"].split(',').collect();
