@@ -6,6 +6,7 @@
 use hsg::demo::{read_demonstrations, DemoSource, Demonstration};
 use hsg::env::ale::{find_rom, Ale, AleConfig};
 use hsg::env::room::expert::{AgentView, Posture};
+use hsg::env::room::actions::{LEFT, LEFTFIRE, RIGHT, RIGHTFIRE};
 use hsg::env::room::{Room, RoomConfig, RoomState};
 use hsg::env::{discrete_actions, replay, Action, Env};
 
@@ -22,6 +23,12 @@ const SCRIPTS: [(&str, &[(usize, usize)]); 10] = [
     ("rope, down its end to a fatal fall", &[(5, 8), (3, 6), (11, 1), (0, 8), (5, 10), (0, 2)]),
     ("stand still while the skull rolls", &[(0, 200)]),
 ];
+
+/// The real game, from the ROM `make rom` fetched.
+fn game() -> Ale {
+    let rom = find_rom(None).expect("the ROM: run `make rom`");
+    Ale::open(&rom, AleConfig::default()).unwrap()
+}
 
 fn trajectory(env: &mut dyn Env, actions: &[usize]) -> Demonstration {
     let actions: Vec<Action> = actions.iter().map(|&a| Action::Discrete(a)).collect();
@@ -44,8 +51,7 @@ fn largest_difference(a: &Demonstration, b: &Demonstration, steps: usize) -> (f6
 
 #[test]
 fn the_room_follows_the_real_game_for_sixty_steps() {
-    let rom = find_rom(None).expect("the ROM: run `make rom`");
-    let mut ale = Ale::open(&rom, AleConfig::default()).unwrap();
+    let mut ale = game();
     let mut room = Room::new(RoomConfig::default());
     let mut cases: Vec<(String, Vec<usize>)> = SCRIPTS
         .iter()
@@ -91,10 +97,7 @@ fn rope_hold(views: &[AgentView]) -> Option<f64> {
 /// (jumping left): the room starts where the game stands and makes the same jump.
 #[test]
 fn the_rope_holds_the_agent_where_the_real_game_does() {
-    let rom = find_rom(None).expect("the ROM: run `make rom`");
-    let mut ale = Ale::open(&rom, AleConfig::default()).unwrap();
-    const RIGHTFIRE: usize = 11;
-    const LEFTFIRE: usize = 12;
+    let mut ale = game();
     let repeat = |parts: &[(usize, usize)]| -> Vec<usize> {
         parts.iter().flat_map(|&(a, n)| std::iter::repeat_n(a, n)).collect()
     };
@@ -140,12 +143,7 @@ fn the_rope_holds_the_agent_where_the_real_game_does() {
 /// and can still jump (a known difference: docs/results.md).
 #[test]
 fn jumps_across_the_top_gaps_land_where_the_real_games_do() {
-    let rom = find_rom(None).expect("the ROM: run `make rom`");
-    let mut ale = Ale::open(&rom, AleConfig::default()).unwrap();
-    const LEFT: usize = 4;
-    const RIGHT: usize = 3;
-    const LEFTFIRE: usize = 12;
-    const RIGHTFIRE: usize = 11;
+    let mut ale = game();
     // Where the feet come down: the first standing view on the top floor, or None (a fall).
     let landing = |views: &[AgentView]| {
         views.iter().skip(1).find(|v| v.posture == Posture::Standing && v.y == 235.0).map(|v| v.x)
