@@ -30,8 +30,6 @@ use super::{Action, ActionSpace, Env, Frame, InvalidAction, ObservationSpace, St
 use crate::env::room::actions::ATARI_ACTIONS;
 #[cfg(feature = "ale")]
 use crate::env::room::expert::{AgentView, Posture};
-#[cfg(feature = "ale")]
-use crate::env::room::{Room, RoomConfig};
 use crate::error::{Error, Result};
 
 /// The real game's name in `--env` and in train configs.
@@ -42,6 +40,14 @@ pub const FEATURES: [&str; 13] = [
     "x", "y", "has_key", "lives", "skull_x", "skull_y", "on_ladder", "on_rope", "airborne", "dying", "room", "facing",
     "skull_dir",
 ];
+
+/// Where [`FEATURES`] holds what `observe` carries from one step to the next.
+#[cfg(feature = "ale")]
+const SKULL_X: usize = 4;
+#[cfg(feature = "ale")]
+const FACING: usize = 11;
+#[cfg(feature = "ale")]
+const SKULL_DIR: usize = 12;
 
 /// The skull's x in agent coordinates is ram[47] plus this. Measured by jumping over it from
 /// both sides (cleared from 10 to 14 units ahead of ram[47] + 35 walking left, 14 to 17 walking
@@ -204,7 +210,7 @@ impl Ale {
     /// What the room's expert reads of the game now (`hsg demos --env ale:montezuma_revenge`).
     pub fn agent_view(&self) -> AgentView {
         let o = &self.observation;
-        AgentView { x: o[0], y: o[1], posture: self.posture, skull_x: o[4] + SKULL_OFFSET, skull_dir: o[12] }
+        AgentView { x: o[0], y: o[1], posture: self.posture, skull_x: o[SKULL_X] + SKULL_OFFSET, skull_dir: o[SKULL_DIR] }
     }
 
     fn observe(&mut self) {
@@ -222,11 +228,11 @@ impl Ale {
             _ => Posture::Standing,
         };
         // The previous observation is the previous step's (0 at a reset).
-        let skull_dir = match f64::from(r[47]).partial_cmp(&self.observation[4]) {
+        let skull_dir = match f64::from(r[47]).partial_cmp(&self.observation[SKULL_X]) {
             _ if self.steps == 0 => 0.0,
             Some(std::cmp::Ordering::Greater) => 1.0,
             Some(std::cmp::Ordering::Less) => -1.0,
-            _ => self.observation[12],
+            _ => self.observation[SKULL_DIR],
         };
         // ram[52] is the sprite's state: bit 7 facing right, bit 6 left, neither on a ladder or
         // the rope (climbing codes 16-44) or at the start (8), where the room keeps its facing.
@@ -234,7 +240,7 @@ impl Ale {
             f if f & 0x80 != 0 => 1.0,
             f if f & 0x40 != 0 => -1.0,
             _ if self.steps == 0 => 1.0,
-            _ => self.observation[11],
+            _ => self.observation[FACING],
         };
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         self.observation = [
@@ -286,7 +292,7 @@ impl Env for Ale {
 
     fn observation_space(&self) -> ObservationSpace {
         // The built-in room's bounds where it has the feature; the rest are RAM bytes.
-        let room = Room::new(RoomConfig::default()).observation_space();
+        let room = crate::env::room::observation_space();
         let (low, high) = FEATURES
             .iter()
             .map(|name| match room.names.iter().position(|n| n == name) {
@@ -355,5 +361,15 @@ impl Env for Ale {
     fn is_success(&self, step: &Step) -> bool {
         // A door pays 300, as in the room.
         step.reward >= 300.0
+    }
+}
+
+#[cfg(all(test, feature = "ale"))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_carried_indices_name_their_features() {
+        assert_eq!([FEATURES[SKULL_X], FEATURES[FACING], FEATURES[SKULL_DIR]], ["skull_x", "facing", "skull_dir"]);
     }
 }

@@ -4,6 +4,7 @@
 //! experiences here; h-DQN's one shared controller is one learner per subgoal too, and its
 //! meta-controller is made here.
 
+use std::borrow::Cow;
 use std::sync::Arc;
 
 use rand::SeedableRng;
@@ -17,7 +18,7 @@ use crate::agent::hdqn::GoalController;
 use crate::agent::learner::{OptionLearner, PpoOption};
 use crate::agent::ppo::Ppo;
 use crate::amdp::{AbstractMdp, SubgoalOption};
-use crate::env::{ActionSpace, Env};
+use crate::env::{ActionSpace, Env, ObservationSpace};
 use crate::error::{Error, Result};
 
 /// The file name (without extension) of an option's learner: its id, `/` made `_`.
@@ -119,9 +120,9 @@ pub fn build(
             Ok(learners.into_iter().map(|l| Box::new(l) as Box<dyn OptionLearner>).collect())
         }
         ActionSpace::Continuous { dim, low, high } => {
-            let targets = egocentric_targets(config, env, amdp, count)?;
+            let targets = egocentric_targets(config, env, &space, amdp, count)?;
             let mut inputs: Vec<String> = space.names.iter().map(|n| n.to_string()).collect();
-            if config.ppo.egocentric_target {
+            if targets.iter().any(Option::is_some) {
                 inputs.extend(egocentric::INPUTS.iter().map(|n| n.to_string()));
             }
             let mut learners: Vec<PpoOption> = targets
@@ -143,9 +144,9 @@ pub fn build(
                 let mut shuffle = ChaCha8Rng::seed_from_u64(config.seed);
                 shuffle.set_stream(2);
                 for (learner, p) in learners.iter_mut().zip(&pairs) {
-                    let observations: Vec<Vec<f64>> = match &learner.target {
+                    let observations: Cow<[Vec<f64>]> = match &learner.target {
                         Some(t) => p.observations.iter().map(|o| t.extend(o)).collect(),
-                        None => p.observations.clone(),
+                        None => Cow::Borrowed(&p.observations),
                     };
                     learner.ppo.clone_behaviour(&observations, &p.actions, &mut shuffle);
                     if config.ppo.demo_loss_weight > 0.0 {
@@ -163,17 +164,19 @@ pub fn build(
 fn egocentric_targets(
     config: &TrainConfig,
     env: &dyn Env,
+    space: &ObservationSpace,
     amdp: Option<&AbstractMdp>,
     count: usize,
 ) -> Result<Vec<Option<EgocentricTarget>>> {
     if !config.ppo.egocentric_target {
         return Ok(vec![None; count]);
     }
-    let space = env.observation_space();
-    let names = env.feature_names();
+    let names = space.names;
     let planar = |features: &[&str], center: &[f64]| -> Option<EgocentricTarget> {
-        (features == ["x", "y"]).then_some(())?;
-        EgocentricTarget::new(&space, [center[0], center[1]])
+        if features != ["x", "y"] {
+            return None;
+        }
+        EgocentricTarget::new(space, [center[0], center[1]])
     };
     let refuse = |what: String| {
         Error::Parameter {

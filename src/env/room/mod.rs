@@ -503,17 +503,23 @@ impl Room {
     }
 }
 
+/// The room's features and their bounds (the same for every [`RoomConfig`]; the real game scales
+/// the features it shares with the room by these too).
+pub fn observation_space() -> ObservationSpace {
+    let skull = (SKULL_RANGE.0 - SKULL_RAM_OFFSET, SKULL_RANGE.1 - SKULL_RAM_OFFSET);
+    // x, y, has_key, lives, skull_x, five flags, facing, two doors, the skull's direction.
+    let low = [0.0, 0.0, 0.0, 0.0, skull.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, -1.0];
+    let high = [152.0, TOP_FLOOR + 30.0, 1.0, 5.0, skull.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+    ObservationSpace { names: &FEATURES, low: low.to_vec(), high: high.to_vec() }
+}
+
 impl Env for Room {
     fn feature_names(&self) -> &'static [&'static str] {
         &FEATURES
     }
 
     fn observation_space(&self) -> ObservationSpace {
-        let skull = (SKULL_RANGE.0 - SKULL_RAM_OFFSET, SKULL_RANGE.1 - SKULL_RAM_OFFSET);
-        // x, y, has_key, lives, skull_x, five flags, facing, two doors, the skull's direction.
-        let low = [0.0, 0.0, 0.0, 0.0, skull.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, -1.0];
-        let high = [152.0, TOP_FLOOR + 30.0, 1.0, 5.0, skull.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
-        ObservationSpace { names: &FEATURES, low: low.to_vec(), high: high.to_vec() }
+        observation_space()
     }
 
     fn action_space(&self) -> ActionSpace {
