@@ -6,7 +6,7 @@
 use hsg::demo::{read_demonstrations, DemoSource, Demonstration};
 use hsg::env::ale::{find_rom, Ale, AleConfig};
 use hsg::env::room::expert::{AgentView, Posture};
-use hsg::env::room::actions::{LEFT, LEFTFIRE, RIGHT, RIGHTFIRE};
+use hsg::env::room::actions::{DOWN, LEFT, LEFTFIRE, NOOP, RIGHT, RIGHTFIRE};
 use hsg::env::room::{Room, RoomConfig, RoomState};
 use hsg::env::{discrete_actions, replay, Action, Env};
 
@@ -175,4 +175,42 @@ fn jumps_across_the_top_gaps_land_where_the_real_games_do() {
     }
     assert!(checked >= 12, "only {checked} take-offs");
     assert!(wrong.is_empty(), "landings differ (take-off x, game, room): {wrong:?}");
+}
+
+/// The game's posture after each of `actions` from a reset.
+fn postures(ale: &mut Ale, actions: &[usize]) -> Vec<AgentView> {
+    ale.reset(0);
+    views(ale, Ale::agent_view, actions)
+}
+
+/// Regression (issue 14, session 11): the game keeps its jump flag (ram[56]) at 255 through the
+/// respawn after a death in mid-air, and the respawn moves the feet to the start; both read as
+/// airborne, and a door option trained on it climbed down the middle ladder instead of jumping.
+/// Here the first demo's agent jumps into the skull instead of over it, then holds DOWN.
+#[test]
+fn a_death_in_mid_air_respawns_standing_not_airborne() {
+    let mut ale = game();
+    let demo = read_demonstrations(std::path::Path::new("demos/ale-room/demo_00.csv")).unwrap().remove(0);
+    let mut actions = discrete_actions(&demo).unwrap()[..55].to_vec();
+    actions.push(LEFTFIRE);
+    actions.extend([DOWN; 40]);
+    let views = postures(&mut ale, &actions);
+    let death = views.iter().position(|v| v.posture == Posture::Dying).expect("the skull kills the agent");
+    assert!(death > 55 && views[death - 1].posture == Posture::Airborne, "the death is in mid-air");
+    let alive = death + views[death..].iter().position(|v| v.posture != Posture::Dying).unwrap();
+    // The animation's end, the respawn at the start, then down the ladder.
+    let after: Vec<_> = views[alive..alive + 8].iter().map(|v| (v.y, v.posture)).collect();
+    assert!(after.iter().all(|&(_, p)| p != Posture::Airborne), "{after:?}");
+    assert!(after[2..].iter().all(|&(y, p)| y < 235.0 && p == Posture::Climbing), "{after:?}");
+}
+
+/// Regression (issue 14, session 11): standing still on a ladder is sprite 0 in the game, which
+/// read as standing (the room's agent is on the ladder there).
+#[test]
+fn holding_still_on_a_ladder_is_still_on_the_ladder() {
+    let mut ale = game();
+    let actions: Vec<usize> = [NOOP; 3].into_iter().chain([DOWN; 4]).chain([NOOP; 10]).collect();
+    let views = postures(&mut ale, &actions);
+    assert!(views[6].y < 235.0, "down the ladder: {:?}", views[6]);
+    assert!(views[6..].iter().all(|v| v.posture == Posture::Climbing), "{views:?}");
 }

@@ -159,6 +159,10 @@ pub struct Ale {
     done: bool,
     observation: [f64; FEATURES.len()],
     posture: Posture,
+    /// Whether ram[56] still holds a jump from before the last death (see `observe`).
+    jump_flag_stale: bool,
+    /// Steps since the death animation ended (saturating; `u8::MAX` before any death).
+    steps_since_death: u8,
 }
 
 // SAFETY: an `Ale` owns its ALE instance exclusively (created in `open`, freed in `drop`, never
@@ -191,6 +195,8 @@ impl Ale {
             done: false,
             observation: [0.0; FEATURES.len()],
             posture: Posture::Standing,
+            jump_flag_stale: false,
+            steps_since_death: u8::MAX,
         };
         env.reset(0);
         if env.ram()[3] != 1 && env.ram()[42] == 0 {
@@ -215,14 +221,26 @@ impl Ale {
 
     fn observe(&mut self) {
         let r = self.ram();
-        // The posture from RAM (read off the room's demos replayed in the game): ram[55] counts
-        // the death animation down, ram[56] is 255 in a jump, ram[53] is the sprite (10 on a
-        // ladder, 4 or 14 on the rope). A fall off an edge shows only as the feet moving.
-        let moved = self.steps > 0 && f64::from(r[43]) != self.observation[1];
+        // The posture from RAM (read off the demos replayed in the game, with and without random
+        // actions): ram[55] counts the death animation down; ram[53] is the sprite: 10 climbing a
+        // ladder and 0 holding still on one (nowhere else), 4 or 14 on the rope; ram[56] is 255
+        // in a jump until it lands, so also on a ladder reached from one and, after a death in
+        // mid-air, through the respawn, where it says nothing until it next drops. A fall off an
+        // edge shows only as the feet moving; the respawn moves them too (the second step after
+        // the animation), which is no fall.
+        if r[55] != 0 {
+            self.jump_flag_stale = r[56] == 255;
+            self.steps_since_death = 0;
+        } else {
+            self.jump_flag_stale &= r[56] == 255;
+            self.steps_since_death = self.steps_since_death.saturating_add(1);
+        }
+        let respawning = self.steps_since_death <= 2;
+        let moved = self.steps > 0 && !respawning && f64::from(r[43]) != self.observation[1];
         self.posture = match r[53] {
             _ if r[55] != 0 => Posture::Dying,
-            _ if r[56] == 255 => Posture::Airborne,
-            10 => Posture::Climbing,
+            0 | 10 => Posture::Climbing,
+            _ if r[56] == 255 && !self.jump_flag_stale => Posture::Airborne,
             4 | 14 => Posture::Rope,
             _ if moved => Posture::Airborne,
             _ => Posture::Standing,
@@ -315,6 +333,8 @@ impl Env for Ale {
         unsafe { ale_sys::reset_game(self.ale) };
         self.steps = 0;
         self.done = false;
+        self.jump_flag_stale = false;
+        self.steps_since_death = u8::MAX;
         self.observe();
     }
 
