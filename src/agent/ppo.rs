@@ -90,6 +90,9 @@ pub struct PpoParams {
     pub normalize_observations: bool,
     /// Divide rewards by the running spread of the discounted return (VecNormalize's `ret`).
     pub scale_rewards: bool,
+    /// Scaled rewards are clipped to [-reward_clip, reward_clip] (VecNormalize's `cliprew`, 10).
+    /// It bounds a large penalty: the ant's fall (-100, about -50 scaled) counts as -10.
+    pub reward_clip: f64,
     /// Where the training passes run: `rust` (default) or `torch` (feature `torch`).
     pub backend: Backend,
     /// `cpu` or, with the torch backend, `cuda`.
@@ -122,6 +125,7 @@ impl Default for PpoParams {
             egocentric_target: false,
             normalize_observations: true,
             scale_rewards: true,
+            reward_clip: 10.0,
             backend: Backend::Rust,
             device: Device::Cpu,
         }
@@ -133,7 +137,7 @@ impl PpoParams {
     /// first bad one.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         use super::params::{at_least_zero, first_failure, positive, unit, widths};
-        let checks: [(&'static str, bool, &str); 19] = [
+        let checks: [(&'static str, bool, &str); 20] = [
             ("hidden", widths(&self.hidden), "must list one or more widths > 0"),
             ("rollout_steps", self.rollout_steps > 0, "must be at least 1"),
             ("epochs", self.epochs > 0, "must be at least 1"),
@@ -156,6 +160,7 @@ impl PpoParams {
             ("bc_learning_rate", positive(self.bc_learning_rate), "must be a number > 0"),
             ("bc_batch_size", self.bc_batch_size > 0, "must be at least 1"),
             ("demo_loss_weight", at_least_zero(self.demo_loss_weight), "must be a number >= 0"),
+            ("reward_clip", positive(self.reward_clip), "must be a number > 0"),
             (
                 "min_log_std",
                 self.min_log_std.is_finite() && self.min_log_std <= self.initial_log_std,
@@ -511,7 +516,7 @@ impl Ppo {
             let running = self.streams[stream].running_return * self.params.gamma + reward;
             self.streams[stream].running_return = running;
             self.return_stats.update(&[running]);
-            (reward / (self.return_stats.var[0] + 1e-8).sqrt()).clamp(-10.0, 10.0)
+            (reward / (self.return_stats.var[0] + 1e-8).sqrt()).clamp(-self.params.reward_clip, self.params.reward_clip)
         } else {
             reward
         };
@@ -1176,10 +1181,35 @@ mod tests {
         assert_eq!(bad.check().unwrap_err().0, "minibatches");
         let bad = PpoParams { clip: 0.0, ..PpoParams::default() };
         assert_eq!(bad.check().unwrap_err().0, "clip");
+        let bad = PpoParams { reward_clip: -1.0, ..PpoParams::default() };
+        assert_eq!(bad.check().unwrap_err().0, "reward_clip");
         assert!(PpoParams::default().check().is_ok());
         let p = PpoParams::default();
         assert!((p.learning_rate_at(0) - 3e-4).abs() < 1e-12);
         assert!((p.learning_rate_at(1_000_000) - 3e-4 * 0.55).abs() < 1e-12);
         assert!((p.learning_rate_at(5_000_000) - 3e-5).abs() < 1e-12);
+    }
+
+    /// A penalty far beyond the return's spread is clipped at `reward_clip` once scaled, and
+    /// passes whole under a wider clip: 100 calls of ten steps of reward 1, then a fall.
+    #[test]
+    fn scaled_rewards_are_clipped_at_reward_clip() {
+        let scaled = |reward_clip: f64| {
+            let params = PpoParams { reward_clip, ..PpoParams::default() };
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+            let mut learner = Ppo::new(params, 1, 1, &mut rng);
+            for t in 1..=1001 {
+                learner.act(0, &[0.0], &mut rng);
+                let (reward, end) = match t {
+                    1001 => (-100.0, StepEnd::Terminal),
+                    _ if t % 10 == 0 => (1.0, StepEnd::Terminal),
+                    _ => (1.0, StepEnd::Continues),
+                };
+                learner.record(0, reward, end, &[0.0], &mut rng);
+            }
+            *learner.rollout.rewards.last().unwrap()
+        };
+        assert_eq!(scaled(10.0), -10.0);
+        assert!(scaled(1e6) < -20.0, "{}", scaled(1e6));
     }
 }
