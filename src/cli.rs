@@ -383,11 +383,12 @@ pub struct EvalArgs {
     /// Where to write the summary (`-`: stdout) [default: RUN/eval.json].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
-    /// Print eval.json on stdout too.
-    /// Also write each episode's observations to DIR/episode_NNN.csv (the demo CSV format:
-    /// `hsg render --env antmaze DIR/*.csv` draws the agent's paths).
+    /// Also write each episode to DIR/episode_NNN.csv, as `hsg replay` writes a demo, plus the
+    /// `option` (its index in amdp.json; -1: flat) that took each action: `hsg render --env
+    /// antmaze DIR/*.csv` draws the agent's paths, `hsg replay --seed <seed + NNN>` replays one.
     #[arg(long, value_name = "DIR")]
     pub trajectories: Option<PathBuf>,
+    /// Print eval.json on stdout too.
     #[arg(long)]
     pub json: bool,
 }

@@ -208,7 +208,7 @@ fn a_lost_life_is_seen_waited_out_and_the_abstract_state_follows_the_respawn() {
         }
     }
     assert!(died, "walking right off the start platform is fatal");
-    let (waited, over) = life.wait_out(&mut room).unwrap();
+    let (waited, over) = life.wait_out(&mut room, |_, _, _| {}).unwrap();
     assert!(!over && (10..=14).contains(&waited), "the death animation took {waited} steps");
     assert_eq!(room.state().lives, 4);
     let respawned = life.respawned(&amdp, &state, room.observation());
@@ -494,4 +494,45 @@ fn eval_explores_a_learned_meta_controller_only_when_asked() {
     let greedy = hsg::io::to_json(&hsg::train::evaluate(&run, 5, 7, explore, networks).unwrap());
     assert_eq!(eval(0.0), greedy);
     assert_ne!(eval(1.0), greedy, "uniformly random options play as the greedy ones do");
+}
+
+/// `hsg eval --trajectories`: each episode's file is what `hsg replay` writes for its actions
+/// (the same bytes, with eval's seed plus the episode number), plus the option that acted.
+#[test]
+fn eval_trajectories_replay_to_the_same_bytes_and_name_the_acting_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let amdp = room_amdp(dir.path());
+    let text = format!(
+        "env = \"room\"\namdp = {amdp:?}\nmeta = \"fixed\"\nsteps = 6_000\nseed = 4\nrun_dir = {:?}\n\
+         option_timeout = 200\ncheckpoint_every = 0\n[dqn]\nlearning_starts = 300\n[room]\nmax_steps = 400\n",
+        dir.path().join("run")
+    );
+    let path = dir.path().join("f.toml");
+    std::fs::write(&path, text).unwrap();
+    train(&TrainConfig::read(&path).unwrap(), false, &Quiet).unwrap();
+    let (run, traces) = (dir.path().join("run"), dir.path().join("traces"));
+    let explore = hsg::train::Exploration::Epsilon(0.05);
+    hsg::train::evaluate_into(&run, 2, 7, explore, 0.0, hsg::train::Networks::Final, Some(&traces)).unwrap();
+    let options = common::room_amdp().options.len() as f64;
+    for episode in 0..2u64 {
+        let file = traces.join(format!("episode_{episode:03}.csv"));
+        let demo = hsg::demo::read_demonstrations(&file).unwrap().remove(0);
+        let option = demo.column_index("option").expect("an option column");
+        assert_eq!(option, demo.columns().len() - 1);
+        assert!((0..demo.len()).all(|t| (0.0..options).contains(&demo.row(t)[option])));
+        let actions: Vec<hsg::env::Action> =
+            hsg::env::discrete_actions(&demo).unwrap().into_iter().map(hsg::env::Action::Discrete).collect();
+        let mut room = hsg::env::room::Room::new(hsg::env::room::RoomConfig { max_steps: 400, ..Default::default() });
+        let source = hsg::demo::DemoSource { file: "replayed".into(), episode: None };
+        let (replayed, unplayed) = hsg::env::replay(&mut room, &actions, 7 + episode, source).unwrap();
+        assert_eq!(unplayed, 0);
+        let written = dir.path().join("replayed.csv");
+        replayed.write(&written, None).unwrap();
+        let without_option: String = std::fs::read_to_string(&file)
+            .unwrap()
+            .lines()
+            .map(|l| format!("{}\n", &l[..l.rfind(',').unwrap()]))
+            .collect();
+        assert_eq!(std::fs::read_to_string(&written).unwrap(), without_option, "episode {episode}");
+    }
 }

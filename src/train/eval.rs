@@ -68,9 +68,10 @@ pub fn evaluate(
     evaluate_into(run_dir, episodes, seed, exploration, 0.0, networks, None)
 }
 
-/// As [`evaluate`], and writes each episode's observations to `trajectories/episode_NNN.csv`
-/// when given, in the demonstration CSV format (`t` and the simulator's features), so that
-/// `hsg render` draws the agent's paths as it draws the demos'. A learning meta-controller
+/// As [`evaluate`], and writes each episode to `trajectories/episode_NNN.csv` when given, as
+/// `hsg replay` writes a demonstration (`t`, the simulator's features before each action, the
+/// action, `reward`) plus the `option` that acted: `hsg render` draws the agent's paths as it
+/// draws the demos', and `hsg replay --seed` (eval's seed plus NNN) plays episode NNN again. A learning meta-controller
 /// (Q-learning, policy reuse, h-DQN) picks a random allowed option with probability
 /// `meta_epsilon` ([`evaluate`]: 0, greedy): training's own epsilon there tells a greedy loop
 /// from bad values.
@@ -165,14 +166,14 @@ impl Play<'_> {
         }
         played.sort_by_key(|f| f.record.episode);
         if let Some(dir) = self.trajectories {
-            let mut header = vec!["t"];
-            header.extend(runner.first_env().feature_names());
+            let env = runner.first_env();
+            let mut header: Vec<String> = vec!["t".into()];
+            header.extend(env.feature_names().iter().map(|s| s.to_string()));
+            header.extend(crate::env::action_columns(&env.action_space()));
+            header.extend(["reward".into(), "option".into()]);
+            let header: Vec<&str> = header.iter().map(String::as_str).collect();
             for f in &played {
-                let rows = f
-                    .trace
-                    .iter()
-                    .enumerate()
-                    .map(|(t, o)| std::iter::once(t as f64).chain(o.iter().copied()).collect());
+                let rows = f.trace.iter().enumerate().map(|(t, row)| std::iter::once(t as f64).chain(row.iter().copied()).collect());
                 crate::demo::write_csv(&dir.join(format!("episode_{:03}.csv", f.record.episode)), &header, rows)?;
             }
         }

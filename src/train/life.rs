@@ -31,13 +31,16 @@ impl LifeWatch {
         self.dying.is_some_and(|i| before[i] == 0.0 && after[i] != 0.0)
     }
 
-    /// Steps no-ops until the death animation is over; returns the steps taken and whether the
+    /// Steps no-ops until the death animation is over, telling `each` of every step (the
+    /// observation before it, the action, the reward); returns the steps taken and whether the
     /// episode ended meanwhile.
-    pub fn wait_out(&self, env: &mut dyn Env) -> Result<(u64, bool)> {
+    pub fn wait_out(&self, env: &mut dyn Env, mut each: impl FnMut(&[f64], &Action, f64)) -> Result<(u64, bool)> {
         let Some(i) = self.dying else { return Ok((0, false)) };
-        let mut steps = 0;
+        let (mut steps, noop) = (0, Action::Discrete(0));
         while env.observation()[i] != 0.0 {
-            let s = env.step(&Action::Discrete(0)).map_err(|e| Error::Failed(e.to_string()))?;
+            let before = env.observation().to_vec();
+            let s = env.step(&noop).map_err(|e| Error::Failed(e.to_string()))?;
+            each(&before, &noop, s.reward);
             steps += 1;
             if s.done() {
                 return Ok((steps, true));

@@ -63,7 +63,7 @@ impl Hierarchy {
 /// Whether the runner learns (training) or only plays (eval, each learner with its epsilon).
 pub(super) enum Mode<'a> {
     Train,
-    /// `trace`: keep every observation of each episode ([`Finished::trace`]); `meta_epsilon`:
+    /// `trace`: keep every step of each episode ([`Finished::trace`]); `meta_epsilon`:
     /// how often a learning meta-controller (Q-learning, policy reuse, h-DQN) picks a random
     /// allowed option instead of its greedy one.
     Eval {
@@ -111,7 +111,9 @@ pub(super) struct Tally<'a> {
 pub(super) struct Finished {
     pub record: EpisodeRecord,
     pub reached: BTreeSet<usize>,
-    /// Eval with `trace`: the episode's observations, its first and one after each step.
+    /// Eval with `trace`: one row per step, as `hsg replay` writes them: the observation before
+    /// the action, the action (one value, or one per dimension), the reward, and the option
+    /// that took it (its index in the abstract MDP; -1 for a flat agent).
     pub trace: Vec<Vec<f64>>,
 }
 
@@ -209,10 +211,7 @@ impl<E: Env + Send> Runner<E> {
                 reached_count: 0,
                 reached: BTreeSet::new(),
                 call: None,
-                trace: match agent.mode {
-                    Mode::Eval { trace: true, .. } => vec![observation.to_vec()],
-                    _ => Vec::new(),
-                },
+                trace: Vec::new(),
             });
         }
     }
@@ -262,7 +261,8 @@ impl<E: Env + Send> Runner<E> {
             let s = outcome.map_err(|e| Error::Failed(e.to_string()))?;
             let episode = slot.episode.as_mut().expect("stepped in an episode");
             if let Mode::Eval { trace: true, .. } = agent.mode {
-                episode.trace.push(slot.env.observation().to_vec());
+                let option = episode.call.as_ref().map_or(-1.0, |c| c.option as f64);
+                episode.trace.push(trace_row(&slot.observation, &action, s.reward, option));
             }
             let over = if agent.hierarchy.is_some() {
                 option_step(agent, tally, &mut slot.env, i, episode, &slot.observation, &action, &s)?
@@ -275,6 +275,17 @@ impl<E: Env + Send> Runner<E> {
         }
         Ok(finished)
     }
+}
+
+/// One row of an eval trace ([`Finished::trace`]).
+fn trace_row(observation: &[f64], action: &Action, reward: f64, option: f64) -> Vec<f64> {
+    let mut row = observation.to_vec();
+    match action {
+        Action::Discrete(a) => row.push(*a as f64),
+        Action::Continuous(v) => row.extend(v),
+    }
+    row.extend([reward, option]);
+    row
 }
 
 /// Asks the meta-controller for the next option; false when none may start.
@@ -405,7 +416,13 @@ fn option_step<E: Env>(
     let mut over = s.done();
     let mut respawned = false;
     if lost && !s.done() {
-        let (waited, ended) = episode.life.wait_out(env)?;
+        let (tracing, option, trace) =
+            (matches!(agent.mode, Mode::Eval { trace: true, .. }), call.option as f64, &mut episode.trace);
+        let (waited, ended) = episode.life.wait_out(env, |before, action, reward| {
+            if tracing {
+                trace.push(trace_row(before, action, reward, option));
+            }
+        })?;
         // The animation's steps count: the call lasted them (the SMDP discount).
         call.k += waited as u32;
         episode.length += waited;
