@@ -471,21 +471,26 @@ fn dqn_options_on_three_simulators_give_the_same_run_twice() {
     assert!(steps_json.contains("x+y_0"), "{steps_json}");
 }
 
+/// A 6,000-step room run with meta-controller `meta` and episodes of `max_steps`, in dir/run.
+fn short_room_run(dir: &Path, meta: &str, max_steps: usize) -> std::path::PathBuf {
+    let amdp = room_amdp(dir);
+    let text = format!(
+        "env = \"room\"\namdp = {amdp:?}\nmeta = {meta:?}\nsteps = 6_000\nseed = 4\nrun_dir = {:?}\n\
+         option_timeout = 200\ncheckpoint_every = 0\n[dqn]\nlearning_starts = 300\n[room]\nmax_steps = {max_steps}\n",
+        dir.join("run")
+    );
+    let path = dir.join(format!("{meta}.toml"));
+    std::fs::write(&path, text).unwrap();
+    train(&TrainConfig::read(&path).unwrap(), false, &Quiet).unwrap();
+    dir.join("run")
+}
+
 /// `hsg eval --meta-epsilon`: 0 is the greedy meta-controller eval has always played (the same
 /// evaluation to the byte), and exploring picks other options from the same Q-table.
 #[test]
 fn eval_explores_a_learned_meta_controller_only_when_asked() {
     let dir = tempfile::tempdir().unwrap();
-    let amdp = room_amdp(dir.path());
-    let text = format!(
-        "env = \"room\"\namdp = {amdp:?}\nmeta = \"q_learning\"\nsteps = 6_000\nseed = 4\nrun_dir = {:?}\n\
-         option_timeout = 200\ncheckpoint_every = 0\n[dqn]\nlearning_starts = 300\n[room]\nmax_steps = 1000\n",
-        dir.path().join("run")
-    );
-    let path = dir.path().join("q.toml");
-    std::fs::write(&path, text).unwrap();
-    train(&TrainConfig::read(&path).unwrap(), false, &Quiet).unwrap();
-    let run = dir.path().join("run");
+    let run = short_room_run(dir.path(), "q_learning", 1000);
     let (explore, networks) = (hsg::train::Exploration::Epsilon(0.05), hsg::train::Networks::Final);
     let eval = |meta_epsilon: f64| {
         let e = hsg::train::evaluate_into(&run, 5, 7, explore, meta_epsilon, networks, None).unwrap();
@@ -501,16 +506,7 @@ fn eval_explores_a_learned_meta_controller_only_when_asked() {
 #[test]
 fn eval_trajectories_replay_to_the_same_bytes_and_name_the_acting_option() {
     let dir = tempfile::tempdir().unwrap();
-    let amdp = room_amdp(dir.path());
-    let text = format!(
-        "env = \"room\"\namdp = {amdp:?}\nmeta = \"fixed\"\nsteps = 6_000\nseed = 4\nrun_dir = {:?}\n\
-         option_timeout = 200\ncheckpoint_every = 0\n[dqn]\nlearning_starts = 300\n[room]\nmax_steps = 400\n",
-        dir.path().join("run")
-    );
-    let path = dir.path().join("f.toml");
-    std::fs::write(&path, text).unwrap();
-    train(&TrainConfig::read(&path).unwrap(), false, &Quiet).unwrap();
-    let (run, traces) = (dir.path().join("run"), dir.path().join("traces"));
+    let (run, traces) = (short_room_run(dir.path(), "fixed", 400), dir.path().join("traces"));
     let explore = hsg::train::Exploration::Epsilon(0.05);
     hsg::train::evaluate_into(&run, 2, 7, explore, 0.0, hsg::train::Networks::Final, Some(&traces)).unwrap();
     let options = common::room_amdp().options.len() as f64;
