@@ -73,11 +73,15 @@ fn the_shipped_ant_config_trains_ppo_options_and_eval_reads_them_back() {
     let (explore, networks) = (hsg::train::Exploration::Epsilon(0.0), hsg::train::Networks::Final);
     let e = hsg::train::evaluate_into(&run, 2, 0, explore, 0.0, networks, Some(&paths)).unwrap();
     assert_eq!(e.episodes, 2);
-    // The paths are demo CSVs: the first observation and one per step.
+    // The paths are demo CSVs, a row per step: the observation before it, the 8 actions, the
+    // reward, and the option that acted (one of the 3).
     let demos = hsg::demo::read_all(&[paths.join("episode_000.csv"), paths.join("episode_001.csv")]).unwrap();
-    let lengths: f64 = demos.iter().map(|d| (d.len() - 1) as f64).sum();
+    let lengths: f64 = demos.iter().map(|d| d.len() as f64).sum();
     assert_eq!(lengths / 2.0, e.mean_length);
-    assert_eq!(demos[0].observation_columns().len(), 33);
+    assert_eq!(demos[0].observation_columns().len(), 33 + 1);
+    let option = demos[0].column_index("option").unwrap();
+    assert!((0..demos[0].len()).all(|t| (0.0..3.0).contains(&demos[0].row(t)[option])));
+    assert!(demos[0].column_index("action_7").is_some());
 }
 
 #[test]
