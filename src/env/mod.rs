@@ -12,7 +12,7 @@ pub mod antmaze;
 mod replay;
 pub mod room;
 
-pub use replay::{action_columns, discrete_actions, every_step, recorded_actions, replay};
+pub use replay::{action_columns, discrete_actions, every_step, push_step, recorded_actions, replay, step_columns};
 
 use std::fmt;
 

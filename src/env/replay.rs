@@ -11,10 +11,7 @@ use crate::error::{Error, Result};
 /// early when the episode ends; the second value is how many actions were left unplayed.
 pub fn replay(env: &mut dyn Env, actions: &[Action], seed: u64, source: DemoSource) -> Result<(Demonstration, usize)> {
     env.reset(seed);
-    let mut columns = vec!["t".to_owned()];
-    columns.extend(env.feature_names().iter().map(|s| s.to_string()));
-    columns.extend(action_columns(&env.action_space()));
-    columns.push("reward".to_owned());
+    let columns = step_columns(env);
     let mut values = Vec::with_capacity(actions.len() * columns.len());
     let mut played = 0;
     let where_ = if columns.iter().any(|c| c == "action") { "column \"action\"" } else { "the action_* columns" };
@@ -24,12 +21,7 @@ pub fn replay(env: &mut dyn Env, actions: &[Action], seed: u64, source: DemoSour
             .step(a)
             .map_err(|e| Error::malformed(&source.file, format!("line {}, {where_}", t + 2), e.to_string()))?;
         values.push(t as f64);
-        values.extend(before);
-        match a {
-            Action::Discrete(i) => values.push(*i as f64),
-            Action::Continuous(v) => values.extend(v),
-        }
-        values.push(step.reward);
+        push_step(&mut values, &before, a, step.reward);
         played += 1;
         if step.done() {
             break;
@@ -57,6 +49,25 @@ pub fn discrete_actions(demo: &Demonstration) -> Result<Vec<usize>> {
             Ok(a as usize)
         })
         .collect()
+}
+
+/// The columns of a replayed trajectory: `t`, `env`'s features, the action's, `reward`.
+pub fn step_columns(env: &dyn Env) -> Vec<String> {
+    let mut columns = vec!["t".to_owned()];
+    columns.extend(env.feature_names().iter().map(|s| s.to_string()));
+    columns.extend(action_columns(&env.action_space()));
+    columns.push("reward".to_owned());
+    columns
+}
+
+/// Appends one step after its `t`: the observation before it, the action, the reward.
+pub fn push_step(values: &mut Vec<f64>, observation: &[f64], action: &Action, reward: f64) {
+    values.extend(observation);
+    match action {
+        Action::Discrete(i) => values.push(*i as f64),
+        Action::Continuous(v) => values.extend(v),
+    }
+    values.push(reward);
 }
 
 /// The CSV columns of an action: `action`, or `action_0..action_{dim-1}`.

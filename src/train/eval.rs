@@ -166,11 +166,8 @@ impl Play<'_> {
         }
         played.sort_by_key(|f| f.record.episode);
         if let Some(dir) = self.trajectories {
-            let env = runner.first_env();
-            let mut header: Vec<String> = vec!["t".into()];
-            header.extend(env.feature_names().iter().map(|s| s.to_string()));
-            header.extend(crate::env::action_columns(&env.action_space()));
-            header.extend(["reward".into(), "option".into()]);
+            let mut header = crate::env::step_columns(runner.first_env());
+            header.push("option".into());
             let header: Vec<&str> = header.iter().map(String::as_str).collect();
             for f in &played {
                 let rows = f.trace.iter().enumerate().map(|(t, row)| std::iter::once(t as f64).chain(row.iter().copied()).collect());

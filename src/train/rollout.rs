@@ -279,12 +279,9 @@ impl<E: Env + Send> Runner<E> {
 
 /// One row of an eval trace ([`Finished::trace`]).
 fn trace_row(observation: &[f64], action: &Action, reward: f64, option: f64) -> Vec<f64> {
-    let mut row = observation.to_vec();
-    match action {
-        Action::Discrete(a) => row.push(*a as f64),
-        Action::Continuous(v) => row.extend(v),
-    }
-    row.extend([reward, option]);
+    let mut row = Vec::with_capacity(observation.len() + 10);
+    crate::env::push_step(&mut row, observation, action, reward);
+    row.push(option);
     row
 }
 
