@@ -62,8 +62,8 @@ pub enum Command {
     Train(TrainArgs),
     /// Evaluate a trained run with greedy (small-epsilon) episodes.
     ///
-    /// Writes RUN/eval.json with mean_return, stderr_return, success_rate, mean_length and how
-    /// often each subgoal was reached (`-o -`: stdout).
+    /// Writes RUN/eval.json with mean_return, stderr_return, success_rate, mean_length, how
+    /// often each subgoal was reached and how each option's calls ended (`-o -`: stdout).
     Eval(EvalArgs),
     /// Write demonstrations from a built-in generator or scripted expert.
     ///

@@ -53,6 +53,17 @@ fn options_following_the_demos_collect_the_key_within_sixty_thousand_steps() {
     assert!((0.0..=1.0).contains(&e.success_rate) && e.mean_length > 0.0);
     assert!(e.subgoal_reached.values().all(|&f| (0.0..=1.0).contains(&f)));
     assert!(!e.subgoal_reached.is_empty(), "greedy options reach some subgoal");
+    // How eval's option calls ended: every option with every kind of end, every episode at
+    // least one call, and the subgoals reached by the options called for them.
+    let mut listed: Vec<&String> = e.option_ends.keys().collect();
+    let mut expected: Vec<&String> = ids.iter().collect();
+    (listed.sort(), expected.sort());
+    assert_eq!(listed, expected);
+    assert!(e.option_ends.values().all(|ends| ends.len() == 6), "{:?}", e.option_ends);
+    let calls: usize = e.option_ends.values().flat_map(|ends| ends.values()).sum();
+    assert!(calls >= e.episodes, "{calls} calls in {} episodes", e.episodes);
+    assert!(e.option_ends.values().any(|ends| ends["reached"] > 0), "{:?}", e.option_ends);
+    assert!(e.option_ends.values().all(|ends| ends["budget"] == 0 && ends["fell"] == 0), "{:?}", e.option_ends);
     let e = hsg::train::evaluate(&dir.path().join("run"), 3, 7, hsg::train::Exploration::AsTrained, best).unwrap();
     assert_eq!(e.episodes, 3);
     // The often-called options have a best network kept aside (options with under 100 calls

@@ -10,6 +10,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 use super::learners;
+use super::records::OptionEnd;
 use super::rollout::{Agent, Mode, Runner, Tally};
 use super::{MetaKind, Simulator, TrainConfig};
 use crate::agent::meta::{QEntry, QTable};
@@ -33,7 +34,12 @@ pub struct Evaluation {
     /// Mean episode length.
     pub mean_length: f64,
     /// Per subgoal id, the fraction of episodes that reached it.
-    pub subgoal_reached: std::collections::BTreeMap<String, f64>,
+    pub subgoal_reached: BTreeMap<String, f64>,
+    /// Per option id, how its calls ended (`reached`, `timed_out`, `lost_life`, `fell`,
+    /// `episode_over`, `budget`: as options.csv names them), counted over all episodes: which
+    /// option fails, and how. The fixed sequence's last option acting on after its subgoal is
+    /// not counted.
+    pub option_ends: BTreeMap<String, BTreeMap<&'static str, usize>>,
 }
 
 /// How the evaluated policies explore.
@@ -179,9 +185,17 @@ impl Play<'_> {
         let mean = returns.iter().sum::<f64>() / n;
         let var = returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
         let mut reached: BTreeMap<String, usize> = BTreeMap::new();
+        let mut option_ends: BTreeMap<String, BTreeMap<&'static str, usize>> = BTreeMap::new();
         if let Some(h) = &hierarchy {
             for o in played.iter().flat_map(|f| &f.reached) {
                 *reached.entry(h.amdp.options[*o].id.clone()).or_insert(0) += 1;
+            }
+            for option in &h.amdp.options {
+                option_ends.insert(option.id.clone(), OptionEnd::ALL.iter().map(|e| (e.name(), 0)).collect());
+            }
+            for call in calls.iter().filter(|c| !c.acting_only) {
+                let ends = option_ends.get_mut(&h.amdp.options[call.option].id).expect("every option listed");
+                *ends.get_mut(call.end.name()).expect("every end listed") += 1;
             }
         }
         Ok(Evaluation {
@@ -191,6 +205,7 @@ impl Play<'_> {
             success_rate: played.iter().filter(|f| f.record.success).count() as f64 / n,
             mean_length: played.iter().map(|f| f.record.length as f64).sum::<f64>() / n,
             subgoal_reached: reached.into_iter().map(|(id, c)| (id, c as f64 / n)).collect(),
+            option_ends,
         })
     }
 }

@@ -46,6 +46,16 @@ pub enum OptionEnd {
 }
 
 impl OptionEnd {
+    /// Every way a call ends, in options.csv's order of explanation.
+    pub(super) const ALL: [OptionEnd; 6] = [
+        OptionEnd::Reached,
+        OptionEnd::TimedOut,
+        OptionEnd::LostLife,
+        OptionEnd::Fell,
+        OptionEnd::EpisodeOver,
+        OptionEnd::Budget,
+    ];
+
     pub(super) fn name(self) -> &'static str {
         match self {
             OptionEnd::Reached => "reached",

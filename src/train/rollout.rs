@@ -471,10 +471,8 @@ fn end_call(
     if !call.finishing {
         episode.fixed.finished(reached);
     }
-    if !matches!(agent.mode, Mode::Train) {
-        return;
-    }
     let o = call.option;
+    // Eval keeps them too: how its calls ended is why its episodes failed.
     tally.option_calls.push(OptionRecord {
         step: *tally.step,
         episode: episode.number,
@@ -483,6 +481,9 @@ fn end_call(
         length: call.k,
         acting_only: call.finishing,
     });
+    if !matches!(agent.mode, Mode::Train) {
+        return;
+    }
     if !call.finishing {
         agent.learners[o].call_ended(reached);
         if h.best.record(o, reached) {
