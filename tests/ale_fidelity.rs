@@ -5,8 +5,8 @@
 
 use hsg::demo::{read_demonstrations, DemoSource, Demonstration};
 use hsg::env::ale::{find_rom, Ale, AleConfig};
-use hsg::env::room::expert::{AgentView, Posture};
 use hsg::env::room::actions::{DOWN, LEFT, LEFTFIRE, NOOP, RIGHT, RIGHTFIRE};
+use hsg::env::room::expert::{AgentView, Posture};
 use hsg::env::room::{Room, RoomConfig, RoomState};
 use hsg::env::{discrete_actions, replay, Action, Env};
 
@@ -157,7 +157,8 @@ fn jumps_across_the_top_gaps_land_where_the_real_games_do() {
                 let actions = [walk.clone(), vec![jump], vec![0; 16]].concat();
                 ale.reset(0);
                 let game = views(&mut ale, Ale::agent_view, &actions);
-                let take_off = walk.len().checked_sub(1).map_or(AgentView { x: 77.0, y: 235.0, ..game[0] }, |i| game[i]);
+                let take_off =
+                    walk.len().checked_sub(1).map_or(AgentView { x: 77.0, y: 235.0, ..game[0] }, |i| game[i]);
                 if take_off.posture != Posture::Standing || take_off.y != 235.0 || take_off.x == 89.0 {
                     continue; // walked off the edge before the jump
                 }

@@ -85,10 +85,8 @@ fn the_shipped_ant_config_trains_ppo_options_and_eval_reads_them_back() {
     // eval.json's option ends agree with the paths: an episode that stopped before the maze's
     // 3,000 steps without its reward fell, and ended one call with `fell`.
     let reward = demos[0].column_index("reward").unwrap();
-    let fell_episodes = demos
-        .iter()
-        .filter(|d| d.len() < 3000 && (0..d.len()).all(|t| d.row(t)[reward] <= 0.0))
-        .count();
+    let fell_episodes =
+        demos.iter().filter(|d| d.len() < 3000 && (0..d.len()).all(|t| d.row(t)[reward] <= 0.0)).count();
     let fell: usize = e.option_ends.values().map(|ends| ends["fell"]).sum();
     assert_eq!(fell, fell_episodes, "{:?}", e.option_ends);
     assert!(e.option_ends.values().all(|ends| ends["lost_life"] == 0), "the ant has no lives");

@@ -76,6 +76,7 @@ mod tests {
     #[test]
     fn an_observation_without_a_quaternion_has_no_frame() {
         let names: &'static [&'static str] = &["x", "y"];
-        assert!(EgocentricTarget::new(&ObservationSpace { names, low: vec![0.0; 2], high: vec![1.0; 2] }, [0.0, 0.0]).is_none());
+        assert!(EgocentricTarget::new(&ObservationSpace { names, low: vec![0.0; 2], high: vec![1.0; 2] }, [0.0, 0.0])
+            .is_none());
     }
 }

@@ -37,7 +37,18 @@ pub const NAME: &str = "ale:montezuma_revenge";
 
 /// Feature names of the real game, in order.
 pub const FEATURES: [&str; 13] = [
-    "x", "y", "has_key", "lives", "skull_x", "skull_y", "on_ladder", "on_rope", "airborne", "dying", "room", "facing",
+    "x",
+    "y",
+    "has_key",
+    "lives",
+    "skull_x",
+    "skull_y",
+    "on_ladder",
+    "on_rope",
+    "airborne",
+    "dying",
+    "room",
+    "facing",
     "skull_dir",
 ];
 
@@ -216,7 +227,13 @@ impl Ale {
     /// What the room's expert reads of the game now (`hsg demos --env ale:montezuma_revenge`).
     pub fn agent_view(&self) -> AgentView {
         let o = &self.observation;
-        AgentView { x: o[0], y: o[1], posture: self.posture, skull_x: o[SKULL_X] + SKULL_OFFSET, skull_dir: o[SKULL_DIR] }
+        AgentView {
+            x: o[0],
+            y: o[1],
+            posture: self.posture,
+            skull_x: o[SKULL_X] + SKULL_OFFSET,
+            skull_dir: o[SKULL_DIR],
+        }
     }
 
     fn observe(&mut self) {

@@ -176,7 +176,11 @@ impl Play<'_> {
             header.push("option".into());
             let header: Vec<&str> = header.iter().map(String::as_str).collect();
             for f in &played {
-                let rows = f.trace.iter().enumerate().map(|(t, row)| std::iter::once(t as f64).chain(row.iter().copied()).collect());
+                let rows = f
+                    .trace
+                    .iter()
+                    .enumerate()
+                    .map(|(t, row)| std::iter::once(t as f64).chain(row.iter().copied()).collect());
                 crate::demo::write_csv(&dir.join(format!("episode_{:03}.csv", f.record.episode)), &header, rows)?;
             }
         }

@@ -178,25 +178,27 @@ fn egocentric_targets(
         }
         EgocentricTarget::new(space, [center[0], center[1]])
     };
-    let refuse = |what: String| {
-        Error::Parameter {
-            name: "ppo.egocentric_target".into(),
-            message: format!("needs targets in x, y and a torso quaternion (qw, qx, qy, qz): {what}"),
-        }
+    let refuse = |what: String| Error::Parameter {
+        name: "ppo.egocentric_target".into(),
+        message: format!("needs targets in x, y and a torso quaternion (qw, qx, qy, qz): {what}"),
     };
     match amdp {
         Some(amdp) => amdp
             .options
             .iter()
             .map(|o| {
-                let features: Vec<&str> =
-                    amdp.binding.observation_index[o.factor].iter().map(|&i| names[i]).collect();
-                planar(&features, &o.target).map(Some).ok_or_else(|| refuse(format!("option {} is over {features:?}", o.id)))
+                let features: Vec<&str> = amdp.binding.observation_index[o.factor].iter().map(|&i| names[i]).collect();
+                planar(&features, &o.target)
+                    .map(Some)
+                    .ok_or_else(|| refuse(format!("option {} is over {features:?}", o.id)))
             })
             .collect(),
         None => {
             let goal = env.goal_region().ok_or_else(|| refuse("this simulator has no goal region".into()))?;
-            Ok(vec![Some(planar(goal.features, &goal.center).ok_or_else(|| refuse(format!("the goal is over {:?}", goal.features)))?)])
+            Ok(vec![Some(
+                planar(goal.features, &goal.center)
+                    .ok_or_else(|| refuse(format!("the goal is over {:?}", goal.features)))?,
+            )])
         }
     }
 }
