@@ -38,7 +38,7 @@ pub struct Evaluation {
     /// Per option id, how its calls ended (`reached`, `timed_out`, `lost_life`, `fell`,
     /// `episode_over`, `budget`: as options.csv names them), counted over all episodes: which
     /// option fails, and how. The fixed sequence's last option acting on after its subgoal is
-    /// not counted.
+    /// not counted; a flat run has no options and an empty map.
     pub option_ends: BTreeMap<String, BTreeMap<&'static str, usize>>,
 }
 

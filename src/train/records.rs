@@ -46,7 +46,7 @@ pub enum OptionEnd {
 }
 
 impl OptionEnd {
-    /// Every way a call ends, in options.csv's order of explanation.
+    /// Every way a call ends, as declared (eval.json lists them all for every option).
     pub(super) const ALL: [OptionEnd; 6] = [
         OptionEnd::Reached,
         OptionEnd::TimedOut,
