@@ -54,7 +54,7 @@ fn options_following_the_demos_collect_the_key_within_sixty_thousand_steps() {
     assert!(e.subgoal_reached.values().all(|&f| (0.0..=1.0).contains(&f)));
     assert!(!e.subgoal_reached.is_empty(), "greedy options reach some subgoal");
     // How eval's option calls ended: every option with every kind of end, every episode at
-    // least one call, and the subgoals reached by the options called for them.
+    // least one call, some call reaching its subgoal, and no fall or budget in the room.
     let mut listed: Vec<&String> = e.option_ends.keys().collect();
     let mut expected: Vec<&String> = ids.iter().collect();
     (listed.sort(), expected.sort());

@@ -194,12 +194,11 @@ impl Play<'_> {
             for o in played.iter().flat_map(|f| &f.reached) {
                 *reached.entry(h.amdp.options[*o].id.clone()).or_insert(0) += 1;
             }
-            for option in &h.amdp.options {
-                option_ends.insert(option.id.clone(), OptionEnd::ALL.iter().map(|e| (e.name(), 0)).collect());
-            }
-            for call in calls.iter().filter(|c| !c.acting_only) {
-                let ends = option_ends.get_mut(&h.amdp.options[call.option].id).expect("every option listed");
-                *ends.get_mut(call.end.name()).expect("every end listed") += 1;
+            for (o, option) in h.amdp.options.iter().enumerate() {
+                let of_option =
+                    |end: OptionEnd| calls.iter().filter(|c| c.option == o && c.end == end && !c.acting_only).count();
+                option_ends
+                    .insert(option.id.clone(), OptionEnd::ALL.iter().map(|&e| (e.name(), of_option(e))).collect());
             }
         }
         Ok(Evaluation {
