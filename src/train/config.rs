@@ -43,9 +43,9 @@ impl Simulator {
     /// The config sections that belong to another simulator or learner.
     fn foreign_sections(self) -> &'static [&'static str] {
         match self {
-            Simulator::Room => &["antmaze", "ppo", "flat_shaping", "ale"],
+            Simulator::Room => &["antmaze", "ppo", "flat_shaping", "tilt_penalty", "ale"],
             Simulator::AntMaze => &["room", "dqn", "hdqn", "ale"],
-            Simulator::Ale => &["room", "antmaze", "ppo", "flat_shaping"],
+            Simulator::Ale => &["room", "antmaze", "ppo", "flat_shaping", "tilt_penalty"],
         }
     }
 
@@ -132,6 +132,12 @@ pub struct TrainConfig {
     /// environment's reward alone).
     #[serde(default)]
     pub flat_shaping: f64,
+    /// Every learner in the maze: the cost of a step whose torso leans past the demonstrations'
+    /// gait (15 degrees), growing linearly to this value at 90 degrees, where the ant falls
+    /// (subtracted from the reward; 0: none). It charges the tilts that lead to falls, and the
+    /// near misses that do not, when they happen.
+    #[serde(default)]
+    pub tilt_penalty: f64,
     /// h-DQN's meta-controller, critic and exploration (meta = "hdqn").
     #[serde(default)]
     pub hdqn: HdqnParams,
@@ -256,6 +262,9 @@ impl TrainConfig {
         }
         if !config.flat_shaping.is_finite() || config.flat_shaping < 0.0 {
             return Err(Error::malformed(path, "flat_shaping", "must be a number >= 0"));
+        }
+        if !config.tilt_penalty.is_finite() || config.tilt_penalty < 0.0 {
+            return Err(Error::malformed(path, "tilt_penalty", "must be a number >= 0"));
         }
         if config.flat_shaping > 0.0 && config.meta != MetaKind::Flat {
             return Err(Error::malformed(

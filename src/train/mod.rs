@@ -18,6 +18,7 @@ pub mod learners;
 pub mod life;
 pub mod records;
 mod rollout;
+mod shaping;
 pub mod sweep;
 
 pub use checkpoint::checkpoint_dir;

@@ -26,6 +26,7 @@ use rayon::prelude::*;
 use super::best::BestNetworks;
 use super::life::LifeWatch;
 use super::records::{EpisodeRecord, OptionEnd, OptionRecord};
+use super::shaping;
 use super::{clip_reward, MetaKind, TrainConfig};
 use crate::agent::dqn::Dqn;
 use crate::agent::hdqn::{choose_subgoal, meta_transition};
@@ -376,7 +377,7 @@ fn option_step<E: Env>(
             config.hdqn.critic(reached, lost || fell)
         } else {
             let penalty = if lost || fell { config.death_penalty } else { 0.0 };
-            option.intrinsic_reward(amdp, obs, &next) - penalty
+            option.intrinsic_reward(amdp, obs, &next) - penalty - shaping::tilt_cost(config, &next)
         };
         let end = if reached || s.terminated || lost {
             StepEnd::Terminal
@@ -530,7 +531,9 @@ fn flat_step<E: Env>(
         let reward = match action {
             // Rewards clipped to their sign, as baselines' Atari wrappers do.
             Action::Discrete(_) => clip_reward(s.reward),
-            Action::Continuous(_) => s.reward + shaping(config, obs, next, s.terminated),
+            Action::Continuous(_) => {
+                s.reward + shaping::toward_goal(config, obs, next, s.terminated) - shaping::tilt_cost(config, next)
+            }
         };
         let end = if s.terminated || lost {
             StepEnd::Terminal
@@ -547,18 +550,6 @@ fn flat_step<E: Env>(
     *tally.step += 1;
     episode.success |= env.is_success(s);
     s.done() || *tally.step >= tally.budget
-}
-
-/// The flat agent's potential-based shaping toward the maze's goal (`flat_shaping`):
-/// gamma phi(s') - phi(s), phi = -scale x distance, phi of a terminal state 0.
-fn shaping(config: &TrainConfig, before: &[f64], after: &[f64], terminal: bool) -> f64 {
-    if config.flat_shaping == 0.0 {
-        return 0.0;
-    }
-    let (gx, gy) = crate::env::antmaze::maze::GOAL;
-    let phi = |o: &[f64]| -config.flat_shaping * (o[0] - gx).hypot(o[1] - gy);
-    let after = if terminal { 0.0 } else { config.ppo.gamma * phi(after) };
-    after - phi(before)
 }
 
 /// Gives the steps since the last subgoal to every option in `to` (with its intrinsic reward).

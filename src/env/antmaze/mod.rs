@@ -121,6 +121,13 @@ impl Default for AntMazeConfig {
     }
 }
 
+/// How upright an observation's torso stands: the z component of its own z axis, from the
+/// orientation quaternion (w, x, y, z) at features 3-6; 1 upright, 0 on its side, -1 on its back.
+pub fn uprightness(observation: &[f64]) -> f64 {
+    let [x, y] = [observation[4], observation[5]];
+    (1.0 - 2.0 * (x * x + y * y)).clamp(-1.0, 1.0)
+}
+
 /// The ant in the maze.
 pub struct AntMaze {
     config: AntMazeConfig,
@@ -222,10 +229,7 @@ impl AntMaze {
 
     /// The torso's tilt from upright (degrees): the angle between its own z axis and the world's.
     pub fn tilt_degrees(&self) -> f64 {
-        let [x, y] = [self.observation[4], self.observation[5]];
-        // The z component of the torso's z axis, from the unit quaternion (w, x, y, z).
-        let up = (1.0 - 2.0 * (x * x + y * y)).clamp(-1.0, 1.0);
-        up.acos().to_degrees()
+        uprightness(&self.observation).acos().to_degrees()
     }
 
     /// True while the torso height is in the healthy range and its tilt within the limit.
