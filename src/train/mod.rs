@@ -5,8 +5,9 @@
 //! Follow a run through the files: [`config`] (the TOML a user writes, checked key by key),
 //! [`learners`] (one DQN or PPO learner per option), `rollout.rs` (the episode runner that
 //! training and `eval.rs` share: call-and-return on `num_envs` simulators in lock step),
-//! [`records`] (metrics.csv, options.csv), [`checkpoint`] (what [`resume`] continues from, bit
-//! for bit), [`best`] (each option's best network), [`life`] (lost lives), [`demos`] (the
+//! `shaping.rs` (the maze's shaping rewards: toward the goal, the tilt's cost), [`records`]
+//! (metrics.csv, options.csv), [`checkpoint`] (what [`resume`] continues from, bit for bit),
+//! [`best`] (each option's best network), [`life`] (lost lives), [`demos`] (the
 //! demonstrations as experience) and [`sweep`] (many runs as one job list).
 
 pub mod best;
