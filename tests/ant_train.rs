@@ -160,3 +160,21 @@ fn egocentric_targets_are_two_more_inputs_that_eval_reads_back() {
     let (explore, networks) = (hsg::train::Exploration::Epsilon(0.0), hsg::train::Networks::Final);
     assert_eq!(hsg::train::evaluate_into(&c.run_dir, 1, 0, explore, 0.0, networks, None).unwrap().episodes, 1);
 }
+
+/// The tilt's cost (`tilt_penalty`) reaches the options' learners: with exploration noise that
+/// tips the ant over within a rollout (std 1, baselines' initial), a run with the cost learns
+/// other weights than the same run without it.
+#[test]
+fn the_tilt_penalty_changes_what_the_options_learn() {
+    let dir = tempfile::tempdir().unwrap();
+    let weights = |run: &str, penalty: &str| {
+        let mut set: Vec<&str> = SMALL.to_vec();
+        set.extend(["steps=1500", "ppo.initial_log_std=0", penalty]);
+        let c = config(dir.path(), "ant-fixed", run, &set);
+        train(&c, false, &Quiet).unwrap();
+        std::fs::read(c.run_dir.join("options/x+y_0.safetensors")).unwrap()
+    };
+    let (without, again) = (weights("a", "tilt_penalty=0"), weights("b", "tilt_penalty=0"));
+    assert!(without == again, "the same run twice");
+    assert!(weights("c", "tilt_penalty=5") != without, "the cost changed nothing the learner saw");
+}
