@@ -11,7 +11,7 @@
 //!   (A potential-based version would change nothing an exact critic sees: the critic learns
 //!   `V - phi` and the advantages are the same.)
 
-use crate::env::antmaze::{maze, uprightness};
+use crate::env::antmaze::{maze, tilt_degrees};
 use crate::train::TrainConfig;
 
 /// The tilt that costs nothing (degrees): the demonstrations' gait leans at most 9.6 degrees.
@@ -35,14 +35,14 @@ pub(crate) fn tilt_cost(config: &TrainConfig, after: &[f64]) -> f64 {
     if config.tilt_penalty == 0.0 {
         return 0.0;
     }
-    let tilt = uprightness(after).acos().to_degrees();
+    let tilt = tilt_degrees(after);
     config.tilt_penalty * ((tilt - FREE_TILT_DEGREES) / (90.0 - FREE_TILT_DEGREES)).max(0.0)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::env::antmaze::FEATURES;
+    use crate::env::antmaze::{uprightness, FEATURES};
 
     /// An observation whose torso is tilted by `degrees` about the x axis.
     fn tilted(degrees: f64) -> Vec<f64> {

@@ -128,6 +128,12 @@ pub fn uprightness(observation: &[f64]) -> f64 {
     (1.0 - 2.0 * (x * x + y * y)).clamp(-1.0, 1.0)
 }
 
+/// An observation's torso tilt from upright (degrees): the angle between its own z axis and the
+/// world's.
+pub fn tilt_degrees(observation: &[f64]) -> f64 {
+    uprightness(observation).acos().to_degrees()
+}
+
 /// The ant in the maze.
 pub struct AntMaze {
     config: AntMazeConfig,
@@ -227,9 +233,9 @@ impl AntMaze {
         (x - maze::GOAL.0).hypot(y - maze::GOAL.1)
     }
 
-    /// The torso's tilt from upright (degrees): the angle between its own z axis and the world's.
+    /// The torso's tilt from upright (degrees), as [`tilt_degrees`] reads it off the observation.
     pub fn tilt_degrees(&self) -> f64 {
-        uprightness(&self.observation).acos().to_degrees()
+        tilt_degrees(&self.observation)
     }
 
     /// True while the torso height is in the healthy range and its tilt within the limit.
