@@ -364,11 +364,13 @@ pub struct EvalArgs {
     /// Seed of the episodes.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
-    /// Exploration of the options' policies (0.05, as DQN's Atari evaluations use: a greedy
-    /// policy can stand still forever where training's exploration moved it on).
+    /// Exploration of the options' DQN policies (0.05, as DQN's Atari evaluations use: a greedy
+    /// policy can stand still forever where training's exploration moved it on). PPO options
+    /// play their mean action.
     #[arg(long, default_value_t = 0.05, value_parser = unit_interval)]
     pub epsilon: f64,
-    /// Instead of --epsilon, each option explores as it did at the end of training.
+    /// Instead of --epsilon, each option explores as it did at the end of training (DQN: its
+    /// epsilon then; PPO: actions sampled from its Gaussian).
     #[arg(long, conflicts_with = "epsilon")]
     pub as_trained: bool,
     /// Exploration of a learning meta-controller (Q-learning, policy reuse, h-DQN): a random

@@ -178,3 +178,28 @@ fn the_tilt_penalty_changes_what_the_options_learn() {
     assert!(without == again, "the same run twice");
     assert!(weights("c", "tilt_penalty=5") != without, "the cost changed nothing the learner saw");
 }
+
+/// `hsg eval --as-trained` samples a PPO option's Gaussian as training did; `--epsilon` is
+/// DQN's and leaves PPO on its mean action. Regression: PPO ignored `--as-trained` and played
+/// the mean action either way.
+#[test]
+fn as_trained_eval_samples_the_ppo_policy_and_epsilon_leaves_its_mean() {
+    use hsg::train::{evaluate_into, Exploration, Networks};
+    let dir = tempfile::tempdir().unwrap();
+    let mut set: Vec<&str> = SMALL.to_vec();
+    // Baselines' initial noise (std 1): sampled actions are far from the mean and tip the ant
+    // over within tens of steps, so the episodes are short.
+    set.extend(["steps=2000", "ppo.initial_log_std=0"]);
+    let c = config(dir.path(), "ant-fixed", "run", &set);
+    train(&c, false, &Quiet).unwrap();
+    let paths = |exploration: Exploration, name: &str| {
+        let out = dir.path().join(name);
+        evaluate_into(&c.run_dir, 2, 7, exploration, 0.0, Networks::Final, Some(&out)).unwrap();
+        (std::fs::read(out.join("episode_000.csv")).unwrap(), std::fs::read(out.join("episode_001.csv")).unwrap())
+    };
+    let mean = paths(Exploration::Epsilon(0.0), "mean");
+    assert!(paths(Exploration::Epsilon(0.5), "epsilon") == mean, "epsilon changed a PPO option's actions");
+    let sampled = paths(Exploration::AsTrained, "sampled");
+    assert!(sampled.0 != mean.0 && sampled.1 != mean.1, "--as-trained played the mean action");
+    assert!(paths(Exploration::AsTrained, "again") == sampled, "the same eval seed, other samples");
+}

@@ -20,7 +20,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::dqn::{Dqn, DqnParams};
-use super::learner::{OptionLearner, Transition};
+use super::learner::{EvalPolicy, OptionLearner, Transition};
 use super::tensors::{Array, TensorFile};
 use crate::env::Action;
 use crate::error::{Error, Result};
@@ -193,12 +193,13 @@ impl OptionLearner for GoalController {
         }
     }
 
-    fn act_eval(&self, observation: &[f64], epsilon: f64, rng: &mut ChaCha8Rng) -> Action {
+    fn act_eval(&self, observation: &[f64], policy: EvalPolicy, rng: &mut ChaCha8Rng) -> Action {
+        let epsilon = match policy {
+            EvalPolicy::Epsilon(epsilon) => epsilon,
+            // Its epsilon comes from its recent calls, not its steps.
+            EvalPolicy::AsTrained { .. } => self.epsilon(),
+        };
         Action::Discrete(self.dqn().act_with(&self.input(observation), epsilon, rng))
-    }
-
-    fn exploration_at(&self, _own_steps: u64) -> f64 {
-        self.epsilon()
     }
 
     fn steps(&self) -> u64 {

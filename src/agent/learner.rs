@@ -47,6 +47,20 @@ pub struct Transition<'a> {
     pub end: StepEnd,
 }
 
+/// How a learner acts in evaluation (`hsg eval`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EvalPolicy {
+    /// DQN: epsilon-greedy with this epsilon. PPO: its mean action, whatever the epsilon
+    /// (what baselines evaluate; epsilon-greedy means nothing for a Gaussian policy).
+    Epsilon(f64),
+    /// As at the end of training, after `own_steps` of the learner's own steps (`hsg eval
+    /// --as-trained`): DQN with its epsilon then, PPO sampling from its Gaussian.
+    AsTrained {
+        /// The learner's own steps in training (options/steps.json).
+        own_steps: u64,
+    },
+}
+
 /// A learner of one option: what call-and-return, experience sharing, checkpoints and eval
 /// need of it. `stream` names the simulator a step is taken in (several may run at once,
 /// `num_envs`): a learner with per-trajectory state (PPO) keeps one per stream.
@@ -65,12 +79,8 @@ pub trait OptionLearner: Send {
     /// A call of this option in training ended, reaching its subgoal or not (h-DQN's
     /// controller sets its exploration from this).
     fn call_ended(&mut self, _reached: bool) {}
-    /// The action in evaluation: epsilon-greedy with `epsilon` (DQN) or the policy's mean
-    /// (PPO, which ignores `epsilon`).
-    fn act_eval(&self, observation: &[f64], epsilon: f64, rng: &mut ChaCha8Rng) -> Action;
-    /// The exploration the learner had after `own_steps` of its own steps in training
-    /// (`hsg eval --as-trained`).
-    fn exploration_at(&self, own_steps: u64) -> f64;
+    /// The action in evaluation, as `policy` says.
+    fn act_eval(&self, observation: &[f64], policy: EvalPolicy, rng: &mut ChaCha8Rng) -> Action;
     /// Its own steps so far.
     fn steps(&self) -> u64;
     /// Its networks as a weights file that says how to use them outside hsg (inputs, their
@@ -111,12 +121,12 @@ impl OptionLearner for Dqn {
         Dqn::share(self, experience);
     }
 
-    fn act_eval(&self, observation: &[f64], epsilon: f64, rng: &mut ChaCha8Rng) -> Action {
+    fn act_eval(&self, observation: &[f64], policy: EvalPolicy, rng: &mut ChaCha8Rng) -> Action {
+        let epsilon = match policy {
+            EvalPolicy::Epsilon(epsilon) => epsilon,
+            EvalPolicy::AsTrained { own_steps } => self.params().epsilon(own_steps),
+        };
         Action::Discrete(self.act_with(observation, epsilon, rng))
-    }
-
-    fn exploration_at(&self, own_steps: u64) -> f64 {
-        self.params().epsilon(own_steps)
     }
 
     fn steps(&self) -> u64 {
@@ -186,12 +196,12 @@ impl OptionLearner for PpoOption {
         self.ppo.record(stream, t.reward, t.end, &next, rng);
     }
 
-    fn act_eval(&self, observation: &[f64], _epsilon: f64, _rng: &mut ChaCha8Rng) -> Action {
-        self.clipped(self.ppo.mean_action(&self.input(observation)))
-    }
-
-    fn exploration_at(&self, _own_steps: u64) -> f64 {
-        0.0
+    fn act_eval(&self, observation: &[f64], policy: EvalPolicy, rng: &mut ChaCha8Rng) -> Action {
+        let input = self.input(observation);
+        self.clipped(match policy {
+            EvalPolicy::Epsilon(_) => self.ppo.mean_action(&input),
+            EvalPolicy::AsTrained { .. } => self.ppo.sample_action(&input, rng),
+        })
     }
 
     fn steps(&self) -> u64 {

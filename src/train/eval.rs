@@ -13,6 +13,7 @@ use super::learners;
 use super::records::OptionEnd;
 use super::rollout::{Agent, Mode, Runner, Tally};
 use super::{MetaKind, Simulator, TrainConfig};
+use crate::agent::learner::EvalPolicy;
 use crate::agent::meta::{QEntry, QTable};
 use crate::env::antmaze::AntMaze;
 use crate::env::room::Room;
@@ -45,10 +46,11 @@ pub struct Evaluation {
 /// How the evaluated policies explore.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Exploration {
-    /// Every learner acts epsilon-greedily with this epsilon.
+    /// Every DQN learner acts epsilon-greedily with this epsilon; PPO plays its mean action.
     Epsilon(f64),
-    /// Each learner with its epsilon at the end of training (from options/steps.json): what
-    /// the last training episodes saw, for telling a weak greedy policy from a broken run.
+    /// Each learner explores as at the end of training (from options/steps.json; DQN with its
+    /// epsilon then, PPO sampling its Gaussian): what the last training episodes saw, for
+    /// telling a weak greedy policy from a broken run.
     AsTrained,
 }
 
@@ -127,7 +129,7 @@ impl Play<'_> {
             Exploration::Epsilon(_) => None,
             Exploration::AsTrained => Some(read_json(&steps_path)?),
         };
-        let mut epsilons = Vec::with_capacity(names.len());
+        let mut policies = Vec::with_capacity(names.len());
         for (learner, name) in learners.iter_mut().zip(&names) {
             let best = options.join("best").join(format!("{name}.safetensors"));
             let path = match self.networks {
@@ -135,13 +137,13 @@ impl Play<'_> {
                 _ => options.join(format!("{name}.safetensors")),
             };
             learner.load(&path)?;
-            epsilons.push(match (self.exploration, &own_steps) {
-                (Exploration::Epsilon(e), _) => e,
+            policies.push(match (self.exploration, &own_steps) {
+                (Exploration::Epsilon(e), _) => EvalPolicy::Epsilon(e),
                 (Exploration::AsTrained, steps) => {
                     let own = steps.as_ref().and_then(|s| s.get(name)).ok_or_else(|| {
                         Error::malformed(&steps_path, name.as_str(), "no step count for this learner")
                     })?;
-                    learner.exploration_at(*own)
+                    EvalPolicy::AsTrained { own_steps: *own }
                 }
             });
         }
@@ -155,7 +157,7 @@ impl Play<'_> {
         let mut next = 0u64;
         loop {
             let mode =
-                Mode::Eval { epsilons: &epsilons, trace: self.trajectories.is_some(), meta_epsilon: self.meta_epsilon };
+                Mode::Eval { policies: &policies, trace: self.trajectories.is_some(), meta_epsilon: self.meta_epsilon };
             let meta = (&mut table, meta_dqn.as_mut());
             let mut agent = Agent::new(config, hierarchy.as_mut(), &mut learners, meta, mode);
             runner.start_episodes(&agent, self.seed, || {

@@ -30,7 +30,7 @@ use super::shaping;
 use super::{clip_reward, MetaKind, TrainConfig};
 use crate::agent::dqn::Dqn;
 use crate::agent::hdqn::{choose_subgoal, meta_transition};
-use crate::agent::learner::{OptionLearner, StepEnd, Transition};
+use crate::agent::learner::{EvalPolicy, OptionLearner, StepEnd, Transition};
 use crate::agent::meta::{DemoChoices, FixedController, MetaParams, OptionOutcome, QTable};
 use crate::agent::replay::{Experience, SharedSegment};
 use crate::agent::tensors::TensorFile;
@@ -61,14 +61,14 @@ impl Hierarchy {
     }
 }
 
-/// Whether the runner learns (training) or only plays (eval, each learner with its epsilon).
+/// Whether the runner learns (training) or only plays (eval, each learner as its policy says).
 pub(super) enum Mode<'a> {
     Train,
     /// `trace`: keep every step of each episode ([`Finished::trace`]); `meta_epsilon`:
     /// how often a learning meta-controller (Q-learning, policy reuse, h-DQN) picks a random
     /// allowed option instead of its greedy one.
     Eval {
-        epsilons: &'a [f64],
+        policies: &'a [EvalPolicy],
         trace: bool,
         meta_epsilon: f64,
     },
@@ -242,7 +242,7 @@ impl<E: Env + Send> Runner<E> {
             slot.observation.extend_from_slice(slot.env.observation());
             slot.action = Some(match agent.mode {
                 Mode::Train => agent.learners[o].act(i, &slot.observation, tally.rng),
-                Mode::Eval { epsilons, .. } => agent.learners[o].act_eval(&slot.observation, epsilons[o], tally.rng),
+                Mode::Eval { policies, .. } => agent.learners[o].act_eval(&slot.observation, policies[o], tally.rng),
             });
         }
         // All simulators step at once.
