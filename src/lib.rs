@@ -1,8 +1,15 @@
 //! hsg: hierarchical reinforcement learning from demonstrations.
 //!
-//! The pipeline, one module per stage: [`demo`] (demonstrations in and out of CSV),
-//! [`features`] (feature selection and factors), [`tsc`] (Transition State Clustering: subgoals).
-//! Every stage the `hsg` binary runs is callable from here.
+//! The pipeline, one module per stage, in the order a demonstration goes through it: [`demo`]
+//! (demonstrations in and out of CSV), [`features`] (which columns TSC looks at and how they split
+//! into factors; `hsg extract`), [`tsc`] (Transition State Clustering: subgoals; `hsg segment`),
+//! [`amdp`] (the subgoals as an abstract MDP over a simulator's observation; `hsg build`),
+//! [`train`] (a meta-controller and one learner per option trained together in a simulator,
+//! checkpoint and resume, eval; `hsg train`, `hsg eval`) and [`report`] (tables, learning curves
+//! and pictures; `hsg report`, `hsg render`). Beside them: [`env`](mod@env) (the simulators and
+//! their scripted experts; `hsg demos`, `hsg replay`), [`agent`] (the learners: meta-controllers,
+//! DQN, PPO and their networks), [`io`], [`progress`] and [`error`]. Every stage the `hsg` binary
+//! runs is callable from here.
 #![warn(missing_docs)]
 
 pub mod agent;

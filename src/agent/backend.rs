@@ -1,5 +1,5 @@
 //! Where a learner's training passes run: plain Rust (the default; [`super::mlp`]) or libtorch
-//! (`backend = "torch"`, cargo feature `torch`; [`super::torch_mlp`]), on the CPU or CUDA. A
+//! (`backend = "torch"`, cargo feature `torch`; `torch_mlp`), on the CPU or CUDA. A
 //! learner asks [`Passes`] for a forward pass it can differentiate and for the gradient; it
 //! never sees which backend computed them.
 

@@ -5,7 +5,7 @@
 //! where libtorch spends more time dispatching each operator than multiplying, and linking it
 //! costs every `hsg` process 0.7 s of start-up. The matrix products go through `matrixmultiply`
 //! (pure Rust, AVX/FMA kernels chosen at run time, single-threaded: the same input gives the same
-//! bits on a machine). `backend = "torch"` ([`super::torch_mlp`]) computes the same gradients on
+//! bits on a machine). `backend = "torch"` (`torch_mlp`) computes the same gradients on
 //! libtorch, for CUDA.
 //!
 //! Parameters live in one flat vector, layer by layer: `l0.weight` (`[out, in]`, row-major, as

@@ -1,15 +1,15 @@
 //! `ale:montezuma_revenge`: the real game through the Arcade Learning Environment (cargo
-//! feature `ale`), with the same [`Env`] interface and features read from RAM.
+//! feature `ale`), with the same [`Env`](crate::env::Env) interface and features read from RAM.
 //!
 //! One step is 4 emulator frames (action repeat 4, rewards summed); sticky actions are off
 //! (`repeat_action_probability` 0) so a replay is deterministic. Features, from RAM: `x` =
-//! ram[42], `y` = ram[43], `has_key` = a key bit of the inventory ram[65] (bits 1-4), `lives` =
-//! ram[58], `skull_x` = ram[47], `skull_y` = ram[46], `on_ladder` / `on_rope` / `airborne` = the
-//! agent's posture (ram[53], ram[56]; as the built-in room's flags), `dying` = ram[55] != 0,
-//! `room` = ram[3], `facing` = 1 right / -1 left (ram[52]'s bits 7 and 6; the last direction while
-//! climbing, whose codes carry none), `skull_dir` = the sign of ram[47]'s last change (0 until
-//! the skull first moves; the built-in room's `skull_dir`). Shared features have the room's
-//! bounds, so that the options' inputs scale alike in both.
+//! `ram[42]`, `y` = `ram[43]`, `has_key` = a key bit of the inventory `ram[65]` (bits 1-4), `lives`
+//! = `ram[58]`, `skull_x` = `ram[47]`, `skull_y` = `ram[46]`, `on_ladder` / `on_rope` / `airborne`
+//! = the agent's posture (`ram[53]`, `ram[56]`; as the built-in room's flags), `dying` = `ram[55]`
+//! != 0, `room` = `ram[3]`, `facing` = 1 right / -1 left (`ram[52]`'s bits 7 and 6; the last
+//! direction while climbing, whose codes carry none), `skull_dir` = the sign of `ram[47]`'s last
+//! change (0 until the skull first moves; the built-in room's `skull_dir`). Shared features have
+//! the room's bounds, so that the options' inputs scale alike in both.
 //! The episode ends at game over or, with `end_on_door`, when a door opens (a +300 reward); it
 //! is truncated after `max_steps`.
 
@@ -60,8 +60,8 @@ const FACING: usize = 11;
 #[cfg(feature = "ale")]
 const SKULL_DIR: usize = 12;
 
-/// The skull's x in agent coordinates is ram[47] plus this. Measured by jumping over it from
-/// both sides (cleared from 10 to 14 units ahead of ram[47] + 35 walking left, 14 to 17 walking
+/// The skull's x in agent coordinates is `ram[47]` plus this. Measured by jumping over it from
+/// both sides (cleared from 10 to 14 units ahead of `ram[47]` + 35 walking left, 14 to 17 walking
 /// right: symmetric, 12 to 15 either way, about this offset). The built-in room uses 35
 /// (`room::geometry::SKULL_RAM_OFFSET`), so its skull stands 2 units right of the game's.
 pub const SKULL_OFFSET: f64 = 33.0;
@@ -170,7 +170,7 @@ pub struct Ale {
     done: bool,
     observation: [f64; FEATURES.len()],
     posture: Posture,
-    /// Whether ram[56] still holds a jump from before the last death (see `observe`).
+    /// Whether `ram[56]` still holds a jump from before the last death (see `observe`).
     jump_flag_stale: bool,
     /// Steps since the death animation ended (saturating; `u8::MAX` before any death).
     steps_since_death: u8,

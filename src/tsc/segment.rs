@@ -22,7 +22,7 @@
 //!    transition in it.
 //! 8. **Time clustering**: within each state cluster, a DP-GMM over the transition times (mass
 //!    cut `time_mass`); time clusters that are one visit at different speeds are merged (see
-//!    [`distinct_visits`]); visits that fewer than `rho` of the demos make are dropped, then the
+//!    `distinct_visits`); visits that fewer than `rho` of the demos make are dropped, then the
 //!    state cluster's support is counted again.
 //! 9. **Output**: each surviving state cluster is a subgoal; each demo's transitions in one
 //!    (state, time) cluster collapse to one transition at their median time.

@@ -1,6 +1,6 @@
 //! The layout of Montezuma's Revenge's first room, in the real game's RAM coordinates.
 //!
-//! x is ram[42] (the agent's horizontal position, 0 at the left wall), y is ram[43] (the height
+//! x is `ram[42]` (the agent's horizontal position, 0 at the left wall), y is `ram[43]` (the height
 //! of the agent's feet, growing upwards). Measured against the ALE frame (160 x 210, y down;
 //! ../shared/notes/montezuma-room.md): RAM y = 328 - frame y of the floor under the agent (top
 //! floor 93 -> 235, conveyor 136 -> 192, bottom floor 180 -> 148), RAM x = frame x - 3 (start
@@ -121,13 +121,13 @@ pub const DOORS: [Region; 2] = [
     Region { x0: 133.0, x1: 136.0, y0: TOP_FLOOR, y1: TOP_FLOOR + 36.0 },
 ];
 
-/// The skull rolls on the bottom floor between these x (agent coordinates; ram[47] 22 to 72 in
+/// The skull rolls on the bottom floor between these x (agent coordinates; `ram[47]` 22 to 72 in
 /// the real game), 1 per step.
 pub const SKULL_RANGE: (f64, f64) = (57.0, 107.0);
-/// Where the skull starts (agent coordinates; ram[47] reads 58 at reset); it first rolls left.
+/// Where the skull starts (agent coordinates; `ram[47]` reads 58 at reset); it first rolls left.
 pub const SKULL_START: f64 = 93.0;
-/// The skull's RAM x (ram[47]) is its agent-coordinate x minus this (the real game: an agent at
-/// x 85 died touching a skull whose ram[47] read 48).
+/// The skull's RAM x (`ram[47]`) is its agent-coordinate x minus this (the real game: an agent at
+/// x 85 died touching a skull whose `ram[47]` read 48).
 pub const SKULL_RAM_OFFSET: f64 = 35.0;
 /// The skull kills when |agent x - skull x| is below this and the agent's feet are below
 /// `BOTTOM_FLOOR + SKULL_HEIGHT`.
