@@ -482,12 +482,14 @@ fn dqn_options_on_three_simulators_give_the_same_run_twice() {
     assert!(steps_json.contains("x+y_0"), "{steps_json}");
 }
 
-/// A 6,000-step room run with meta-controller `meta` and episodes of `max_steps`, in dir/run.
-fn short_room_run(dir: &Path, meta: &str, max_steps: usize) -> std::path::PathBuf {
+/// A 6,000-step room run with meta-controller `meta` and episodes of `max_steps`, in dir/run;
+/// `meta_params` is the body of its `[meta_params]` table.
+fn short_room_run(dir: &Path, meta: &str, max_steps: usize, meta_params: &str) -> std::path::PathBuf {
     let amdp = room_amdp(dir);
     let text = format!(
         "env = \"room\"\namdp = {amdp:?}\nmeta = {meta:?}\nsteps = 6_000\nseed = 4\nrun_dir = {:?}\n\
-         option_timeout = 200\ncheckpoint_every = 0\n[dqn]\nlearning_starts = 300\n[room]\nmax_steps = {max_steps}\n",
+         option_timeout = 200\ncheckpoint_every = 0\n[dqn]\nlearning_starts = 300\n[room]\nmax_steps = {max_steps}\n\
+         [meta_params]\n{meta_params}\n",
         dir.join("run")
     );
     let path = dir.join(format!("{meta}.toml"));
@@ -496,12 +498,47 @@ fn short_room_run(dir: &Path, meta: &str, max_steps: usize) -> std::path::PathBu
     dir.join("run")
 }
 
+/// `meta_params.learn_only_at_subgoals`: the Q-table learns from the calls that start at the
+/// episode's start or where the previous call reached its subgoal, and from every call without
+/// it (meta.json counts the calls each value learned from; options.csv lists the calls).
+#[test]
+fn learn_only_at_subgoals_teaches_the_table_from_calls_that_start_at_a_subgoal() {
+    let calls_taught = |only_at_subgoals: bool| {
+        let dir = tempfile::tempdir().unwrap();
+        let run =
+            short_room_run(dir.path(), "q_learning", 1000, &format!("learn_only_at_subgoals = {only_at_subgoals}"));
+        let table: Vec<hsg::agent::meta::QEntry> = hsg::io::read_json(&run.join("meta.json")).unwrap();
+        let taught: u64 = table.iter().flat_map(|e| &e.updates).sum();
+        let calls = std::fs::read_to_string(run.join("options.csv")).unwrap();
+        // Columns: step, episode, option, end, length, acting_only.
+        let (mut all, mut at_subgoal, mut previous) = (0, 0, None::<(String, String)>);
+        for line in calls.lines().skip(1) {
+            let fields: Vec<&str> = line.split(',').collect();
+            let (episode, end) = (fields[1].to_owned(), fields[3].to_owned());
+            let starts_at_subgoal = match &previous {
+                Some((e, previous_end)) if *e == episode => previous_end == "reached",
+                _ => true,
+            };
+            all += 1;
+            at_subgoal += u64::from(starts_at_subgoal);
+            previous = Some((episode, end));
+        }
+        (taught, all, at_subgoal)
+    };
+    let (taught, all, at_subgoal) = calls_taught(false);
+    assert_eq!(taught, all, "the paper's setting learns from every call");
+    let (taught, all, at_subgoal_too) = calls_taught(true);
+    assert_eq!(taught, at_subgoal_too);
+    assert!(at_subgoal_too < all, "some calls start after a timeout or a lost life: {at_subgoal_too} of {all}");
+    assert!(at_subgoal > 0 && at_subgoal_too > 0);
+}
+
 /// `hsg eval --meta-epsilon`: 0 is the greedy meta-controller eval has always played (the same
 /// evaluation to the byte), and exploring picks other options from the same Q-table.
 #[test]
 fn eval_explores_a_learned_meta_controller_only_when_asked() {
     let dir = tempfile::tempdir().unwrap();
-    let run = short_room_run(dir.path(), "q_learning", 1000);
+    let run = short_room_run(dir.path(), "q_learning", 1000, "");
     let (explore, networks) = (hsg::train::Exploration::Epsilon(0.05), hsg::train::Networks::Final);
     let eval = |meta_epsilon: f64| {
         let e = hsg::train::evaluate_into(&run, 5, 7, explore, meta_epsilon, networks, None).unwrap();
@@ -517,7 +554,7 @@ fn eval_explores_a_learned_meta_controller_only_when_asked() {
 #[test]
 fn eval_trajectories_replay_to_the_same_bytes_and_name_the_acting_option() {
     let dir = tempfile::tempdir().unwrap();
-    let (run, traces) = (short_room_run(dir.path(), "fixed", 400), dir.path().join("traces"));
+    let (run, traces) = (short_room_run(dir.path(), "fixed", 400, ""), dir.path().join("traces"));
     let explore = hsg::train::Exploration::Epsilon(0.05);
     hsg::train::evaluate_into(&run, 2, 7, explore, 0.0, hsg::train::Networks::Final, Some(&traces)).unwrap();
     let options = common::room_amdp().options.len() as f64;

@@ -24,6 +24,13 @@ pub struct MetaParams {
     pub learning_rate: f64,
     /// Discount per primitive step.
     pub gamma: f64,
+    /// Beyond the paper: learn only from option calls that start where the abstract state is
+    /// exact, at the episode's start or at the subgoal the previous call reached. After a call
+    /// that timed out, fell or lost a life the state still names the last subgoal, but the agent
+    /// is elsewhere, and what the next call finds there is credited to that subgoal (ant maze,
+    /// Q-learning seed 1: every goal its top-right option reached from the top-left corner came
+    /// right after the goal's option timed out near the goal, and the greedy table went back).
+    pub learn_only_at_subgoals: bool,
 }
 
 impl MetaParams {
@@ -40,7 +47,7 @@ impl MetaParams {
 
 impl Default for MetaParams {
     fn default() -> Self {
-        MetaParams { epsilon: 0.1, learning_rate: 0.2, gamma: 0.99 }
+        MetaParams { epsilon: 0.1, learning_rate: 0.2, gamma: 0.99, learn_only_at_subgoals: false }
     }
 }
 
@@ -48,7 +55,16 @@ impl Default for MetaParams {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct QTable {
     n_options: usize,
-    values: HashMap<AbstractState, Vec<f64>>,
+    values: HashMap<AbstractState, StateValues>,
+}
+
+/// One abstract state's row of the table.
+#[derive(Debug, Clone, PartialEq)]
+struct StateValues {
+    /// Q(state, option), per option.
+    values: Vec<f64>,
+    /// How many option calls each value learned from: a value taught by a few calls is a guess.
+    updates: Vec<u64>,
 }
 
 /// One finished option, as the meta-controller learns from it.
@@ -56,6 +72,9 @@ pub struct QTable {
 pub struct OptionOutcome<'a> {
     /// Where the option started.
     pub state: &'a AbstractState,
+    /// It started where `state` is exact: the episode's start or the subgoal the previous call
+    /// reached (see [`MetaParams::learn_only_at_subgoals`]).
+    pub started_at_subgoal: bool,
     /// The option (index into the abstract MDP's options).
     pub option: usize,
     /// Extrinsic reward discounted within the option: sum over its steps of gamma^i r_i.
@@ -78,12 +97,16 @@ impl QTable {
 
     /// Q(state, option).
     pub fn value(&self, state: &AbstractState, option: usize) -> f64 {
-        self.values.get(state).map_or(0.0, |v| v[option])
+        self.values.get(state).map_or(0.0, |row| row.values[option])
     }
 
     /// The SMDP Q-learning update: Q(s, o) += lr (R + gamma^k max_o' Q(s', o') - Q(s, o)), with
-    /// the bootstrap left out at the end of an episode. Returns the TD error.
+    /// the bootstrap left out at the end of an episode. Returns the TD error (0 for a call
+    /// `learn_only_at_subgoals` leaves out, which changes nothing).
     pub fn update(&mut self, params: &MetaParams, outcome: &OptionOutcome<'_>) -> f64 {
+        if params.learn_only_at_subgoals && !outcome.started_at_subgoal {
+            return 0.0;
+        }
         let bootstrap = if outcome.terminal || outcome.next_allowed.is_empty() {
             0.0
         } else {
@@ -95,9 +118,14 @@ impl QTable {
             params.gamma.powi(outcome.duration as i32) * best
         };
         let n = self.n_options;
-        let q = &mut self.values.entry(outcome.state.clone()).or_insert_with(|| vec![0.0; n])[outcome.option];
+        let row = self
+            .values
+            .entry(outcome.state.clone())
+            .or_insert_with(|| StateValues { values: vec![0.0; n], updates: vec![0; n] });
+        let q = &mut row.values[outcome.option];
         let td = outcome.discounted_reward + bootstrap - *q;
         *q += params.learning_rate * td;
+        row.updates[outcome.option] += 1;
         td
     }
 
@@ -140,15 +168,28 @@ impl QTable {
 
     /// The table as a list sorted by state (JSON objects need string keys; meta.json uses this).
     pub fn to_entries(&self) -> Vec<QEntry> {
-        let mut entries: Vec<QEntry> =
-            self.values.iter().map(|(s, v)| QEntry { state: s.clone(), values: v.clone() }).collect();
+        let mut entries: Vec<QEntry> = self
+            .values
+            .iter()
+            .map(|(s, row)| QEntry { state: s.clone(), values: row.values.clone(), updates: row.updates.clone() })
+            .collect();
         entries.sort_by(|a, b| a.state.0.cmp(&b.state.0));
         entries
     }
 
-    /// The table back from [`to_entries`](Self::to_entries).
+    /// The table back from [`to_entries`](Self::to_entries). Entries without update counts
+    /// (meta.json before they were kept) count none.
     pub fn from_entries(n_options: usize, entries: Vec<QEntry>) -> Self {
-        QTable { n_options, values: entries.into_iter().map(|e| (e.state, e.values)).collect() }
+        let rows = entries.into_iter().map(|e| {
+            let updates = if e.updates.len() == e.values.len() { e.updates } else { vec![0; e.values.len()] };
+            (e.state, StateValues { values: e.values, updates })
+        });
+        QTable { n_options, values: rows.collect() }
+    }
+
+    /// How many option calls Q(state, option) learned from.
+    pub fn updates(&self, state: &AbstractState, option: usize) -> u64 {
+        self.values.get(state).map_or(0, |row| row.updates[option])
     }
 }
 
@@ -160,6 +201,9 @@ pub struct QEntry {
     pub state: AbstractState,
     /// One value per option.
     pub values: Vec<f64>,
+    /// Per option, how many option calls its value learned from.
+    #[serde(default)]
+    pub updates: Vec<u64>,
 }
 
 /// Which option the demonstrations chose in each abstract state, with counts.
@@ -354,7 +398,16 @@ mod tests {
         terminal: bool,
         next_allowed: &'a [usize],
     ) -> OptionOutcome<'a> {
-        OptionOutcome { state, option, discounted_reward, duration, next_state, terminal, next_allowed }
+        OptionOutcome {
+            state,
+            started_at_subgoal: true,
+            option,
+            discounted_reward,
+            duration,
+            next_state,
+            terminal,
+            next_allowed,
+        }
     }
 
     #[test]
@@ -377,6 +430,24 @@ mod tests {
         q.update(&params, &outcome(&s, 0, 5.0, 10, &s2, false, &[1, 2]));
         let target = 5.0 + 0.99f64.powi(10) * 20.0;
         assert!((q.value(&s, 0) - (before + 0.2 * (target - before))).abs() < 1e-12);
+    }
+
+    /// A call that started off its state's subgoal (after a timeout) teaches the table only
+    /// when `learn_only_at_subgoals` is off (the paper's setting).
+    #[test]
+    fn learn_only_at_subgoals_leaves_out_calls_that_started_elsewhere() {
+        let (s, s2) = (state(&[Some(1)]), state(&[None]));
+        let after_a_timeout = OptionOutcome { started_at_subgoal: false, ..outcome(&s, 0, 0.7, 32, &s2, true, &[]) };
+        for (only_at_subgoals, expected) in [(false, 0.2 * 0.7), (true, 0.0)] {
+            let params = MetaParams { learn_only_at_subgoals: only_at_subgoals, ..MetaParams::default() };
+            let mut q = QTable::new(3);
+            q.update(&params, &after_a_timeout);
+            assert!((q.value(&s, 0) - expected).abs() < 1e-12, "{only_at_subgoals}: {}", q.value(&s, 0));
+            assert_eq!(q.updates(&s, 0), u64::from(!only_at_subgoals));
+            // A call from the subgoal itself is learned from either way.
+            q.update(&params, &outcome(&s, 1, 0.5, 10, &s2, true, &[]));
+            assert!((q.value(&s, 1) - 0.1).abs() < 1e-12);
+        }
     }
 
     #[test]

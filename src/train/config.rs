@@ -194,6 +194,7 @@ impl TrainConfig {
             Error::malformed(path, location, e.message().to_owned())
         };
         let mut table: toml::Table = toml::from_str(&text).map_err(located)?;
+        let file_table = table.clone();
         for o in overrides {
             apply_override(&mut table, o)?;
         }
@@ -224,8 +225,15 @@ impl TrainConfig {
         let config = if overrides.is_empty() {
             toml::from_str(&text).map_err(located)?
         } else {
-            TrainConfig::deserialize(toml::Value::Table(table))
-                .map_err(|e| Error::parameter("--set", format!("{}: {}", overrides.join(" "), e.message())))?
+            TrainConfig::deserialize(toml::Value::Table(table)).map_err(|e| {
+                match breaking_override(&file_table, overrides) {
+                    Some(o) => Error::parameter("--set", format!("\"{o}\": {}", e.message())),
+                    // The file's own error, with its line, if it has one.
+                    None => toml::from_str::<TrainConfig>(&text).map_err(located).err().unwrap_or_else(|| {
+                        Error::parameter("--set", format!("{}: {}", overrides.join(" "), e.message()))
+                    }),
+                }
+            })?
         };
         config.check(path, check_demos)?;
         Ok(config)
@@ -328,6 +336,21 @@ impl TrainConfig {
         }
         Ok(())
     }
+}
+
+/// The one of `overrides` without which the config deserializes, so that a bad `--set` is
+/// named alone (`None`: no single one, as when the file itself is bad).
+fn breaking_override<'a>(file_table: &toml::Table, overrides: &'a [String]) -> Option<&'a str> {
+    let parses_without = |skip: usize| {
+        let mut table = file_table.clone();
+        let applied = overrides
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != skip)
+            .all(|(_, o)| apply_override(&mut table, o).is_ok());
+        applied && TrainConfig::deserialize(toml::Value::Table(table)).is_ok()
+    };
+    (0..overrides.len()).find(|&i| parses_without(i)).map(|i| overrides[i].as_str())
 }
 
 /// Sets `KEY=VALUE` (a dotted key) in `table`; VALUE is read as TOML, else as a string.

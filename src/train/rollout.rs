@@ -131,6 +131,8 @@ struct Call {
     meta_chose: bool,
     /// The fixed sequence's last option acting on after its subgoal, not learning.
     finishing: bool,
+    /// It started where the abstract state is exact (`meta_params.learn_only_at_subgoals`).
+    at_subgoal: bool,
 }
 
 /// One simulator's episode in progress.
@@ -138,6 +140,8 @@ struct Episode {
     number: u64,
     life: LifeWatch,
     state: AbstractState,
+    /// The agent is where `state` says: at the start, or the last call reached its subgoal.
+    at_subgoal: bool,
     fixed: FixedController,
     segment: SharedSegment,
     ret: f64,
@@ -203,6 +207,7 @@ impl<E: Env + Send> Runner<E> {
                 number,
                 life: LifeWatch::new(&slot.env, observation),
                 state,
+                at_subgoal: true,
                 fixed,
                 segment: SharedSegment::default(),
                 ret: 0.0,
@@ -289,6 +294,7 @@ fn trace_row(observation: &[f64], action: &Action, reward: f64, option: f64) -> 
 /// Asks the meta-controller for the next option; false when none may start.
 fn start_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episode, observation: &[f64]) -> bool {
     let config = agent.config;
+    let at_subgoal = episode.at_subgoal;
     let call = |option, start: &AbstractState, finishing, meta_chose| Call {
         option,
         start: start.clone(),
@@ -298,6 +304,7 @@ fn start_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episod
         extrinsic: 0.0,
         meta_chose,
         finishing,
+        at_subgoal,
     };
     let Some(h) = &agent.hierarchy else {
         // The flat agent: one call that lasts the episode.
@@ -469,6 +476,7 @@ fn end_call(
     let Some(h) = agent.hierarchy.as_deref_mut() else { return };
     let reached = end == OptionEnd::Reached;
     episode.reached_count += u64::from(reached);
+    episode.at_subgoal = reached;
     if !call.finishing {
         episode.fixed.finished(reached);
     }
@@ -500,6 +508,7 @@ fn end_call(
             &agent.config.meta_params,
             &OptionOutcome {
                 state: &call.start,
+                started_at_subgoal: call.at_subgoal,
                 option: o,
                 discounted_reward: call.discounted,
                 duration: call.k,
