@@ -3,7 +3,7 @@
 #   make run     build, then the room pipeline on the shipped demos (demos/room): segment, draw, build the
 #                abstract MDP (out/room/), a short hierarchical training run (600k steps) and its evaluation
 #                (runs/room-short/); and the maze's abstract MDP (out/antmaze/, what configs/ant*.toml train on)
-#   make test    every test: unit, integration, CLI (cli-tests/)
+#   make test    every test: unit, integration, CLI (cli-tests/); then `make lint` (rustfmt, clippy, rustdoc)
 #   make run-antmaze  segment the shipped ant demos (demos/antmaze), draw them, build the abstract MDP (out/antmaze/);
 #                then `hsg train --config configs/ant.toml` trains PPO options on it
 #   make bench   criterion benchmarks, hsg against sklearn-based TSC on the same files, MuJoCo's Ant,
@@ -35,7 +35,7 @@ VENV             := $(CACHE)/venv
 PYTHON           := $(VENV)/bin/python
 OUT              ?= out
 
-.PHONY: all build build-torch run room-amdp run-waypoints run-antmaze test test-torch bench fixtures rom build-ale ale-room-amdp test-ale reproduce clean
+.PHONY: all build build-torch run room-amdp run-waypoints run-antmaze test lint test-torch bench fixtures rom build-ale ale-room-amdp test-ale reproduce clean
 
 all: build
 
@@ -71,6 +71,13 @@ run-antmaze: build
 
 test:
 	cargo test --release --locked
+	$(MAKE) lint
+
+# Formatting, and clippy's and rustdoc's warnings as errors (part of `make test`).
+lint:
+	cargo fmt --check
+	cargo clippy --release --locked --all-targets -- -D warnings
+	RUSTDOCFLAGS="-D warnings" cargo doc --release --locked --no-deps --lib
 
 # The same suite with the libtorch backend compiled in: its passes checked against the plain ones.
 test-torch: $(LIBTORCH_DIR)/.complete

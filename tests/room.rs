@@ -83,7 +83,7 @@ fn walking_off_the_start_platform_either_way_is_fatal() {
         let mut r = room();
         press_until(&mut r, dir, 30, dead);
         assert_eq!(r.state().y, MIDDLE_FLOOR, "a 43-unit fall to y 192");
-        assert!(TOP_FLOOR - MIDDLE_FLOOR > FATAL_FALL);
+        const { assert!(TOP_FLOOR - MIDDLE_FLOOR > FATAL_FALL, "the walk-off is a fatal fall") };
     }
 }
 

@@ -57,7 +57,8 @@ fn options_following_the_demos_collect_the_key_within_sixty_thousand_steps() {
     // least one call, some call reaching its subgoal, and no fall or budget in the room.
     let mut listed: Vec<&String> = e.option_ends.keys().collect();
     let mut expected: Vec<&String> = ids.iter().collect();
-    (listed.sort(), expected.sort());
+    listed.sort();
+    expected.sort();
     assert_eq!(listed, expected);
     assert!(e.option_ends.values().all(|ends| ends.len() == 6), "{:?}", e.option_ends);
     let calls: usize = e.option_ends.values().flat_map(|ends| ends.values()).sum();

@@ -47,7 +47,7 @@ impl Demonstration {
     /// # Panics
     /// If `values` is not a whole number of rows (a programming error).
     pub fn new(source: DemoSource, columns: Vec<String>, values: Vec<f64>) -> Self {
-        assert!(!columns.is_empty() && values.len() % columns.len() == 0, "values must fill whole rows");
+        assert!(!columns.is_empty() && values.len().is_multiple_of(columns.len()), "values must fill whole rows");
         Demonstration { source, columns, values }
     }
 

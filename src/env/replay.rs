@@ -39,7 +39,7 @@ pub fn discrete_actions(demo: &Demonstration) -> Result<Vec<usize>> {
     (0..demo.len())
         .map(|t| {
             let a = demo.row(t)[col];
-            if a.fract() != 0.0 || a < 0.0 || a > 1e9 {
+            if a.fract() != 0.0 || !(0.0..=1e9).contains(&a) {
                 return Err(Error::malformed(
                     &demo.source.file,
                     format!("line {}, column \"action\"", t + 2),

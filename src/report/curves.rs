@@ -24,7 +24,7 @@ pub struct Curve {
 }
 
 /// The (step, return) of every episode in `run`'s metrics.csv.
-fn episodes(run: &Path) -> Result<Vec<(f64, f64)>> {
+fn episodes(run: &Path) -> Result<RunEpisodes> {
     let path = run.join("metrics.csv");
     let text = std::fs::read_to_string(&path).map_err(|source| Error::Read { path: path.clone(), source })?;
     let mut out = Vec::new();
@@ -71,11 +71,14 @@ fn over_runs(per_run: &[Vec<f64>], width: f64) -> Vec<(f64, f64, f64, f64)> {
         .collect()
 }
 
+/// One run's episodes as (step at its end, return).
+type RunEpisodes = Vec<(f64, f64)>;
+
 /// The curves of `groups` (config name, its runs), over a common x axis up to the longest run;
 /// each config's curve ends with its own longest run (a 2M-step config beside a 4.5M-step one
 /// is not drawn flat to 4.5M).
 pub fn curves(groups: &[(String, Vec<PathBuf>)]) -> Result<Vec<Curve>> {
-    let all: Vec<Vec<Vec<(f64, f64)>>> = groups
+    let all: Vec<Vec<RunEpisodes>> = groups
         .iter()
         .map(|(_, runs)| runs.iter().map(|r| episodes(r)).collect::<Result<_>>())
         .collect::<Result<_>>()?;
@@ -83,8 +86,8 @@ pub fn curves(groups: &[(String, Vec<PathBuf>)]) -> Result<Vec<Curve>> {
 }
 
 /// [`curves`] from each config's runs' (step, return) episodes.
-fn curves_of(groups: Vec<(String, Vec<Vec<(f64, f64)>>)>) -> Vec<Curve> {
-    let last_step = |runs: &[Vec<(f64, f64)>]| runs.iter().flatten().map(|e| e.0).fold(0.0, f64::max);
+fn curves_of(groups: Vec<(String, Vec<RunEpisodes>)>) -> Vec<Curve> {
+    let last_step = |runs: &[RunEpisodes]| runs.iter().flatten().map(|e| e.0).fold(0.0, f64::max);
     let max_step = groups.iter().map(|(_, runs)| last_step(runs)).fold(1.0, f64::max);
     let width = max_step / BINS as f64;
     groups

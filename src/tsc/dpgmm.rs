@@ -413,8 +413,8 @@ impl DpGmm {
             let offsets: &[f64; D] = self.precision_offset[c * D..(c + 1) * D].try_into().expect("D offsets");
             let mut maha = 0.0;
             let mut start = 0;
-            for j in 0..D {
-                let mut y = -offsets[j];
+            for (j, offset) in offsets.iter().enumerate() {
+                let mut y = -offset;
                 for i in 0..=j {
                     y += columns[start + i] * x[i];
                 }

@@ -18,7 +18,7 @@ impl Points {
     /// If `data.len()` is not a multiple of `dim` or the weights do not match: a programming
     /// error, never a user's.
     pub fn new(data: Vec<f64>, dim: usize, weights: Option<Vec<f64>>) -> Self {
-        assert!(dim > 0 && data.len() % dim == 0, "point data must be a whole number of rows");
+        assert!(dim > 0 && data.len().is_multiple_of(dim), "point data must be a whole number of rows");
         if let Some(w) = &weights {
             assert_eq!(w.len(), data.len() / dim, "one weight per point");
         }

@@ -2,7 +2,9 @@
 
 use std::f64::consts::PI;
 
-/// Lanczos coefficients (g = 7, n = 9), the set used by most numerical libraries.
+/// Lanczos coefficients (g = 7, n = 9), the set used by most numerical libraries, with their
+/// published digits (more than an f64 holds).
+#[allow(clippy::excessive_precision)]
 const LANCZOS: [f64; 9] = [
     0.999_999_999_999_809_93,
     676.520_368_121_885_1,

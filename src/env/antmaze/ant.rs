@@ -48,7 +48,7 @@ const ANGULAR_DOF: usize = 3;
 /// Stiffness of joint `j`'s servo spring: [`MAX_FORCE`] at the far end of its range from the
 /// other end, so no target asks for more than ant.xml's motor strength.
 fn stiffness(j: usize) -> f32 {
-    let half = if j % 2 == 0 { HIP_RANGE } else { ANKLE_RANGE };
+    let half = if j.is_multiple_of(2) { HIP_RANGE } else { ANKLE_RANGE };
     MAX_FORCE / (2.0 * half)
 }
 /// Torso height at the start: standing on its feet in the build pose (ant.xml drops the ant
@@ -154,7 +154,7 @@ impl AntBody {
     /// The parent and child body of joint `j`.
     fn bodies(&self, j: usize) -> (RigidBodyHandle, RigidBodyHandle) {
         let leg = j / 2;
-        if j % 2 == 0 {
+        if j.is_multiple_of(2) {
             (self.torso, self.thighs[leg])
         } else {
             (self.thighs[leg], self.shins[leg])
@@ -186,7 +186,7 @@ impl AntBody {
 
     /// Half the range of joint `j`: actions in [-1, 1] map to +- this about the build pose.
     pub fn half_range(j: usize) -> f32 {
-        if j % 2 == 0 {
+        if j.is_multiple_of(2) {
             HIP_RANGE
         } else {
             ANKLE_RANGE
