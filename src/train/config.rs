@@ -194,7 +194,6 @@ impl TrainConfig {
             Error::malformed(path, location, e.message().to_owned())
         };
         let mut table: toml::Table = toml::from_str(&text).map_err(located)?;
-        let file_table = table.clone();
         for o in overrides {
             apply_override(&mut table, o)?;
         }
@@ -226,7 +225,7 @@ impl TrainConfig {
             toml::from_str(&text).map_err(located)?
         } else {
             TrainConfig::deserialize(toml::Value::Table(table)).map_err(|e| {
-                match breaking_override(&file_table, overrides) {
+                match breaking_override(&text, overrides) {
                     Some(o) => Error::parameter("--set", format!("\"{o}\": {}", e.message())),
                     // The file's own error, with its line, if it has one.
                     None => toml::from_str::<TrainConfig>(&text).map_err(located).err().unwrap_or_else(|| {
@@ -340,9 +339,9 @@ impl TrainConfig {
 
 /// The one of `overrides` without which the config deserializes, so that a bad `--set` is
 /// named alone (`None`: no single one, as when the file itself is bad).
-fn breaking_override<'a>(file_table: &toml::Table, overrides: &'a [String]) -> Option<&'a str> {
+fn breaking_override<'a>(text: &str, overrides: &'a [String]) -> Option<&'a str> {
     let parses_without = |skip: usize| {
-        let mut table = file_table.clone();
+        let Ok(mut table) = toml::from_str::<toml::Table>(text) else { return false };
         let applied = overrides
             .iter()
             .enumerate()

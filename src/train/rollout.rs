@@ -131,8 +131,6 @@ struct Call {
     meta_chose: bool,
     /// The fixed sequence's last option acting on after its subgoal, not learning.
     finishing: bool,
-    /// It started where the abstract state is exact (`meta_params.learn_only_at_subgoals`).
-    at_subgoal: bool,
 }
 
 /// One simulator's episode in progress.
@@ -140,7 +138,8 @@ struct Episode {
     number: u64,
     life: LifeWatch,
     state: AbstractState,
-    /// The agent is where `state` says: at the start, or the last call reached its subgoal.
+    /// The agent is where `state` says: at the start, or the last call reached its subgoal
+    /// (`meta_params.learn_only_at_subgoals`).
     at_subgoal: bool,
     fixed: FixedController,
     segment: SharedSegment,
@@ -294,7 +293,6 @@ fn trace_row(observation: &[f64], action: &Action, reward: f64, option: f64) -> 
 /// Asks the meta-controller for the next option; false when none may start.
 fn start_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episode, observation: &[f64]) -> bool {
     let config = agent.config;
-    let at_subgoal = episode.at_subgoal;
     let call = |option, start: &AbstractState, finishing, meta_chose| Call {
         option,
         start: start.clone(),
@@ -304,7 +302,6 @@ fn start_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episod
         extrinsic: 0.0,
         meta_chose,
         finishing,
-        at_subgoal,
     };
     let Some(h) = &agent.hierarchy else {
         // The flat agent: one call that lasts the episode.
@@ -476,7 +473,8 @@ fn end_call(
     let Some(h) = agent.hierarchy.as_deref_mut() else { return };
     let reached = end == OptionEnd::Reached;
     episode.reached_count += u64::from(reached);
-    episode.at_subgoal = reached;
+    // Where this call started is where the last one left the agent.
+    let started_at_subgoal = std::mem::replace(&mut episode.at_subgoal, reached);
     if !call.finishing {
         episode.fixed.finished(reached);
     }
@@ -508,7 +506,7 @@ fn end_call(
             &agent.config.meta_params,
             &OptionOutcome {
                 state: &call.start,
-                started_at_subgoal: call.at_subgoal,
+                started_at_subgoal,
                 option: o,
                 discounted_reward: call.discounted,
                 duration: call.k,
