@@ -11,7 +11,7 @@ pub mod hdqn;
 pub mod learner;
 pub mod meta;
 pub mod mlp;
-mod params;
+pub(crate) mod params;
 pub mod ppo;
 pub mod replay;
 pub mod tensors;

@@ -1,5 +1,5 @@
-//! Range checks shared by the learners' hyperparameters (linfa style: checked before anything
-//! is fitted, the first bad key named).
+//! Range checks shared by the learners' hyperparameters and the simulators' settings (linfa
+//! style: checked before anything is fitted, the first bad key named).
 
 /// In [0, 1].
 pub(crate) fn unit(x: f64) -> bool {

@@ -159,6 +159,13 @@ impl Default for AleConfig {
     }
 }
 
+impl AleConfig {
+    /// Checks the settings before the game is started: `Err((key, what is wrong))`.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        crate::agent::params::first_failure(&[("max_steps", self.max_steps > 0, "must be at least 1")])
+    }
+}
+
 /// The real game.
 #[cfg(feature = "ale")]
 pub struct Ale {

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::demos;
+use super::{demos, shaping};
 use crate::agent::dqn::DqnParams;
 use crate::agent::hdqn::HdqnParams;
 use crate::agent::meta::{MetaParams, PolicyReuse};
@@ -257,6 +257,12 @@ impl TrainConfig {
         config.dqn.check().map_err(|(key, message)| Error::malformed(path, format!("dqn.{key}"), message))?;
         config.ppo.check().map_err(|(key, message)| Error::malformed(path, format!("ppo.{key}"), message))?;
         config.hdqn.check().map_err(|(key, message)| Error::malformed(path, format!("hdqn.{key}"), message))?;
+        match config.simulator() {
+            Simulator::Room => config.room.check().map_err(|(key, message)| (format!("room.{key}"), message)),
+            Simulator::AntMaze => config.antmaze.check().map_err(|(key, message)| (format!("antmaze.{key}"), message)),
+            Simulator::Ale => config.ale.check().map_err(|(key, message)| (format!("ale.{key}"), message)),
+        }
+        .map_err(|(key, message)| Error::malformed(path, key, message))?;
         if config.meta == MetaKind::Hdqn && config.demos.is_some() {
             return Err(Error::malformed(
                 path,
@@ -272,6 +278,16 @@ impl TrainConfig {
         }
         if !config.tilt_penalty.is_finite() || config.tilt_penalty < 0.0 {
             return Err(Error::malformed(path, "tilt_penalty", "must be a number >= 0"));
+        }
+        if config.tilt_penalty > 0.0 && config.antmaze.max_tilt_degrees <= shaping::FREE_TILT_DEGREES {
+            return Err(Error::malformed(
+                path,
+                "antmaze.max_tilt_degrees",
+                format!(
+                    "must exceed {} degrees (the tilt that costs nothing) when tilt_penalty > 0",
+                    shaping::FREE_TILT_DEGREES
+                ),
+            ));
         }
         if config.flat_shaping > 0.0 && config.meta != MetaKind::Flat {
             return Err(Error::malformed(

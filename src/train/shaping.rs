@@ -29,14 +29,16 @@ pub(crate) fn toward_goal(config: &TrainConfig, before: &[f64], after: &[f64], t
 }
 
 /// The cost of a step that ends in `after` (`tilt_penalty`): `tilt_penalty` times the tilt past
-/// [`FREE_TILT_DEGREES`] as a fraction of the rest of the way to 90 degrees (a fall), so a step
-/// at 90 degrees costs `tilt_penalty`; subtracted from the learner's reward.
+/// [`FREE_TILT_DEGREES`] as a fraction of the rest of the way to `antmaze.max_tilt_degrees` (a
+/// fall; 90 by default), so a step at the fall's tilt costs `tilt_penalty`; subtracted from the
+/// learner's reward.
 pub(crate) fn tilt_cost(config: &TrainConfig, after: &[f64]) -> f64 {
     if config.tilt_penalty == 0.0 {
         return 0.0;
     }
     let tilt = tilt_degrees(after);
-    config.tilt_penalty * ((tilt - FREE_TILT_DEGREES) / (90.0 - FREE_TILT_DEGREES)).max(0.0)
+    let fall = config.antmaze.max_tilt_degrees;
+    config.tilt_penalty * ((tilt - FREE_TILT_DEGREES) / (fall - FREE_TILT_DEGREES)).max(0.0)
 }
 
 #[cfg(test)]
@@ -79,6 +81,15 @@ mod tests {
         assert!((at(52.5) - 2.5).abs() < 1e-9, "halfway from 15 to 90 degrees: {}", at(52.5));
         assert!(at(30.0) < at(45.0) && at(45.0) < at(60.0));
         assert_eq!(tilt_cost(&config(0.0), &tilted(80.0)), 0.0, "off");
+    }
+
+    /// The cost reaches `tilt_penalty` at the fall's tilt the maze is set to, not at a constant.
+    #[test]
+    fn tilt_cost_is_full_at_the_configured_fall() {
+        let mut c = config(4.0);
+        c.antmaze.max_tilt_degrees = 45.0;
+        assert!((tilt_cost(&c, &tilted(45.0)) - 4.0).abs() < 1e-9, "{}", tilt_cost(&c, &tilted(45.0)));
+        assert!((tilt_cost(&c, &tilted(30.0)) - 2.0).abs() < 1e-9, "halfway from 15 to 45 degrees");
     }
 
     #[test]

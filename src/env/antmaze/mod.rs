@@ -121,6 +121,26 @@ impl Default for AntMazeConfig {
     }
 }
 
+impl AntMazeConfig {
+    /// Checks the settings before a maze is made: `Err((key, what is wrong))` names the first
+    /// bad one. Without it a `max_steps` of 0 or no solver iteration trains on nothing, silently.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        use crate::agent::params::{at_least_zero, first_failure};
+        let (low, high) = self.healthy_z;
+        first_failure(&[
+            ("max_steps", self.max_steps > 0, "must be at least 1"),
+            (
+                "healthy_z",
+                low.is_finite() && !high.is_nan() && low < high,
+                "must be [low, high] with a finite low below high (high may be inf)",
+            ),
+            ("max_tilt_degrees", self.max_tilt_degrees > 0.0 && self.max_tilt_degrees <= 180.0, "must lie in (0, 180]"),
+            ("solver_iterations", (1..=64).contains(&self.solver_iterations), "must lie in 1..=64"),
+            ("reset_noise", at_least_zero(self.reset_noise), "must be a number >= 0"),
+        ])
+    }
+}
+
 /// How upright an observation's torso stands: the z component of its own z axis, from the
 /// orientation quaternion (w, x, y, z) at features 3-6; 1 upright, 0 on its side, -1 on its back.
 pub fn uprightness(observation: &[f64]) -> f64 {
@@ -325,5 +345,26 @@ impl Env for AntMaze {
     fn is_success(&self, step: &Step) -> bool {
         // Only reaching the goal pays.
         step.reward > 0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each bad setting is named; the defaults pass.
+    #[test]
+    fn check_names_the_first_bad_setting() {
+        assert_eq!(AntMazeConfig::default().check(), Ok(()));
+        let bad = |config: AntMazeConfig| config.check().expect_err("a bad setting").0;
+        let d = AntMazeConfig::default;
+        assert_eq!(bad(AntMazeConfig { max_steps: 0, ..d() }), "max_steps");
+        assert_eq!(bad(AntMazeConfig { healthy_z: (0.5, 0.2), ..d() }), "healthy_z");
+        assert_eq!(bad(AntMazeConfig { healthy_z: (f64::NAN, 1.0), ..d() }), "healthy_z");
+        assert_eq!(bad(AntMazeConfig { max_tilt_degrees: -1.0, ..d() }), "max_tilt_degrees");
+        assert_eq!(bad(AntMazeConfig { max_tilt_degrees: f64::NAN, ..d() }), "max_tilt_degrees");
+        assert_eq!(bad(AntMazeConfig { solver_iterations: 0, ..d() }), "solver_iterations");
+        assert_eq!(bad(AntMazeConfig { reset_noise: f64::NAN, ..d() }), "reset_noise");
+        assert_eq!(bad(AntMazeConfig { reset_noise: -0.1, ..d() }), "reset_noise");
     }
 }

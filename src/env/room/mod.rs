@@ -158,6 +158,13 @@ impl Default for RoomConfig {
     }
 }
 
+impl RoomConfig {
+    /// Checks the settings before a room is made: `Err((key, what is wrong))`.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        crate::agent::params::first_failure(&[("max_steps", self.max_steps > 0, "must be at least 1")])
+    }
+}
+
 /// What the agent is doing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Mode {
