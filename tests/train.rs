@@ -510,19 +510,15 @@ fn learn_only_at_subgoals_teaches_the_table_from_calls_that_start_at_a_subgoal()
             short_room_run(dir.path(), "q_learning", 1000, &format!("learn_only_at_subgoals = {only_at_subgoals}"));
         let table: Vec<hsg::agent::meta::QEntry> = hsg::io::read_json(&run.join("meta.json")).unwrap();
         let taught: u64 = table.iter().flat_map(|e| &e.updates).sum();
-        let calls = std::fs::read_to_string(run.join("options.csv")).unwrap();
-        // Columns: step, episode, option, end, length, acting_only.
-        let (mut all, mut at_subgoal, mut previous) = (0, 0, None::<(String, String)>);
-        for line in calls.lines().skip(1) {
-            let fields: Vec<&str> = line.split(',').collect();
-            let (episode, end) = (fields[1].to_owned(), fields[3].to_owned());
-            let starts_at_subgoal = match &previous {
-                Some((e, previous_end)) if *e == episode => previous_end == "reached",
+        let calls = hsg::train::read_option_calls(&run.join("options.csv")).unwrap();
+        let (mut all, mut at_subgoal) = (0, 0);
+        for (i, call) in calls.iter().enumerate() {
+            let starts_at_subgoal = match i.checked_sub(1).map(|j| &calls[j]) {
+                Some(previous) if previous.episode == call.episode => previous.end == hsg::train::OptionEnd::Reached,
                 _ => true,
             };
             all += 1;
             at_subgoal += u64::from(starts_at_subgoal);
-            previous = Some((episode, end));
         }
         (taught, all, at_subgoal)
     };

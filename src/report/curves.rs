@@ -10,6 +10,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::train::OptionEnd;
 
 /// Bins of the x axis.
 const BINS: usize = 50;
@@ -202,19 +203,11 @@ pub fn draw_option_success(groups: &[(String, Vec<PathBuf>)], dir: &Path) -> Res
 /// (step, option id, reached) of each learning call in `run`'s options.csv (none without one).
 fn option_calls(run: &Path) -> Result<Vec<(f64, String, bool)>> {
     let path = run.join("options.csv");
-    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(Vec::new()) };
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
-        let cells: Vec<&str> = line.split(',').collect();
-        let step = cells.first().and_then(|s| s.parse::<f64>().ok());
-        let (Some(step), Some(id), Some(end)) = (step, cells.get(2), cells.get(3)) else {
-            return Err(Error::malformed(&path, format!("line {}", i + 1), "expected step,episode,option,end,..."));
-        };
-        if cells.get(5) != Some(&"1") {
-            out.push((step, (*id).to_owned(), *end == "reached"));
-        }
+    if !path.exists() {
+        return Ok(Vec::new());
     }
-    Ok(out)
+    let calls = crate::train::read_option_calls(&path)?.into_iter().filter(|c| !c.acting_only);
+    Ok(calls.map(|c| (c.step as f64, c.option, c.end == OptionEnd::Reached)).collect())
 }
 
 fn plot<B: DrawingBackend>(

@@ -25,7 +25,7 @@ pub mod sweep;
 pub use checkpoint::checkpoint_dir;
 pub use config::{MetaKind, Simulator, TrainConfig};
 pub use eval::{evaluate, evaluate_into, Evaluation, Exploration, Networks};
-pub use records::{EpisodeRecord, OptionEnd, OptionRecord};
+pub use records::{read_option_calls, EpisodeRecord, OptionCallRow, OptionEnd, OptionRecord};
 
 use std::path::{Path, PathBuf};
 

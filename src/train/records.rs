@@ -1,11 +1,13 @@
 //! What a run records: one row per episode (metrics.csv) and one per option call
-//! (options.csv), the types and their writers.
+//! (options.csv), the types, their writers, and the reader of options.csv.
+
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
 use super::TrainConfig;
 use crate::amdp::AbstractMdp;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::io::write_atomic;
 
 /// One finished episode.
@@ -89,7 +91,7 @@ pub struct OptionRecord {
 
 /// options.csv: one row per option call.
 pub(super) fn write_option_calls(config: &TrainConfig, amdp: &AbstractMdp, calls: &[OptionRecord]) -> Result<()> {
-    let mut csv = String::from("step,episode,option,end,length,acting_only\n");
+    let mut csv = format!("{OPTION_CALLS_HEADER}\n");
     for c in calls {
         let id = &amdp.options[c.option].id;
         let line = format!("{},{},{id},{},{},{}\n", c.step, c.episode, c.end.name(), c.length, u8::from(c.acting_only));
@@ -97,6 +99,57 @@ pub(super) fn write_option_calls(config: &TrainConfig, amdp: &AbstractMdp, calls
     }
     write_atomic(&config.run_dir.join("options.csv"), csv.as_bytes())
 }
+
+/// One row of options.csv read back: an [`OptionRecord`] whose option is named by its subgoal's
+/// id, as the file writes it, so that a reader needs no amdp.json.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptionCallRow {
+    /// Primitive steps taken in the run when the option ended.
+    pub step: u64,
+    /// Episode number.
+    pub episode: u64,
+    /// The option's id (its subgoal's) in the amdp.json.
+    pub option: String,
+    /// How it ended.
+    pub end: OptionEnd,
+    /// Its steps (the death animation included).
+    pub length: u32,
+    /// The fixed sequence's last option acting on after its subgoal, not learning.
+    pub acting_only: bool,
+}
+
+/// Reads an options.csv that [`write_option_calls`] wrote; a bad row is named by its line.
+pub fn read_option_calls(path: &Path) -> Result<Vec<OptionCallRow>> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+    let mut lines = text.lines().enumerate();
+    if lines.next().map(|(_, header)| header) != Some(OPTION_CALLS_HEADER) {
+        return Err(Error::malformed(path, "line 1", format!("expected the header {OPTION_CALLS_HEADER}")));
+    }
+    lines
+        .map(|(i, line)| {
+            let bad = || {
+                Error::malformed(path, format!("line {}", i + 1), "expected step,episode,option,end,length,acting_only")
+            };
+            let cells: Vec<&str> = line.split(',').collect();
+            let [step, episode, option, end, length, acting_only] = cells[..] else { return Err(bad()) };
+            Ok(OptionCallRow {
+                step: step.parse().map_err(|_| bad())?,
+                episode: episode.parse().map_err(|_| bad())?,
+                option: option.to_owned(),
+                end: OptionEnd::ALL.into_iter().find(|e| e.name() == end).ok_or_else(bad)?,
+                length: length.parse().map_err(|_| bad())?,
+                acting_only: match acting_only {
+                    "0" => false,
+                    "1" => true,
+                    _ => return Err(bad()),
+                },
+            })
+        })
+        .collect()
+}
+
+/// options.csv's columns.
+const OPTION_CALLS_HEADER: &str = "step,episode,option,end,length,acting_only";
 
 /// metrics.csv: one row per episode.
 pub(super) fn write_metrics(config: &TrainConfig, records: &[EpisodeRecord]) -> Result<()> {
@@ -114,4 +167,27 @@ pub(super) fn write_metrics(config: &TrainConfig, records: &[EpisodeRecord]) -> 
         ));
     }
     write_atomic(&config.run_dir.join("metrics.csv"), csv.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn read_option_calls_reads_each_row_and_names_a_bad_one_by_its_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("options.csv");
+        let header = OPTION_CALLS_HEADER;
+        std::fs::write(&path, format!("{header}\n120,0,x+y/0,reached,120,0\n900,0,x+y/1,timed_out,780,1\n")).unwrap();
+        let calls = read_option_calls(&path).unwrap();
+        assert_eq!(calls.len(), 2);
+        assert_eq!((calls[0].step, calls[0].option.as_str(), calls[0].end), (120, "x+y/0", OptionEnd::Reached));
+        assert_eq!((calls[1].end, calls[1].length, calls[1].acting_only), (OptionEnd::TimedOut, 780, true));
+
+        std::fs::write(&path, format!("{header}\n120,0,x+y/0,reached,120,0\n900,0,x+y/1,wandered,780,0\n")).unwrap();
+        let error = read_option_calls(&path).unwrap_err().to_string();
+        assert!(error.contains("options.csv:line 3: expected step,episode"), "{error}");
+        std::fs::write(&path, "step,episode\n").unwrap();
+        assert!(read_option_calls(&path).unwrap_err().to_string().contains("line 1"));
+    }
 }
