@@ -118,7 +118,7 @@ pub struct OptionCallRow {
     pub acting_only: bool,
 }
 
-/// Reads an options.csv that [`write_option_calls`] wrote; a bad row is named by its line.
+/// Reads a run's options.csv (as training writes it); a bad row is named by its line.
 pub fn read_option_calls(path: &Path) -> Result<Vec<OptionCallRow>> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
     let mut lines = text.lines().enumerate();
