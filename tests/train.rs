@@ -511,16 +511,13 @@ fn learn_only_at_subgoals_teaches_the_table_from_calls_that_start_at_a_subgoal()
         let table: Vec<hsg::agent::meta::QEntry> = hsg::io::read_json(&run.join("meta.json")).unwrap();
         let taught: u64 = table.iter().flat_map(|e| &e.updates).sum();
         let calls = hsg::train::read_option_calls(&run.join("options.csv")).unwrap();
-        let (mut all, mut at_subgoal) = (0, 0);
-        for (i, call) in calls.iter().enumerate() {
-            let starts_at_subgoal = match i.checked_sub(1).map(|j| &calls[j]) {
-                Some(previous) if previous.episode == call.episode => previous.end == hsg::train::OptionEnd::Reached,
-                _ => true,
-            };
-            all += 1;
-            at_subgoal += u64::from(starts_at_subgoal);
-        }
-        (taught, all, at_subgoal)
+        // A call starts at a subgoal when it is its episode's first or follows one that reached.
+        let first = u64::from(!calls.is_empty());
+        let after_reached = calls
+            .windows(2)
+            .filter(|w| w[0].episode != w[1].episode || w[0].end == hsg::train::OptionEnd::Reached)
+            .count() as u64;
+        (taught, calls.len() as u64, first + after_reached)
     };
     let (taught, all, at_subgoal) = calls_taught(false);
     assert_eq!(taught, all, "the paper's setting learns from every call");

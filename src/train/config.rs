@@ -257,12 +257,12 @@ impl TrainConfig {
         config.dqn.check().map_err(|(key, message)| Error::malformed(path, format!("dqn.{key}"), message))?;
         config.ppo.check().map_err(|(key, message)| Error::malformed(path, format!("ppo.{key}"), message))?;
         config.hdqn.check().map_err(|(key, message)| Error::malformed(path, format!("hdqn.{key}"), message))?;
-        match config.simulator() {
-            Simulator::Room => config.room.check().map_err(|(key, message)| (format!("room.{key}"), message)),
-            Simulator::AntMaze => config.antmaze.check().map_err(|(key, message)| (format!("antmaze.{key}"), message)),
-            Simulator::Ale => config.ale.check().map_err(|(key, message)| (format!("ale.{key}"), message)),
-        }
-        .map_err(|(key, message)| Error::malformed(path, key, message))?;
+        let (section, settings) = match config.simulator() {
+            Simulator::Room => ("room", config.room.check()),
+            Simulator::AntMaze => ("antmaze", config.antmaze.check()),
+            Simulator::Ale => ("ale", config.ale.check()),
+        };
+        settings.map_err(|(key, message)| Error::malformed(path, format!("{section}.{key}"), message))?;
         if config.meta == MetaKind::Hdqn && config.demos.is_some() {
             return Err(Error::malformed(
                 path,
