@@ -406,17 +406,24 @@ fn report(args: cli::ReportArgs, quiet: bool) -> Result<(), Error> {
     let curves = hsg::report::curves::curves(&groups)?;
     let demos = runs.iter().find_map(|r| hsg::report::curves::demos_return(&r.run));
     hsg::report::curves::draw(&curves, demos, &args.output)?;
-    hsg::report::curves::draw_option_success(&groups, &args.output)?;
-    if let Some(first) = runs.first() {
-        hsg::report::map::draw_subgoal_map(&first.run, &args.output)?;
+    let option_figures = hsg::report::curves::draw_option_success(&groups, &args.output)?;
+    // The map of the first run that has an abstract MDP: a flat baseline listed first has none.
+    let mut map = false;
+    for run in &runs {
+        if hsg::report::map::draw_subgoal_map(&run.run, &args.output)? {
+            map = true;
+            break;
+        }
     }
     if !quiet {
-        eprintln!(
-            "{} runs, {} configs -> {} (table.md, table.csv, curves.png/svg, options-CONFIG.png/svg, subgoals.png)",
-            runs.len(),
-            groups.len(),
-            args.output.display()
-        );
+        let mut written = String::from("table.md, table.csv, curves.png/svg");
+        if option_figures > 0 {
+            written += &format!(", options-CONFIG.png/svg for {option_figures} configs");
+        }
+        if map {
+            written += ", subgoals.png";
+        }
+        eprintln!("{} runs, {} configs -> {} ({written})", runs.len(), groups.len(), args.output.display());
     }
     Ok(())
 }

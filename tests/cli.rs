@@ -511,3 +511,37 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
          room-seed0,room,0,320,4,250,0.5,400,1\nroom-seed1,room,1,200,2,,0,100,0\n"
     );
 }
+
+/// Regression: `hsg report` drew its subgoal map from the first run only, so a flat baseline
+/// listed first meant no map, while the summary still named subgoals.png (session 16's ant
+/// report). The map now comes from the first run with an abstract MDP, and the summary names only
+/// what was written.
+#[test]
+fn report_draws_the_map_of_the_first_run_with_an_abstract_mdp_and_says_what_it_wrote() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["room-dqn-seed0", "room-seed0"] {
+        let run = dir.path().join(name);
+        std::fs::create_dir_all(&run).unwrap();
+        std::fs::write(
+            run.join("metrics.csv"),
+            "step,episode,return,length,success,options_run,subgoals_reached\n90,0,0,90,0,0,0\n",
+        )
+        .unwrap();
+        std::fs::write(run.join("eval.json"), "{\"mean_return\": 0, \"success_rate\": 0, \"episodes\": 1}").unwrap();
+    }
+    let amdp = dir.path().join("amdp.json");
+    common::room_amdp().write(&amdp).unwrap();
+    std::fs::write(dir.path().join("room-dqn-seed0/config.toml"), "meta = \"flat\"\n").unwrap();
+    std::fs::write(dir.path().join("room-seed0/config.toml"), format!("amdp = {amdp:?}\n")).unwrap();
+    // Flat alone: no map, and the summary does not claim one.
+    let flat = hsg().current_dir(dir.path()).args(["report", "room-dqn-seed0", "-o", "flat"]).assert().success();
+    let said = String::from_utf8(flat.get_output().stderr.clone()).unwrap();
+    assert!(!dir.path().join("flat/subgoals.png").exists());
+    assert!(said.contains("curves.png/svg") && !said.contains("subgoals.png") && !said.contains("options-"), "{said}");
+    // The flat run first, the hierarchical one second: the map is the second's.
+    let both =
+        hsg().current_dir(dir.path()).args(["report", "room-dqn-seed0", "room-seed0", "-o", "both"]).assert().success();
+    let said = String::from_utf8(both.get_output().stderr.clone()).unwrap();
+    assert!(dir.path().join("both/subgoals.png").exists(), "{said}");
+    assert!(said.contains("subgoals.png"), "{said}");
+}

@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 use crate::amdp::AbstractMdp;
 use crate::error::Result;
 
-/// Draws `dir/subgoals.png` for `run` when its config names an amdp.json of `room` or `antmaze`;
-/// returns whether it drew one.
+/// Draws `dir/subgoals.png` for `run` when its config names an amdp.json of `room`, the real game
+/// (drawn over the room, whose coordinates it shares) or `antmaze`; returns whether it drew one (a
+/// flat run has no amdp.json).
 pub fn draw_subgoal_map(run: &Path, dir: &Path) -> Result<bool> {
     let Some(config) =
         std::fs::read_to_string(run.join("config.toml")).ok().and_then(|t| t.parse::<toml::Table>().ok())
@@ -38,7 +39,7 @@ pub fn draw_subgoal_map(run: &Path, dir: &Path) -> Result<bool> {
         }
     }
     let canvas = match amdp.binding.env.as_str() {
-        "room" => crate::env::room::render::trajectories(&paths, &subgoals, 2),
+        "room" | "ale:montezuma_revenge" => crate::env::room::render::trajectories(&paths, &subgoals, 2),
         "antmaze" => crate::env::antmaze::render::maze_plot(&paths, &subgoals, 8.0),
         _ => return Ok(false),
     };
