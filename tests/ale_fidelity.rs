@@ -215,3 +215,31 @@ fn holding_still_on_a_ladder_is_still_on_the_ladder() {
     assert!(views[6].y < 235.0, "down the ladder: {:?}", views[6]);
     assert!(views[6..].iter().all(|v| v.posture == Posture::Climbing), "{views:?}");
 }
+
+/// Regression (issue 14, session 17): the game clears its death counter (ram[55]) a step before
+/// the respawn moves the agent to the start, so `dying` ended with the agent still where it
+/// died; the abstract state after the respawn (`train::life`) missed the start, and the fixed
+/// meta-controller went on with the option that died, from the start (17 of 74 deaths in 30 eval
+/// episodes of ale-room-fixed seed 3). In the room the first step out of the animation is at the
+/// start; in the game now too, for a death by the skull and by a fall.
+#[test]
+fn the_first_step_out_of_a_death_is_at_the_start_in_the_game_as_in_the_room() {
+    let demo = read_demonstrations(std::path::Path::new("demos/ale-room/demo_00.csv")).unwrap().remove(0);
+    let mut skull = discrete_actions(&demo).unwrap()[..55].to_vec();
+    skull.push(LEFTFIRE);
+    skull.extend([NOOP; 40]);
+    let fall: Vec<usize> = [LEFT; 15].into_iter().chain([NOOP; 40]).collect();
+    let (mut ale, mut room) = (game(), Room::new(RoomConfig::default()));
+    for (name, actions) in [("the skull", &skull), ("a fall off the start platform", &fall)] {
+        for (sim, env) in [("game", &mut ale as &mut dyn Env), ("room", &mut room as &mut dyn Env)] {
+            let t = trajectory(env, actions);
+            let (x, y, dying) =
+                (t.column_index("x").unwrap(), t.column_index("y").unwrap(), t.column_index("dying").unwrap());
+            let start = (t.row(0)[x], t.row(0)[y]);
+            let death =
+                (0..t.len()).position(|i| t.row(i)[dying] != 0.0).unwrap_or_else(|| panic!("{sim}: {name} kills"));
+            let alive = death + (death..t.len()).position(|i| t.row(i)[dying] == 0.0).expect("the respawn");
+            assert_eq!((t.row(alive)[x], t.row(alive)[y]), start, "{sim}, {name}: the first step out of the death");
+        }
+    }
+}

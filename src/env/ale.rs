@@ -6,7 +6,7 @@
 //! `ram[42]`, `y` = `ram[43]`, `has_key` = a key bit of the inventory `ram[65]` (bits 1-4), `lives`
 //! = `ram[58]`, `skull_x` = `ram[47]`, `skull_y` = `ram[46]`, `on_ladder` / `on_rope` / `airborne`
 //! = the agent's posture (`ram[53]`, `ram[56]`; as the built-in room's flags), `dying` = `ram[55]`
-//! != 0, `room` = `ram[3]`, `facing` = 1 right / -1 left (`ram[52]`'s bits 7 and 6; the last
+//! != 0 and the step after, until the respawn has moved the agent to the start, `room` = `ram[3]`, `facing` = 1 right / -1 left (`ram[52]`'s bits 7 and 6; the last
 //! direction while climbing, whose codes carry none), `skull_dir` = the sign of `ram[47]`'s last
 //! change (0 until the skull first moves; the built-in room's `skull_dir`). Shared features have
 //! the room's bounds, so that the options' inputs scale alike in both.
@@ -251,7 +251,10 @@ impl Ale {
         // in a jump until it lands, so also on a ladder reached from one and, after a death in
         // mid-air, through the respawn, where it says nothing until it next drops. A fall off an
         // edge shows only as the feet moving; the respawn moves them too (the second step after
-        // the animation), which is no fall.
+        // the animation), which is no fall. `dying` lasts until that move, as in the room, whose
+        // first step out of the animation is at the start: read at the animation's end, the
+        // agent was still where it died, so the abstract state after a respawn (train::life)
+        // missed the start and the fixed meta-controller went on with the option that died.
         if r[55] != 0 {
             self.jump_flag_stale = r[56] == 255;
             self.steps_since_death = 0;
@@ -259,10 +262,11 @@ impl Ale {
             self.jump_flag_stale &= r[56] == 255;
             self.steps_since_death = self.steps_since_death.saturating_add(1);
         }
+        let dying = r[55] != 0 || self.steps_since_death == 1;
         let respawning = self.steps_since_death <= 2;
         let moved = self.steps > 0 && !respawning && f64::from(r[43]) != self.observation[1];
         self.posture = match r[53] {
-            _ if r[55] != 0 => Posture::Dying,
+            _ if dying => Posture::Dying,
             0 | 10 => Posture::Climbing,
             _ if r[56] == 255 && !self.jump_flag_stale => Posture::Airborne,
             4 | 14 => Posture::Rope,
@@ -295,7 +299,7 @@ impl Ale {
             flag(self.posture == Posture::Climbing),
             flag(self.posture == Posture::Rope),
             flag(self.posture == Posture::Airborne),
-            flag(r[55] != 0),
+            flag(dying),
             f64::from(r[3]),
             facing,
             skull_dir,
