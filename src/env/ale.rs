@@ -6,7 +6,8 @@
 //! `ram[42]`, `y` = `ram[43]`, `has_key` = a key bit of the inventory `ram[65]` (bits 1-4), `lives`
 //! = `ram[58]`, `skull_x` = `ram[47]`, `skull_y` = `ram[46]`, `on_ladder` / `on_rope` / `airborne`
 //! = the agent's posture (`ram[53]`, `ram[56]`; as the built-in room's flags), `dying` = `ram[55]`
-//! != 0 and the step after, until the respawn has moved the agent to the start, `room` = `ram[3]`, `facing` = 1 right / -1 left (`ram[52]`'s bits 7 and 6; the last
+//! != 0 and the step after, until the respawn has moved the agent to the start, `room` =
+//! `ram[3]`, `facing` = 1 right / -1 left (`ram[52]`'s bits 7 and 6; the last
 //! direction while climbing, whose codes carry none), `skull_dir` = the sign of `ram[47]`'s last
 //! change (0 until the skull first moves; the built-in room's `skull_dir`). Shared features have
 //! the room's bounds, so that the options' inputs scale alike in both.

@@ -39,7 +39,7 @@ pub fn draw_subgoal_map(run: &Path, dir: &Path) -> Result<bool> {
         }
     }
     let canvas = match amdp.binding.env.as_str() {
-        "room" | "ale:montezuma_revenge" => crate::env::room::render::trajectories(&paths, &subgoals, 2),
+        "room" | crate::env::ale::NAME => crate::env::room::render::trajectories(&paths, &subgoals, 2),
         "antmaze" => crate::env::antmaze::render::maze_plot(&paths, &subgoals, 8.0),
         _ => return Ok(false),
     };
