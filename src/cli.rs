@@ -324,6 +324,10 @@ pub struct BuildArgs {
     /// simulator's goal (antmaze): by default that option targets the goal itself.
     #[arg(long)]
     pub no_goal_snap: bool,
+    /// Keep TSC's centre for a subgoal in the air just over a floor (room, ale): by default its
+    /// option targets the floor under it, where the jumps through that point start and land.
+    #[arg(long)]
+    pub no_ground_snap: bool,
     /// The Montezuma's Revenge ROM (ale:montezuma_revenge).
     #[arg(long, value_name = "FILE")]
     pub rom: Option<PathBuf>,

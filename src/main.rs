@@ -241,6 +241,7 @@ fn build(args: BuildArgs, quiet: bool) -> Result<(), Error> {
         distance_scale: args.distance_scale.unwrap_or(params.distance_scale),
         bonus: args.bonus.unwrap_or(params.bonus),
         goal_snap: !args.no_goal_snap,
+        ground_snap: !args.no_ground_snap,
     };
     let amdp = hsg::amdp::build(&subgoals, &args.subgoals, sim.as_mut(), &name, &params)?;
     amdp.write(&args.output)?;

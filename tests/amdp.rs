@@ -226,3 +226,50 @@ fn the_maze_demos_last_subgoal_is_the_goal_itself() {
     // The other options keep TSC's centres.
     assert_eq!(amdp.options[0].target, kept.options[0].target);
 }
+
+/// Regression: TSC's centre of transition states taken in jumps can float a few units over a
+/// floor. The real game's demos put one at (70.3, 154.5), 6.5 over the bottom floor, which an
+/// agent on the floor never comes within the threshold (6) of: the option was reached only by a
+/// jump through that point, wherever the skull was, and the fixed meta-controller's seed 3 hopped
+/// left past it for the rest of 4 of the 10 eval episodes watched. Build moves such a subgoal onto the floor
+/// under it (the room shares the game's layout); one over a gap too high to jump to stays.
+#[test]
+fn a_subgoal_just_over_a_floor_is_moved_onto_it_and_one_over_a_gap_stays() {
+    use hsg::amdp::{build, BuildParams};
+    use hsg::env::room::geometry::{jump_floor_under, BOTTOM_FLOOR, MIDDLE_FLOOR};
+    use hsg::env::room::{Room, RoomConfig};
+    assert_eq!(jump_floor_under(70.3, 154.5), Some(BOTTOM_FLOOR), "the game's, over the bottom floor");
+    assert_eq!(jump_floor_under(13.0, 201.0), Some(MIDDLE_FLOOR), "the room's key jump, over the left ledge");
+    assert_eq!(jump_floor_under(70.0, BOTTOM_FLOOR + 17.0), Some(BOTTOM_FLOOR), "a jump's highest point");
+    assert_eq!(jump_floor_under(70.0, BOTTOM_FLOOR + 18.0), None, "higher than a jump rises");
+    assert_eq!(jump_floor_under(118.0, 208.0), None, "the jump from the right ledge to the rope, over the gap");
+    assert_eq!(jump_floor_under(77.0, 210.0), None, "on the middle ladder");
+    assert_eq!(jump_floor_under(109.0, 190.0), None, "on the rope");
+    assert_eq!(jump_floor_under(70.0, BOTTOM_FLOOR), None, "on the floor");
+
+    // The room's demos' subgoals, with the bottom floor's middle one where the game's TSC put it.
+    let mut subgoals = common::room_subgoals();
+    let middle = subgoals.factors[0]
+        .subgoals
+        .iter_mut()
+        .find(|s| s.center[1] == BOTTOM_FLOOR && (60.0..90.0).contains(&s.center[0]))
+        .expect("the room's bottom-floor subgoal by the skull");
+    middle.center = vec![70.3, 154.5];
+    let middle = middle.id.clone();
+    let amdp = |ground_snap| {
+        let params = BuildParams { ground_snap, ..BuildParams::for_env("room") };
+        let mut room = Room::new(RoomConfig::default());
+        build(&subgoals, std::path::Path::new("s.json"), &mut room, "room", &params).unwrap()
+    };
+    let (snapped, kept) = (amdp(true), amdp(false));
+    let target = |amdp: &AbstractMdp, id: &str| amdp.option(id).unwrap().target.clone();
+    assert_eq!(target(&snapped, &middle), vec![70.3, BOTTOM_FLOOR]);
+    assert_eq!(target(&kept, &middle), vec![70.3, 154.5]);
+    // The rope's subgoal, over the gap, is TSC's centre either way.
+    let rope = kept.options.iter().find(|o| o.factor == 0 && o.target[1] > 200.0 && o.target[0] > 110.0).unwrap();
+    assert_eq!(target(&snapped, &rope.id), rope.target);
+    // Every other target is on a platform, a ladder or the rope, or TSC's centre.
+    for o in snapped.options.iter().filter(|o| o.factor == 0) {
+        assert_eq!(jump_floor_under(o.target[0], o.target[1]), None, "{} at {:?}", o.id, o.target);
+    }
+}

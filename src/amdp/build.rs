@@ -26,6 +26,14 @@ pub struct BuildParams {
     /// about the radius (the maze: 0.51 m from the goal point, the goal's radius 0.5 m): an
     /// option that reached that centre would stop outside the goal.
     pub goal_snap: bool,
+    /// Where a subgoal lies in the air just over a floor ([`crate::env::Env::jump_floor`]: no
+    /// higher than a jump rises), its option targets the floor under it. TSC's centre of
+    /// transition states taken in jumps can float a few units up: the real game's demos put
+    /// one 6.5 over the bottom floor, (70.3, 154.5), which an agent on the floor never comes
+    /// within the threshold (6) of, so the option was reached only by a jump through that point,
+    /// wherever the skull was. A subgoal over a gap (the room's, in the jump from the right
+    /// ledge to the rope) has no floor within a jump and stays.
+    pub ground_snap: bool,
 }
 
 impl BuildParams {
@@ -34,8 +42,10 @@ impl BuildParams {
     /// 10 on arrival).
     pub fn for_env(env: &str) -> Self {
         match env {
-            "antmaze" => BuildParams { threshold: 0.5, distance_scale: 1.0, bonus: 10.0, goal_snap: true },
-            _ => BuildParams { threshold: 6.0, distance_scale: 0.1, bonus: 10.0, goal_snap: true },
+            "antmaze" => {
+                BuildParams { threshold: 0.5, distance_scale: 1.0, bonus: 10.0, goal_snap: true, ground_snap: true }
+            }
+            _ => BuildParams { threshold: 6.0, distance_scale: 0.1, bonus: 10.0, goal_snap: true, ground_snap: true },
         }
     }
 
@@ -77,15 +87,21 @@ pub fn build(
     let mut options = Vec::new();
     for (f, factor) in subgoals.factors.iter().enumerate() {
         let start: Vec<f64> = indices[f].iter().map(|&i| start_obs[i]).collect();
+        // Each subgoal's target, moved to the floor first, so that thresholds measure from where
+        // the options will aim.
+        let targets: Vec<Vec<f64>> = factor
+            .subgoals
+            .iter()
+            .map(|s| {
+                let floor = if params.ground_snap { env.jump_floor(&factor.features, &s.center) } else { None };
+                floor.unwrap_or_else(|| s.center.clone())
+            })
+            .collect();
         for (k, s) in factor.subgoals.iter().enumerate() {
-            let dist = |a: &[f64]| a.iter().zip(&s.center).map(|(x, c)| (x - c).powi(2)).sum::<f64>().sqrt();
-            let mut nearest = factor
-                .subgoals
-                .iter()
-                .enumerate()
-                .filter(|&(j, _)| j != k)
-                .map(|(_, o)| dist(&o.center))
-                .fold(f64::INFINITY, f64::min);
+            let target = &targets[k];
+            let dist = |a: &[f64]| a.iter().zip(target).map(|(x, c)| (x - c).powi(2)).sum::<f64>().sqrt();
+            let mut nearest =
+                targets.iter().enumerate().filter(|&(j, _)| j != k).map(|(_, o)| dist(o)).fold(f64::INFINITY, f64::min);
             let to_start = dist(&start);
             if to_start > 1e-9 {
                 nearest = nearest.min(to_start);
@@ -101,7 +117,7 @@ pub fn build(
                 id: s.id.clone(),
                 factor: f,
                 subgoal: k,
-                target: s.center.clone(),
+                target: target.clone(),
                 threshold: params.threshold.min(nearest / 2.0),
                 reward: IntrinsicReward { scale: params.distance_scale, bonus: params.bonus },
             });

@@ -407,6 +407,11 @@ impl Env for Ale {
         Frame { width: 160, height: 210, rgb }
     }
 
+    fn jump_floor(&self, features: &[String], point: &[f64]) -> Option<Vec<f64>> {
+        // The game's RAM coordinates are the room's, and so is its layout.
+        crate::env::room::jump_floor(features, point)
+    }
+
     fn is_success(&self, step: &Step) -> bool {
         // A door pays 300, as in the room.
         step.reward >= 300.0

@@ -155,6 +155,15 @@ pub trait Env {
     fn goal_region(&self) -> Option<GoalRegion> {
         None
     }
+    /// Where an agent passing through `point` (the values of `features`, a subgoal's) in a jump
+    /// stands before and after it: for the room and the game, a position in the air over a
+    /// floor, no higher above it than a jump rises, is the floor's surface under it. `None` where
+    /// the agent can be at `point` without jumping, or the simulator has no floors (the maze).
+    /// What `hsg build` moves such a subgoal to ([`crate::amdp::BuildParams::ground_snap`]).
+    fn jump_floor(&self, features: &[String], point: &[f64]) -> Option<Vec<f64>> {
+        let _ = (features, point);
+        None
+    }
     /// Whether `step`, just taken, solved the task: what training's and eval's success rates
     /// count (the room: a door opened; the maze: the goal reached).
     fn is_success(&self, step: &Step) -> bool;

@@ -16,7 +16,7 @@ use hsg::tsc::{segment, TscParams};
 /// segment (defaults) then build over the default room, from demos/room.
 #[allow(dead_code)]
 pub fn room_amdp() -> AbstractMdp {
-    let subgoals = subgoals_of("demos/room", &["x", "y", "has_key"]);
+    let subgoals = room_subgoals();
     let mut room = Room::new(RoomConfig::default());
     build(&subgoals, Path::new("subgoals.json"), &mut room, "room", &BuildParams::for_env("room")).unwrap()
 }
@@ -27,6 +27,12 @@ pub fn antmaze_amdp() -> AbstractMdp {
     let subgoals = subgoals_of("demos/antmaze", &["x", "y"]);
     let mut maze = AntMaze::new(AntMazeConfig::default());
     build(&subgoals, Path::new("subgoals.json"), &mut maze, "antmaze", &BuildParams::for_env("antmaze")).unwrap()
+}
+
+/// segment (defaults) on demos/room's x, y and has_key: what `make room-amdp` builds from.
+#[allow(dead_code)]
+pub fn room_subgoals() -> hsg::tsc::SubgoalsFile {
+    subgoals_of("demos/room", &["x", "y", "has_key"])
 }
 
 fn subgoals_of(folder: &str, features: &[&str]) -> hsg::tsc::SubgoalsFile {

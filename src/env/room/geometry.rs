@@ -140,6 +140,28 @@ pub fn platform_at(x: f64, y: f64) -> Option<&'static Platform> {
     PLATFORMS.iter().find(|p| p.y == y && x >= p.x0 && x <= p.x1)
 }
 
+/// The height of the floor a jump through (x, y), a point in the air, starts from: the highest
+/// platform under it, when (x, y) lies no higher above it than a jump's arc rises (17) and is
+/// not where the agent can be off the floor without jumping (a ladder, the rope). `None` for a
+/// point on a platform, a ladder or the rope, or over a gap too high to jump to.
+pub fn jump_floor_under(x: f64, y: f64) -> Option<f64> {
+    let rise: f64 = super::JUMP_DY
+        .iter()
+        .scan(0.0, |h, dy| {
+            *h += dy;
+            Some(*h)
+        })
+        .fold(0.0, f64::max);
+    let on_ladder = LADDERS.iter().any(|l| (x - l.x).abs() <= LADDER_SNAP && y >= l.bottom && y <= l.top);
+    let on_rope = x >= ROPE_REACH.0 && x <= ROPE_REACH.1 && y >= ROPE_BOTTOM && y <= ROPE_TOP;
+    if platform_at(x, y).is_some() || on_ladder || on_rope {
+        return None;
+    }
+    let floor =
+        PLATFORMS.iter().filter(|p| x >= p.x0 && x <= p.x1 && p.y < y).map(|p| p.y).fold(f64::NEG_INFINITY, f64::max);
+    (floor.is_finite() && y - floor <= rise).then_some(floor)
+}
+
 /// The ladder the agent at (x, y) can climb in direction `up`, if any.
 pub fn ladder_at(x: f64, y: f64, up: bool) -> Option<&'static Ladder> {
     LADDERS.iter().find(|l| {

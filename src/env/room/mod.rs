@@ -510,6 +510,16 @@ impl Room {
     }
 }
 
+/// [`Env::jump_floor`] in the room's layout, which the real game shares: a subgoal of the
+/// position (features `x`, `y`) in the air over a floor it could be jumped to from
+/// ([`geometry::jump_floor_under`]) is (x, that floor's height).
+pub fn jump_floor(features: &[String], point: &[f64]) -> Option<Vec<f64>> {
+    match (features, point) {
+        ([fx, fy], &[x, y]) if fx == "x" && fy == "y" => geometry::jump_floor_under(x, y).map(|floor| vec![x, floor]),
+        _ => None,
+    }
+}
+
 /// The room's features and their bounds (the same for every [`RoomConfig`]; the real game scales
 /// the features it shares with the room by these too).
 pub fn observation_space() -> ObservationSpace {
@@ -560,6 +570,10 @@ impl Env for Room {
 
     fn render(&self) -> Frame {
         render::frame(&self.state)
+    }
+
+    fn jump_floor(&self, features: &[String], point: &[f64]) -> Option<Vec<f64>> {
+        jump_floor(features, point)
     }
 
     fn is_success(&self, step: &Step) -> bool {
