@@ -152,8 +152,8 @@ pub fn jump_floor_under(x: f64, y: f64) -> Option<f64> {
             Some(*h)
         })
         .fold(0.0, f64::max);
-    let on_ladder = LADDERS.iter().any(|l| (x - l.x).abs() <= LADDER_SNAP && y >= l.bottom && y <= l.top);
-    let on_rope = x >= ROPE_REACH.0 && x <= ROPE_REACH.1 && y >= ROPE_BOTTOM && y <= ROPE_TOP;
+    let on_ladder = LADDERS.iter().any(|l| (x - l.x).abs() <= LADDER_SNAP && (l.bottom..=l.top).contains(&y));
+    let on_rope = (ROPE_REACH.0..=ROPE_REACH.1).contains(&x) && (ROPE_BOTTOM..=ROPE_TOP).contains(&y);
     if platform_at(x, y).is_some() || on_ladder || on_rope {
         return None;
     }
