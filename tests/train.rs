@@ -114,6 +114,33 @@ fn a_config_with_an_unknown_key_or_a_wrong_type_names_file_and_key() {
     assert!(e.contains("bad.toml:dqn.ignore_features") && e.contains("\"livez\""), "{e}");
 }
 
+/// Every shipped config reads and passes its checks, so that a typo in one fails here and not in a
+/// user's run; the real game's, in a build without feature `ale`, as far as naming `make build-ale`.
+/// The amdp.json a config names is a build output (make room-amdp): where it is not built, a room
+/// amdp.json stands in for it, as the check asks only that the file exists.
+#[test]
+fn every_shipped_config_reads() {
+    let dir = tempfile::tempdir().unwrap();
+    let stand_in = room_amdp(dir.path());
+    let mut paths: Vec<_> = std::fs::read_dir("configs").unwrap().map(|e| e.unwrap().path()).collect();
+    paths.sort();
+    assert!(paths.len() >= 20, "{} configs", paths.len());
+    for path in paths {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let needs_ale = text.contains("env = \"ale:");
+        let table: toml::Table = toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let amdp_built = table.get("amdp").and_then(|v| v.as_str()).is_none_or(|a| Path::new(a).is_file());
+        let overrides = if amdp_built { vec![] } else { vec![format!("amdp={:?}", stand_in.display().to_string())] };
+        match TrainConfig::read_with_overrides(&path, &overrides) {
+            Ok(config) => assert_eq!(config.env.starts_with("ale:"), needs_ale, "{}", path.display()),
+            Err(e) if needs_ale && !cfg!(feature = "ale") => {
+                assert!(e.to_string().contains("make build-ale"), "{}: {e}", path.display())
+            }
+            Err(e) => panic!("{}: {e}", path.display()),
+        }
+    }
+}
+
 /// Asks the run to stop once it has taken `at` steps.
 struct StopAt {
     at: u64,
