@@ -6,7 +6,7 @@ use std::path::Path;
 
 mod common;
 
-use hsg::train::{checkpoint_dir, resume, train, EpisodeRecord, TrainConfig, TrainProgress};
+use hsg::train::{checkpoint_dir, resume, train, EpisodeRecord, Simulator, TrainConfig, TrainProgress};
 
 struct Quiet;
 impl TrainProgress for Quiet {}
@@ -127,12 +127,13 @@ fn every_shipped_config_reads() {
     assert!(paths.len() >= 20, "{} configs", paths.len());
     for path in paths {
         let text = std::fs::read_to_string(&path).unwrap();
-        let needs_ale = text.contains("env = \"ale:");
         let table: toml::Table = toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let env = table.get("env").and_then(|v| v.as_str()).unwrap_or_default();
+        let needs_ale = Simulator::named(env) == Some(Simulator::Ale);
         let amdp_built = table.get("amdp").and_then(|v| v.as_str()).is_none_or(|a| Path::new(a).is_file());
         let overrides = if amdp_built { vec![] } else { vec![format!("amdp={:?}", stand_in.display().to_string())] };
         match TrainConfig::read_with_overrides(&path, &overrides) {
-            Ok(config) => assert_eq!(config.env.starts_with("ale:"), needs_ale, "{}", path.display()),
+            Ok(config) => assert_eq!(config.simulator() == Simulator::Ale, needs_ale, "{}", path.display()),
             Err(e) if needs_ale && !cfg!(feature = "ale") => {
                 assert!(e.to_string().contains("make build-ale"), "{}: {e}", path.display())
             }
