@@ -249,7 +249,7 @@ fn a_lost_life_is_seen_waited_out_and_the_abstract_state_follows_the_respawn() {
     }
     assert!(died, "walking right off the start platform is fatal");
     let (waited, over) = life.wait_out(&mut room, |_, _, _| {}).unwrap();
-    assert!(!over && (10..=14).contains(&waited), "the death animation took {waited} steps");
+    assert!(over.is_none() && (10..=14).contains(&waited), "the death animation took {waited} steps");
     assert_eq!(room.state().lives, 4);
     let respawned = life.respawned(&amdp, &state, room.observation());
     assert_eq!(respawned, start_state, "back at the start, with no key");

@@ -31,6 +31,11 @@ pub struct MetaParams {
     /// Q-learning seed 1: every goal its top-right option reached from the top-left corner came
     /// right after the goal's option timed out near the goal, and the greedy table went back).
     pub learn_only_at_subgoals: bool,
+    /// Beyond the paper: a call that loses a life ends the table's episode, so its value is
+    /// what it earned and not what the respawn can still earn; without it a call that dies
+    /// bootstraps from the respawn's state and dying costs the table only time. Baselines' Atari
+    /// DQN learns with a lost life as terminal (EpisodicLifeEnv), as the option learners here do.
+    pub lost_life_terminal: bool,
 }
 
 impl MetaParams {
@@ -47,7 +52,13 @@ impl MetaParams {
 
 impl Default for MetaParams {
     fn default() -> Self {
-        MetaParams { epsilon: 0.1, learning_rate: 0.2, gamma: 0.99, learn_only_at_subgoals: false }
+        MetaParams {
+            epsilon: 0.1,
+            learning_rate: 0.2,
+            gamma: 0.99,
+            learn_only_at_subgoals: false,
+            lost_life_terminal: false,
+        }
     }
 }
 
@@ -83,7 +94,8 @@ pub struct OptionOutcome<'a> {
     pub duration: u32,
     /// Where it ended.
     pub next_state: &'a AbstractState,
-    /// The episode ended with it.
+    /// Nothing follows it to bootstrap from: the episode terminated (not a step limit's
+    /// truncation), or it lost a life with [`MetaParams::lost_life_terminal`].
     pub terminal: bool,
     /// Options that may start in `next_state`.
     pub next_allowed: &'a [usize],

@@ -4,7 +4,7 @@
 //! features are back at the episode's start returns to the factor's start.
 
 use crate::amdp::{AbstractMdp, AbstractState};
-use crate::env::{Action, Env};
+use crate::env::{Action, Env, Step};
 use crate::error::{Error, Result};
 
 /// Watches the `dying` flag of a simulator's observation.
@@ -32,10 +32,14 @@ impl LifeWatch {
     }
 
     /// Steps no-ops until the death animation is over, telling `each` of every step (the
-    /// observation before it, the action, the reward); returns the steps taken and whether the
-    /// episode ended meanwhile.
-    pub fn wait_out(&self, env: &mut dyn Env, mut each: impl FnMut(&[f64], &Action, f64)) -> Result<(u64, bool)> {
-        let Some(i) = self.dying else { return Ok((0, false)) };
+    /// observation before it, the action, the reward); returns the steps taken and, when the
+    /// episode ended meanwhile, the step that ended it.
+    pub fn wait_out(
+        &self,
+        env: &mut dyn Env,
+        mut each: impl FnMut(&[f64], &Action, f64),
+    ) -> Result<(u64, Option<Step>)> {
+        let Some(i) = self.dying else { return Ok((0, None)) };
         let (mut steps, noop) = (0, Action::Discrete(0));
         while env.observation()[i] != 0.0 {
             let before = env.observation().to_vec();
@@ -43,10 +47,10 @@ impl LifeWatch {
             each(&before, &noop, s.reward);
             steps += 1;
             if s.done() {
-                return Ok((steps, true));
+                return Ok((steps, Some(s)));
             }
         }
-        Ok((steps, false))
+        Ok((steps, None))
     }
 
     /// The abstract state after a respawn at `observation`.

@@ -233,7 +233,8 @@ impl<E: Env + Send> Runner<E> {
                 let observation = slot.env.observation();
                 if let Some(call) = episode.call.take() {
                     // The budget ran out while another simulator stepped.
-                    end_call(agent, tally, episode, call, (OptionEnd::Budget, false), observation);
+                    let end = CallEnd { end: OptionEnd::Budget, over: false, terminal: false };
+                    end_call(agent, tally, episode, call, end, observation);
                 }
                 let started = *tally.step < tally.budget && start_call(agent, tally, episode, observation);
                 if !started {
@@ -416,6 +417,7 @@ fn option_step<E: Env>(
     *tally.step += 1;
     episode.state = amdp.next_state(&episode.state, &next);
     let mut over = s.done();
+    let mut terminated = s.terminated;
     let mut respawned = false;
     if lost && !s.done() {
         let (tracing, option, trace) =
@@ -429,7 +431,8 @@ fn option_step<E: Env>(
         call.k += waited as u32;
         episode.length += waited;
         *tally.step += waited;
-        over |= ended;
+        over |= ended.is_some();
+        terminated |= ended.is_some_and(|e| e.terminated);
         episode.state = episode.life.respawned(amdp, &episode.state, env.observation());
         episode.segment.clear();
         respawned = true;
@@ -450,7 +453,8 @@ fn option_step<E: Env>(
             OptionEnd::Budget
         };
         let call = episode.call.take().expect("an option is running");
-        end_call(agent, tally, episode, call, (end, over), env.observation());
+        let terminal = table_terminal(end, terminated, &config.meta_params);
+        end_call(agent, tally, episode, call, CallEnd { end, over, terminal }, env.observation());
         if respawned {
             episode.fixed.resync(&episode.state);
         }
@@ -459,17 +463,34 @@ fn option_step<E: Env>(
     Ok(false)
 }
 
-/// An option call is over (how, and whether the episode is), at `observation`: its row of
-/// options.csv, the best networks, the fixed sequence, the option's learner and the
-/// meta-controller learn of it (in training).
+/// How an option call ended.
+#[derive(Debug, Clone, Copy)]
+struct CallEnd {
+    end: OptionEnd,
+    /// The episode is over (terminated or truncated).
+    over: bool,
+    /// The tabular meta-controller's update does not bootstrap ([`table_terminal`]).
+    terminal: bool,
+}
+
+/// Whether a call that ended as `end` is terminal for the Q-table: when the episode terminated
+/// (a step limit's truncation is not an end of the task: the state still has a value), and,
+/// with `lost_life_terminal`, when it lost a life.
+fn table_terminal(end: OptionEnd, terminated: bool, params: &MetaParams) -> bool {
+    terminated || (end == OptionEnd::LostLife && params.lost_life_terminal)
+}
+
+/// An option call is over (`how`) at `observation`: its row of options.csv, the best networks,
+/// the fixed sequence, the option's learner and the meta-controller learn of it (in training).
 fn end_call(
     agent: &mut Agent<'_>,
     tally: &mut Tally<'_>,
     episode: &mut Episode,
     call: Call,
-    (end, over): (OptionEnd, bool),
+    how: CallEnd,
     observation: &[f64],
 ) {
+    let CallEnd { end, over, terminal } = how;
     let Some(h) = agent.hierarchy.as_deref_mut() else { return };
     let reached = end == OptionEnd::Reached;
     episode.reached_count += u64::from(reached);
@@ -511,7 +532,7 @@ fn end_call(
                 discounted_reward: call.discounted,
                 duration: call.k,
                 next_state: &episode.state,
-                terminal: over,
+                terminal,
                 next_allowed: &next_allowed,
             },
         );
@@ -585,5 +606,29 @@ fn finish(episode: Episode, step: u64) -> Finished {
         },
         reached: episode.reached,
         trace: episode.trace,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression (issue 30): the table bootstrapped after a truncated episode as after a real
+    /// end, and took a lost life as nothing lost.
+    #[test]
+    fn the_table_bootstraps_after_a_truncation_and_not_after_a_lost_life_when_asked() {
+        let paper = MetaParams::default();
+        let lives = MetaParams { lost_life_terminal: true, ..MetaParams::default() };
+        // A truncated episode (the maze's step cap during a call): not terminal.
+        assert!(!table_terminal(OptionEnd::EpisodeOver, false, &paper));
+        assert!(!table_terminal(OptionEnd::TimedOut, false, &lives));
+        // A real end: the goal reached, the ant fallen, the last life lost.
+        assert!(table_terminal(OptionEnd::Reached, true, &paper));
+        assert!(table_terminal(OptionEnd::Fell, true, &paper));
+        assert!(table_terminal(OptionEnd::LostLife, true, &paper));
+        // A life lost with lives left: the paper's setting bootstraps from the respawn.
+        assert!(!table_terminal(OptionEnd::LostLife, false, &paper));
+        assert!(table_terminal(OptionEnd::LostLife, false, &lives));
+        assert!(!table_terminal(OptionEnd::TimedOut, false, &lives));
     }
 }
