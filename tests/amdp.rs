@@ -131,7 +131,7 @@ fn an_amdp_json_that_does_not_fit_names_the_field() {
 
 #[test]
 fn demo_choices_and_the_fixed_controller_follow_the_demonstrations() {
-    use hsg::agent::meta::{DemoChoices, FixedController};
+    use hsg::agent::meta::{DemoChoices, DemoSequence};
     let amdp = small();
     let all: Vec<usize> = (0..amdp.options.len()).collect();
     let choices = DemoChoices::from_amdp(&amdp);
@@ -141,7 +141,7 @@ fn demo_choices_and_the_fixed_controller_follow_the_demonstrations() {
     assert_eq!(choices.most_common(&AbstractState(vec![Some(0), Some(0)]), &all), Some(1));
     assert_eq!(choices.most_common(&AbstractState(vec![Some(1), None]), &all), None, "never seen");
     assert_eq!(choices.most_common(&amdp.start, &[1, 2]), None, "the demo's choice is not allowed");
-    let mut fixed = FixedController::from_amdp(&amdp);
+    let mut fixed = DemoSequence::from_amdp(&amdp);
     assert_eq!(fixed.current(), Some(0));
     fixed.finished(false);
     assert_eq!(fixed.current(), Some(0), "a failed option is tried again");
@@ -170,14 +170,14 @@ fn demo_choices_and_the_fixed_controller_follow_the_demonstrations() {
 /// by two thirds). It moves past subgoals the state already holds.
 #[test]
 fn the_fixed_controller_moves_past_subgoals_already_held() {
-    use hsg::agent::meta::FixedController;
+    use hsg::agent::meta::DemoSequence;
     let amdp = common::room_amdp();
     // The fixed controller follows the most common of the demos' sequences.
     let count = |s: &Vec<String>| amdp.demo_options.iter().filter(|t| *t == s).count();
     let sequence = amdp.demo_options.iter().max_by_key(|s| count(s)).unwrap();
     let key_at = sequence.iter().position(|id| id == "has_key/0").unwrap();
     let key = amdp.option("has_key/0").unwrap();
-    let mut fixed = FixedController::from_amdp(&amdp);
+    let mut fixed = DemoSequence::from_amdp(&amdp);
     let mut state = amdp.start.clone();
     let mut order = Vec::new();
     fixed.skip_held(&state);

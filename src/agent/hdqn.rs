@@ -4,8 +4,9 @@
 //! (one-hot), rewarded by an internal critic for reaching it. Read top to bottom:
 //! [`HdqnParams`] (their reference code's values, github mrkulk/hierarchical-deep-RL), the
 //! critic ([`HdqnParams::critic`]), the meta-controller's exploration and choice, and
-//! [`GoalController`], the shared controller as one [`OptionLearner`] per subgoal, so that
-//! call-and-return, checkpoints and eval treat it as any option learner.
+//! [`HdqnMeta`], the meta-controller as a [`MetaController`], and [`GoalController`], the
+//! shared controller as one [`OptionLearner`] per subgoal, so that call-and-return,
+//! checkpoints and eval treat them as any meta-controller and option learner.
 //!
 //! Exploration as in their paper: the meta-controller's epsilon anneals from 1 to 0.1 over
 //! `meta_epsilon_steps` environment steps (after pretraining); each subgoal's controller
@@ -21,6 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use super::dqn::{Dqn, DqnParams};
 use super::learner::{EvalPolicy, OptionLearner, Transition};
+use super::meta::{CallOutcome, Choice, Decision, MetaController, Phase};
 use super::tensors::{Array, TensorFile};
 use crate::env::Action;
 use crate::error::{Error, Result};
@@ -130,6 +132,82 @@ pub fn choose_subgoal(
         Some(b) if q[b] >= q[o] => Some(b),
         _ => Some(o),
     })
+}
+
+/// The file of the meta-controller's network, in a finished run's options/ (its full state,
+/// replay and optimiser included, in a checkpoint).
+pub const META_CONTROLLER: &str = "meta.safetensors";
+
+/// h-DQN's meta-controller: a DQN from the observation to one Q-value per subgoal, learning
+/// from each call's summed extrinsic reward; during pretraining subgoals are drawn uniformly
+/// and it neither acts nor learns.
+pub struct HdqnMeta {
+    params: HdqnParams,
+    dqn: Dqn,
+}
+
+impl HdqnMeta {
+    /// The meta-controller `dqn` (its settings are `params.meta`).
+    pub fn new(params: HdqnParams, dqn: Dqn) -> Self {
+        HdqnMeta { params, dqn }
+    }
+}
+
+impl MetaController for HdqnMeta {
+    fn choose(&mut self, at: &Decision<'_>, rng: &mut ChaCha8Rng) -> Option<Choice> {
+        let pretraining = at.step < self.params.pretrain_steps;
+        let epsilon = match at.phase {
+            // Pretraining: subgoals drawn uniformly for the controller to learn.
+            Phase::Train if pretraining => {
+                let allowed = at.allowed;
+                return (!allowed.is_empty()).then(|| Choice {
+                    option: allowed[rng.gen_range(0..allowed.len())],
+                    acting_only: false,
+                    teaches: false,
+                });
+            }
+            Phase::Train => self.params.meta_epsilon(at.step - self.params.pretrain_steps),
+            Phase::Eval { epsilon } => epsilon,
+        };
+        choose_subgoal(&self.dqn, at.observation, at.allowed, epsilon, rng).map(|option| Choice {
+            option,
+            acting_only: false,
+            teaches: !pretraining,
+        })
+    }
+
+    fn call_ended(&mut self, call: &CallOutcome<'_>, rng: &mut ChaCha8Rng) {
+        if call.learn && call.choice.teaches {
+            let t = meta_transition(
+                call.start_observation,
+                call.choice.option,
+                call.extrinsic_reward,
+                call.next_observation,
+                call.over,
+            );
+            self.dqn.observe(t, rng);
+        }
+    }
+
+    fn critic(&self, reached: bool, failed: bool) -> Option<f64> {
+        Some(self.params.critic(reached, failed))
+    }
+
+    fn checkpoint(&self, dir: &Path) -> Result<()> {
+        self.dqn.checkpoint(&dir.join(META_CONTROLLER))
+    }
+
+    fn restore(&mut self, dir: &Path) -> Result<()> {
+        self.dqn.restore(&dir.join(META_CONTROLLER))
+    }
+
+    fn save(&self, run_dir: &Path) -> Result<()> {
+        self.dqn.weights().write(&run_dir.join("options").join(META_CONTROLLER))
+    }
+
+    fn load(&mut self, run_dir: &Path) -> Result<()> {
+        self.dqn.load(&run_dir.join("options").join(META_CONTROLLER))
+    }
 }
 
 /// The shared controller as the learner of subgoal `goal`: its inputs are the observation and

@@ -1,7 +1,8 @@
 //! Checkpoints: at a moment when no simulator is in an episode (an episode's end with one
 //! simulator; with several, the runner lets the running episodes finish first), the learners,
-//! the Q-table, the RNG and the counters are all the state there is. `checkpoint/` holds each
-//! learner's own checkpoint, the kept best networks, state.json and the config it belongs to;
+//! the meta-controller, the RNG and the counters are all the state there is. `checkpoint/`
+//! holds each learner's own checkpoint, the kept best networks, the meta-controller's files
+//! (the Q-table's meta.json, h-DQN's network), state.json and the config it belongs to;
 //! it is written beside the old one and swapped in, so a crash mid-write keeps the previous one.
 
 use std::path::{Path, PathBuf};
@@ -14,14 +15,9 @@ use super::config::resolved;
 use super::records::{write_metrics, write_option_calls, EpisodeRecord, OptionEnd, OptionRecord};
 use super::rollout::Hierarchy;
 use super::TrainConfig;
-use crate::agent::dqn::Dqn;
 use crate::agent::learner::OptionLearner;
-use crate::agent::meta::{QEntry, QTable};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
-
-/// The file name of h-DQN's meta-controller, among the learners' files.
-pub const META_CONTROLLER: &str = "meta.safetensors";
 
 /// Where a run keeps its checkpoint (removed when the run finishes).
 pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
@@ -54,14 +50,6 @@ impl RunState {
     }
 }
 
-/// checkpoint/state.json: the run's state and the Q-table (nested: serde's flatten cannot carry
-/// the RNG's u128 word position).
-#[derive(Serialize, Deserialize)]
-struct StateFile<S> {
-    run: S,
-    q_table: Vec<QEntry>,
-}
-
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
     move |source| Error::Write { path: path.to_path_buf(), source }
 }
@@ -71,7 +59,6 @@ pub(super) fn write(
     config: &TrainConfig,
     hierarchy: Option<&Hierarchy>,
     (names, learners): (&[String], &[Box<dyn OptionLearner>]),
-    (table, meta): (&QTable, Option<&Dqn>),
     state: &RunState,
 ) -> Result<()> {
     let dir = checkpoint_dir(&config.run_dir);
@@ -83,13 +70,11 @@ pub(super) fn write(
     for (learner, name) in learners.iter().zip(names) {
         learner.checkpoint(&fresh.join("learners").join(format!("{name}.safetensors")))?;
     }
-    if let Some(meta) = meta {
-        meta.checkpoint(&fresh.join("learners").join(META_CONTROLLER))?;
-    }
     if let Some(h) = hierarchy {
+        h.meta.checkpoint(&fresh)?;
         write_best(h, names, &fresh.join("learners"), ".best")?;
     }
-    crate::io::write_json(&fresh.join("state.json"), &StateFile { run: state, q_table: table.to_entries() })?;
+    crate::io::write_json(&fresh.join("state.json"), state)?;
     // The config the checkpoint belongs to: resume refuses a config.toml edited since.
     write_atomic(&fresh.join("config.toml"), resolved(config)?.as_bytes())?;
     if dir.exists() {
@@ -102,24 +87,21 @@ pub(super) fn write(
     write_metrics(config, &state.records)
 }
 
-/// Reads the checkpoint in `dir` into a run's fresh state, Q-table, learners and best networks.
+/// Reads the checkpoint in `dir` into a run's fresh learners, meta-controller and best
+/// networks; returns the run's state.
 pub(super) fn restore(
     dir: &Path,
     names: &[String],
     learners: &mut [Box<dyn OptionLearner>],
     hierarchy: Option<&mut Hierarchy>,
-    meta: Option<&mut Dqn>,
-) -> Result<(RunState, QTable)> {
-    let saved: StateFile<RunState> = crate::io::read_json(&dir.join("state.json"))?;
-    let table = QTable::from_entries(names.len(), saved.q_table);
+) -> Result<RunState> {
+    let saved: RunState = crate::io::read_json(&dir.join("state.json"))?;
     for (learner, name) in learners.iter_mut().zip(names) {
         learner.restore(&dir.join("learners").join(format!("{name}.safetensors")))?;
     }
-    if let Some(meta) = meta {
-        meta.restore(&dir.join("learners").join(META_CONTROLLER))?;
-    }
     if let Some(h) = hierarchy {
-        for call in saved.run.option_calls.iter().filter(|c| !c.acting_only) {
+        h.meta.restore(dir)?;
+        for call in saved.option_calls.iter().filter(|c| !c.acting_only) {
             h.best.record(call.option, call.end == OptionEnd::Reached);
         }
         for ((kept, name), learner) in h.kept.iter_mut().zip(names).zip(learners.iter()) {
@@ -129,7 +111,7 @@ pub(super) fn restore(
             }
         }
     }
-    Ok((saved.run, table))
+    Ok(saved)
 }
 
 /// Writes each option's best network kept so far as `dir/NAME{suffix}.safetensors`.

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::{demos, shaping};
 use crate::agent::dqn::DqnParams;
 use crate::agent::hdqn::HdqnParams;
-use crate::agent::meta::{MetaParams, PolicyReuse};
+use crate::agent::meta::{MetaParams, PolicyReuseParams};
 use crate::agent::ppo::PpoParams;
 use crate::amdp::AbstractMdp;
 use crate::env::ale::AleConfig;
@@ -109,7 +109,7 @@ pub struct TrainConfig {
     pub meta_params: MetaParams,
     /// Policy reuse (meta = "policy_reuse").
     #[serde(default)]
-    pub policy_reuse: PolicyReuse,
+    pub policy_reuse: PolicyReuseParams,
     /// Subtracted from an option's intrinsic reward when it loses a life (the option then ends).
     #[serde(default = "default_death_penalty")]
     pub death_penalty: f64,

@@ -12,9 +12,8 @@ use std::collections::BTreeMap;
 use super::learners;
 use super::records::OptionEnd;
 use super::rollout::{Agent, Mode, Runner, Tally};
-use super::{MetaKind, Simulator, TrainConfig};
+use super::{Simulator, TrainConfig};
 use crate::agent::learner::EvalPolicy;
-use crate::agent::meta::{QEntry, QTable};
 use crate::env::antmaze::AntMaze;
 use crate::env::room::Room;
 use crate::env::Env;
@@ -118,12 +117,12 @@ struct Play<'a> {
 impl Play<'_> {
     fn on<E: Env + Send>(&self, config: &TrainConfig, make: impl FnMut() -> E) -> Result<Evaluation> {
         let mut runner = Runner::new(config.num_envs, make);
-        let learners::Agents { mut hierarchy, names, mut learners, mut meta_dqn } =
+        let learners::Agents { mut hierarchy, names, mut learners } =
             learners::agents(config, runner.first_env(), false)?;
-        let options = self.run_dir.join("options");
-        if let Some(meta) = &mut meta_dqn {
-            meta.load(&options.join(super::checkpoint::META_CONTROLLER))?;
+        if let Some(h) = &mut hierarchy {
+            h.meta.load(self.run_dir)?;
         }
+        let options = self.run_dir.join("options");
         let steps_path = options.join("steps.json");
         let own_steps: Option<BTreeMap<String, u64>> = match self.exploration {
             Exploration::Epsilon(_) => None,
@@ -147,10 +146,6 @@ impl Play<'_> {
                 }
             });
         }
-        let mut table = match (config.meta, &hierarchy) {
-            (MetaKind::Fixed | MetaKind::Hdqn, _) | (_, None) => QTable::new(names.len()),
-            _ => QTable::from_entries(names.len(), read_json::<Vec<QEntry>>(&self.run_dir.join("meta.json"))?),
-        };
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         let (mut step, mut calls) = (0u64, Vec::new());
         let mut played = Vec::with_capacity(self.episodes);
@@ -158,9 +153,8 @@ impl Play<'_> {
         loop {
             let mode =
                 Mode::Eval { policies: &policies, trace: self.trajectories.is_some(), meta_epsilon: self.meta_epsilon };
-            let meta = (&mut table, meta_dqn.as_mut());
-            let mut agent = Agent::new(config, hierarchy.as_mut(), &mut learners, meta, mode);
-            runner.start_episodes(&agent, self.seed, || {
+            let mut agent = Agent { config, hierarchy: hierarchy.as_mut(), learners: &mut learners, mode };
+            runner.start_episodes(&mut agent, self.seed, || {
                 ((next as usize) < self.episodes).then(|| {
                     next += 1;
                     next - 1

@@ -1,8 +1,8 @@
 //! The learners of a run, one per option (or the flat agent's one): DQN for a simulator with
 //! discrete actions (the room), PPO for continuous ones (the maze). Their initial weights come
 //! from the seed's own stream; DQN options get their return bounds and the demonstrations'
-//! experiences here; h-DQN's one shared controller is one learner per subgoal too, and its
-//! meta-controller is made here.
+//! experiences here; h-DQN's one shared controller is one learner per subgoal too. The
+//! meta-controller that `meta` names is made here too ([`meta_controller`]).
 
 use std::borrow::Cow;
 use std::sync::Arc;
@@ -14,8 +14,9 @@ use super::rollout::Hierarchy;
 use super::{demos, MetaKind, TrainConfig};
 use crate::agent::dqn::Dqn;
 use crate::agent::egocentric::{self, EgocentricTarget};
-use crate::agent::hdqn::GoalController;
+use crate::agent::hdqn::{GoalController, HdqnMeta};
 use crate::agent::learner::{OptionLearner, PpoOption};
+use crate::agent::meta::{Fixed, MetaController, PolicyReuse, QLearning};
 use crate::agent::ppo::Ppo;
 use crate::amdp::{AbstractMdp, SubgoalOption};
 use crate::env::{ActionSpace, Env, ObservationSpace};
@@ -34,34 +35,39 @@ pub fn learner_names(amdp: Option<&AbstractMdp>) -> Vec<String> {
     }
 }
 
-/// What a run acts with, fresh: the abstract MDP's hierarchy (`None`: the flat agent), the
-/// learners' names, the learners, and h-DQN's meta-controller. Training and eval both start here.
+/// What a run acts with, fresh: the abstract MDP's hierarchy with its meta-controller (`None`:
+/// the flat agent), the learners' names and the learners. Training and eval both start here.
 pub(super) struct Agents {
     pub hierarchy: Option<Hierarchy>,
     pub names: Vec<String>,
     pub learners: Vec<Box<dyn OptionLearner>>,
-    pub meta_dqn: Option<Dqn>,
 }
 
 /// [`Agents`] for `config` over `env`, with the demonstrations when `with_demos` (training).
 pub(super) fn agents(config: &TrainConfig, env: &dyn Env, with_demos: bool) -> Result<Agents> {
-    let hierarchy = config.abstract_mdp(env)?.map(Hierarchy::new);
-    let amdp = hierarchy.as_ref().map(|h| &h.amdp);
-    Ok(Agents {
-        names: learner_names(amdp),
-        learners: build(config, env, amdp, with_demos)?,
-        meta_dqn: meta_controller(config, env, amdp),
-        hierarchy,
-    })
+    let amdp = config.abstract_mdp(env)?;
+    let learners = build(config, env, amdp.as_ref(), with_demos)?;
+    let names = learner_names(amdp.as_ref());
+    let hierarchy = amdp.and_then(|amdp| Some(Hierarchy::new(meta_controller(config, env, &amdp)?, amdp)));
+    Ok(Agents { hierarchy, names, learners })
 }
 
-/// h-DQN's meta-controller: a DQN from the observation to one Q-value per option of `amdp`
-/// (from the seed's fourth stream); `None` for other meta-controllers.
-pub fn meta_controller(config: &TrainConfig, env: &dyn Env, amdp: Option<&AbstractMdp>) -> Option<Dqn> {
-    let amdp = amdp.filter(|_| config.meta == MetaKind::Hdqn)?;
-    let mut init = ChaCha8Rng::seed_from_u64(config.seed);
-    init.set_stream(3);
-    Some(Dqn::new(config.hdqn.meta.clone(), &env.observation_space(), amdp.options.len(), &mut init))
+/// The meta-controller `config.meta` names over `amdp` (`None`: the flat agent has none).
+/// h-DQN's network starts from the seed's fourth stream.
+pub fn meta_controller(config: &TrainConfig, env: &dyn Env, amdp: &AbstractMdp) -> Option<Box<dyn MetaController>> {
+    let params = config.meta_params.clone();
+    Some(match config.meta {
+        MetaKind::Flat => return None,
+        MetaKind::QLearning => Box::new(QLearning::new(params, amdp.options.len())),
+        MetaKind::PolicyReuse => Box::new(PolicyReuse::new(config.policy_reuse.clone(), params, amdp)),
+        MetaKind::Fixed => Box::new(Fixed::new(amdp)),
+        MetaKind::Hdqn => {
+            let mut init = ChaCha8Rng::seed_from_u64(config.seed);
+            init.set_stream(3);
+            let dqn = Dqn::new(config.hdqn.meta.clone(), &env.observation_space(), amdp.options.len(), &mut init);
+            Box::new(HdqnMeta::new(config.hdqn.clone(), dqn))
+        }
+    })
 }
 
 /// Fresh learners for `config` over `env` (one per option of `amdp`, or one flat learner),

@@ -29,7 +29,6 @@ pub use records::{read_option_calls, EpisodeRecord, OptionCallRow, OptionEnd, Op
 
 use std::path::{Path, PathBuf};
 
-use crate::agent::meta::QTable;
 use crate::env::antmaze::AntMaze;
 use crate::env::room::Room;
 use crate::env::Env;
@@ -133,13 +132,12 @@ fn run_in<E: Env + Send>(
     make: impl FnMut() -> E,
 ) -> Result<TrainReport> {
     let mut runner = Runner::new(config.num_envs, make);
-    let learners::Agents { mut hierarchy, names, mut learners, mut meta_dqn } =
-        learners::agents(config, runner.first_env(), true)?;
-    let (mut state, mut table) = match from {
-        Some(dir) => checkpoint::restore(dir, &names, &mut learners, hierarchy.as_mut(), meta_dqn.as_mut())?,
+    let learners::Agents { mut hierarchy, names, mut learners } = learners::agents(config, runner.first_env(), true)?;
+    let mut state = match from {
+        Some(dir) => checkpoint::restore(dir, &names, &mut learners, hierarchy.as_mut())?,
         None => {
             write_atomic(&config.run_dir.join("config.toml"), resolved(config)?.as_bytes())?;
-            (RunState::new(config.seed), QTable::new(names.len()))
+            RunState::new(config.seed)
         }
     };
     let mut checkpointed_at = state.step;
@@ -147,11 +145,10 @@ fn run_in<E: Env + Send>(
     let mut draining = false;
     let mut stopping = false;
     loop {
-        let meta = (&mut table, meta_dqn.as_mut());
-        let mut agent = Agent::new(config, hierarchy.as_mut(), &mut learners, meta, Mode::Train);
+        let mut agent = Agent { config, hierarchy: hierarchy.as_mut(), learners: &mut learners, mode: Mode::Train };
         if !draining {
             let (step, episode) = (state.step, &mut state.episode);
-            runner.start_episodes(&agent, config.seed, || {
+            runner.start_episodes(&mut agent, config.seed, || {
                 (step < config.budget()).then(|| {
                     *episode += 1;
                     *episode - 1
@@ -162,8 +159,7 @@ fn run_in<E: Env + Send>(
             if state.step >= config.budget() {
                 break;
             }
-            let meta = (&table, meta_dqn.as_ref());
-            checkpoint::write(config, hierarchy.as_ref(), (&names, &learners), meta, &state)?;
+            checkpoint::write(config, hierarchy.as_ref(), (&names, &learners), &state)?;
             checkpointed_at = state.step;
             draining = false;
             if stopping {
@@ -192,16 +188,13 @@ fn run_in<E: Env + Send>(
         }
     }
     write_metrics(config, &state.records)?;
-    if let Some(h) = &hierarchy {
-        write_option_calls(config, &h.amdp, &state.option_calls)?;
-        crate::io::write_json(&config.run_dir.join("meta.json"), &table.to_entries())?;
-    }
     let options = config.run_dir.join("options");
     for (learner, name) in learners.iter().zip(&names) {
         learner.weights().write(&options.join(format!("{name}.safetensors")))?;
     }
-    if let Some(meta) = &meta_dqn {
-        meta.weights().write(&options.join(checkpoint::META_CONTROLLER))?;
+    if let Some(h) = &hierarchy {
+        write_option_calls(config, &h.amdp, &state.option_calls)?;
+        h.meta.save(&config.run_dir)?;
     }
     // Each option's best network ([`best`]), for `hsg eval --best`.
     if let Some(h) = &hierarchy {

@@ -19,7 +19,6 @@
 
 use std::collections::BTreeSet;
 
-use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
@@ -27,37 +26,28 @@ use super::best::BestNetworks;
 use super::life::LifeWatch;
 use super::records::{EpisodeRecord, OptionEnd, OptionRecord};
 use super::shaping;
-use super::{clip_reward, MetaKind, TrainConfig};
-use crate::agent::dqn::Dqn;
-use crate::agent::hdqn::{choose_subgoal, meta_transition};
+use super::{clip_reward, TrainConfig};
 use crate::agent::learner::{EvalPolicy, OptionLearner, StepEnd, Transition};
-use crate::agent::meta::{DemoChoices, FixedController, MetaParams, OptionOutcome, QTable};
+use crate::agent::meta::{CallOutcome, Choice, Decision, MetaController, MetaParams, Phase};
 use crate::agent::replay::{Experience, SharedSegment};
 use crate::agent::tensors::TensorFile;
 use crate::amdp::{AbstractMdp, AbstractState};
 use crate::env::{Action, Env, InvalidAction, Step};
 use crate::error::{Error, Result};
 
-/// The abstract MDP and what the demonstrations say about it, for the meta-controllers.
+/// The abstract MDP, the meta-controller over it, and each option's best network.
 pub(super) struct Hierarchy {
     pub amdp: AbstractMdp,
-    pub demos: DemoChoices,
-    pub fixed: FixedController,
+    pub meta: Box<dyn MetaController>,
     pub best: BestNetworks,
     /// Each option's best network so far ([`super::best`]), once it has one.
     pub kept: Vec<Option<TensorFile>>,
 }
 
 impl Hierarchy {
-    pub fn new(amdp: AbstractMdp) -> Self {
+    pub fn new(meta: Box<dyn MetaController>, amdp: AbstractMdp) -> Self {
         let n = amdp.options.len();
-        Hierarchy {
-            demos: DemoChoices::from_amdp(&amdp),
-            fixed: FixedController::from_amdp(&amdp),
-            best: BestNetworks::new(n),
-            kept: (0..n).map(|_| None).collect(),
-            amdp,
-        }
+        Hierarchy { meta, best: BestNetworks::new(n), kept: (0..n).map(|_| None).collect(), amdp }
     }
 }
 
@@ -66,7 +56,7 @@ pub(super) enum Mode<'a> {
     Train,
     /// `trace`: keep every step of each episode ([`Finished::trace`]); `meta_epsilon`:
     /// how often a learning meta-controller (Q-learning, policy reuse, h-DQN) picks a random
-    /// allowed option instead of its greedy one.
+    /// allowed option instead of its greedy one ([`Phase::Eval`]).
     Eval {
         policies: &'a [EvalPolicy],
         trace: bool,
@@ -74,28 +64,23 @@ pub(super) enum Mode<'a> {
     },
 }
 
-/// What the runner acts with: the config, the hierarchy (`None`: the flat agent), the
-/// learners (one per option, or the flat one) and the Q-table.
+impl Mode<'_> {
+    /// The meta-controller's phase.
+    fn phase(&self) -> Phase {
+        match self {
+            Mode::Train => Phase::Train,
+            Mode::Eval { meta_epsilon, .. } => Phase::Eval { epsilon: *meta_epsilon },
+        }
+    }
+}
+
+/// What the runner acts with: the config, the hierarchy with its meta-controller (`None`: the
+/// flat agent) and the learners (one per option, or the flat one).
 pub(super) struct Agent<'a> {
     pub config: &'a TrainConfig,
     pub hierarchy: Option<&'a mut Hierarchy>,
     pub learners: &'a mut [Box<dyn OptionLearner>],
-    pub table: &'a mut QTable,
-    /// h-DQN's meta-controller (meta = "hdqn").
-    pub meta_dqn: Option<&'a mut Dqn>,
     pub mode: Mode<'a>,
-}
-
-impl<'a> Agent<'a> {
-    pub fn new(
-        config: &'a TrainConfig,
-        hierarchy: Option<&'a mut Hierarchy>,
-        learners: &'a mut [Box<dyn OptionLearner>],
-        (table, meta_dqn): (&'a mut QTable, Option<&'a mut Dqn>),
-        mode: Mode<'a>,
-    ) -> Self {
-        Agent { config, hierarchy, learners, table, meta_dqn, mode }
-    }
 }
 
 /// The counters and records a run carries between rounds (checkpointed with the run).
@@ -120,17 +105,33 @@ pub(super) struct Finished {
 
 /// The option running in one simulator.
 struct Call {
+    choice: Choice,
     option: usize,
+    /// The abstract state and the observation the meta-controller chose at.
     start: AbstractState,
-    discounted: f64,
-    k: u32,
-    /// h-DQN: the observation the meta-controller chose at, the call's summed extrinsic
-    /// reward, and whether the meta-controller chose it (not pretraining's draw).
     start_observation: Vec<f64>,
+    /// Extrinsic reward over the call, discounted per step (SMDP) and summed (h-DQN).
+    discounted: f64,
     extrinsic: f64,
-    meta_chose: bool,
-    /// The fixed sequence's last option acting on after its subgoal, not learning.
+    /// Steps so far.
+    k: u32,
+    /// The option acts only ([`Choice::acting_only`]).
     finishing: bool,
+}
+
+impl Call {
+    fn new(choice: Choice, start: &AbstractState, observation: &[f64]) -> Self {
+        Call {
+            choice,
+            option: choice.option,
+            start: start.clone(),
+            start_observation: observation.to_vec(),
+            discounted: 0.0,
+            extrinsic: 0.0,
+            k: 0,
+            finishing: choice.acting_only,
+        }
+    }
 }
 
 /// One simulator's episode in progress.
@@ -141,7 +142,6 @@ struct Episode {
     /// The agent is where `state` says: at the start, or the last call reached its subgoal
     /// (`meta_params.learn_only_at_subgoals`).
     at_subgoal: bool,
-    fixed: FixedController,
     segment: SharedSegment,
     ret: f64,
     length: u64,
@@ -189,25 +189,23 @@ impl<E: Env + Send> Runner<E> {
 
     /// Starts an episode (simulator reset with `seed`) in each idle simulator, in order, while
     /// `next` hands out episode numbers.
-    pub fn start_episodes(&mut self, agent: &Agent<'_>, seed: u64, mut next: impl FnMut() -> Option<u64>) {
-        for slot in self.slots.iter_mut().filter(|s| s.episode.is_none()) {
+    pub fn start_episodes(&mut self, agent: &mut Agent<'_>, seed: u64, mut next: impl FnMut() -> Option<u64>) {
+        for (stream, slot) in self.slots.iter_mut().enumerate().filter(|(_, s)| s.episode.is_none()) {
             let Some(number) = next() else { return };
             slot.env.reset(seed.wrapping_add(number));
             let observation = slot.env.observation();
-            let (state, fixed) = match &agent.hierarchy {
+            let state = match agent.hierarchy.as_deref_mut() {
                 Some(h) => {
-                    let mut fixed = h.fixed.clone();
-                    fixed.restart();
-                    (h.amdp.next_state(&h.amdp.start, observation), fixed)
+                    h.meta.start_episode(stream);
+                    h.amdp.next_state(&h.amdp.start, observation)
                 }
-                None => (AbstractState(Vec::new()), FixedController::default()),
+                None => AbstractState(Vec::new()),
             };
             slot.episode = Some(Episode {
                 number,
                 life: LifeWatch::new(&slot.env, observation),
                 state,
                 at_subgoal: true,
-                fixed,
                 segment: SharedSegment::default(),
                 ret: 0.0,
                 length: 0,
@@ -234,9 +232,9 @@ impl<E: Env + Send> Runner<E> {
                 if let Some(call) = episode.call.take() {
                     // The budget ran out while another simulator stepped.
                     let end = CallEnd { end: OptionEnd::Budget, over: false, terminal: false };
-                    end_call(agent, tally, episode, call, end, observation);
+                    end_call(agent, tally, i, episode, call, end, observation);
                 }
-                let started = *tally.step < tally.budget && start_call(agent, tally, episode, observation);
+                let started = *tally.step < tally.budget && start_call(agent, tally, i, episode, observation);
                 if !started {
                     finished.push(finish(slot.episode.take().expect("in an episode"), *tally.step));
                     continue;
@@ -292,61 +290,30 @@ fn trace_row(observation: &[f64], action: &Action, reward: f64, option: f64) -> 
 }
 
 /// Asks the meta-controller for the next option; false when none may start.
-fn start_call(agent: &mut Agent<'_>, tally: &mut Tally<'_>, episode: &mut Episode, observation: &[f64]) -> bool {
-    let config = agent.config;
-    let call = |option, start: &AbstractState, finishing, meta_chose| Call {
-        option,
-        start: start.clone(),
-        discounted: 0.0,
-        k: 0,
-        start_observation: if config.meta == MetaKind::Hdqn { observation.to_vec() } else { Vec::new() },
-        extrinsic: 0.0,
-        meta_chose,
-        finishing,
-    };
-    let Some(h) = &agent.hierarchy else {
+fn start_call(
+    agent: &mut Agent<'_>,
+    tally: &mut Tally<'_>,
+    stream: usize,
+    episode: &mut Episode,
+    observation: &[f64],
+) -> bool {
+    let Some(h) = agent.hierarchy.as_deref_mut() else {
         // The flat agent: one call that lasts the episode.
-        episode.call = Some(call(0, &episode.state, false, false));
+        episode.call = Some(Call::new(Choice::call(0), &episode.state, observation));
         return true;
     };
-    let state = &episode.state;
-    let allowed = h.amdp.allowed(state);
-    let fixed = &mut episode.fixed;
-    // After the fixed sequence's last subgoal its option acts on, without learning (its
-    // subgoal holds, so its reward would pay the bonus every step), till the episode ends.
-    fixed.skip_held(state);
-    let finishing = config.meta == MetaKind::Fixed && fixed.done();
-    let rng = &mut *tally.rng;
-    let pretraining = config.meta == MetaKind::Hdqn && *tally.step < config.hdqn.pretrain_steps;
-    let choice = match (config.meta, &agent.mode) {
-        (MetaKind::Fixed, _) if finishing => fixed.finisher(),
-        (MetaKind::Fixed, _) => fixed.choose(&allowed),
-        // h-DQN's pretraining: subgoals drawn uniformly for the controller to learn.
-        (MetaKind::Hdqn, Mode::Train) if pretraining => {
-            (!allowed.is_empty()).then(|| allowed[rng.gen_range(0..allowed.len())])
-        }
-        (MetaKind::Hdqn, mode) => {
-            let epsilon = match mode {
-                Mode::Train => config.hdqn.meta_epsilon(*tally.step - config.hdqn.pretrain_steps),
-                Mode::Eval { meta_epsilon, .. } => *meta_epsilon,
-            };
-            let meta = agent.meta_dqn.as_deref().expect("h-DQN has a meta-controller");
-            choose_subgoal(meta, observation, &allowed, epsilon, rng)
-        }
-        (MetaKind::QLearning, Mode::Train) => agent.table.choose(&config.meta_params, state, &allowed, rng),
-        (MetaKind::PolicyReuse, Mode::Train) => {
-            config.policy_reuse.choose(*tally.step, &h.demos, agent.table, &config.meta_params, state, &allowed, rng)
-        }
-        // Eval with exploration: the table's values, chosen as training chose (--meta-epsilon).
-        (MetaKind::QLearning | MetaKind::PolicyReuse, Mode::Eval { meta_epsilon, .. }) if *meta_epsilon > 0.0 => {
-            let explore = MetaParams { epsilon: *meta_epsilon, ..config.meta_params.clone() };
-            agent.table.choose(&explore, state, &allowed, rng)
-        }
-        (_, _) => agent.table.greedy_random_ties(state, &allowed, rng),
+    let allowed = h.amdp.allowed(&episode.state);
+    let at = Decision {
+        stream,
+        state: &episode.state,
+        observation,
+        allowed: &allowed,
+        step: *tally.step,
+        phase: agent.mode.phase(),
     };
-    let Some(option) = choice else { return false };
+    let Some(choice) = h.meta.choose(&at, tally.rng) else { return false };
     episode.options_run += 1;
-    episode.call = Some(call(option, state, finishing, !pretraining));
+    episode.call = Some(Call::new(choice, &episode.state, observation));
     true
 }
 
@@ -377,13 +344,11 @@ fn option_step<E: Env>(
     let mut reached = option.reached(amdp, &next) && !call.finishing;
     let learning = matches!(agent.mode, Mode::Train);
     if learning && !call.finishing {
-        let reward = if config.meta == MetaKind::Hdqn {
-            // h-DQN's internal critic, not the abstract MDP's reward.
-            config.hdqn.critic(reached, lost || fell)
-        } else {
+        // The meta-controller's own critic (h-DQN), else the abstract MDP's reward.
+        let reward = h.meta.critic(reached, lost || fell).unwrap_or_else(|| {
             let penalty = if lost || fell { config.death_penalty } else { 0.0 };
             option.intrinsic_reward(amdp, obs, &next) - penalty - shaping::tilt_cost(config, &next)
-        };
+        });
         let end = if reached || s.terminated || lost {
             StepEnd::Terminal
         } else if s.truncated || call.k + 1 >= config.option_timeout || *tally.step + 1 >= tally.budget {
@@ -454,9 +419,9 @@ fn option_step<E: Env>(
         };
         let call = episode.call.take().expect("an option is running");
         let terminal = table_terminal(end, terminated, &config.meta_params);
-        end_call(agent, tally, episode, call, CallEnd { end, over, terminal }, env.observation());
+        end_call(agent, tally, stream, episode, call, CallEnd { end, over, terminal }, env.observation());
         if respawned {
-            episode.fixed.resync(&episode.state);
+            h_meta(agent).respawned(stream, &episode.state);
         }
         return Ok(over || *tally.step >= tally.budget);
     }
@@ -481,10 +446,11 @@ fn table_terminal(end: OptionEnd, terminated: bool, params: &MetaParams) -> bool
 }
 
 /// An option call is over (`how`) at `observation`: its row of options.csv, the best networks,
-/// the fixed sequence, the option's learner and the meta-controller learn of it (in training).
+/// the option's learner (in training) and the meta-controller learn of it.
 fn end_call(
     agent: &mut Agent<'_>,
     tally: &mut Tally<'_>,
+    stream: usize,
     episode: &mut Episode,
     call: Call,
     how: CallEnd,
@@ -496,9 +462,6 @@ fn end_call(
     episode.reached_count += u64::from(reached);
     // Where this call started is where the last one left the agent.
     let started_at_subgoal = std::mem::replace(&mut episode.at_subgoal, reached);
-    if !call.finishing {
-        episode.fixed.finished(reached);
-    }
     let o = call.option;
     // Eval keeps them too: how its calls ended is why its episodes failed.
     tally.option_calls.push(OptionRecord {
@@ -509,34 +472,36 @@ fn end_call(
         length: call.k,
         acting_only: call.finishing,
     });
-    if !matches!(agent.mode, Mode::Train) {
-        return;
-    }
-    if !call.finishing {
+    let learn = matches!(agent.mode, Mode::Train);
+    if learn && !call.finishing {
         agent.learners[o].call_ended(reached);
         if h.best.record(o, reached) {
             h.kept[o] = Some(agent.learners[o].weights());
         }
     }
-    if let (Some(meta), true) = (agent.meta_dqn.as_deref_mut(), call.meta_chose) {
-        meta.observe(meta_transition(&call.start_observation, o, call.extrinsic, observation, over), tally.rng);
-    }
-    if !matches!(agent.config.meta, MetaKind::Fixed | MetaKind::Hdqn) {
-        let next_allowed = h.amdp.allowed(&episode.state);
-        agent.table.update(
-            &agent.config.meta_params,
-            &OptionOutcome {
-                state: &call.start,
-                started_at_subgoal,
-                option: o,
-                discounted_reward: call.discounted,
-                duration: call.k,
-                next_state: &episode.state,
-                terminal,
-                next_allowed: &next_allowed,
-            },
-        );
-    }
+    let outcome = CallOutcome {
+        stream,
+        amdp: &h.amdp,
+        choice: call.choice,
+        start: &call.start,
+        start_observation: &call.start_observation,
+        started_at_subgoal,
+        reached,
+        discounted_reward: call.discounted,
+        extrinsic_reward: call.extrinsic,
+        duration: call.k,
+        next_state: &episode.state,
+        next_observation: observation,
+        terminal,
+        over,
+        learn,
+    };
+    h.meta.call_ended(&outcome, tally.rng);
+}
+
+/// The meta-controller of an agent with a hierarchy.
+fn h_meta<'a>(agent: &'a mut Agent<'_>) -> &'a mut dyn MetaController {
+    &mut *agent.hierarchy.as_deref_mut().expect("an option step has a hierarchy").meta
 }
 
 /// A step of the flat agent; true when the episode is over. A lost life is terminal for the

@@ -1,18 +1,18 @@
-//! Meta-controllers: which option to run from an abstract state.
-//!
-//! - [`QTable`]: tabular Q-learning over (abstract state, option) with the SMDP update over the
-//!   option's duration, epsilon-greedy among the options that may start (paper: epsilon 0.1,
-//!   learning rate 0.2, gamma 0.99).
-//! - [`PolicyReuse`]: with a probability decayed linearly from 0.9 to 0, copy the option the
-//!   demonstrations chose in this abstract state (probabilistic policy reuse).
-//! - [`FixedController`]: follow the demonstrations' option sequence, no learning.
+//! The paper's meta-controller: tabular Q-learning over (abstract state, option) with the SMDP
+//! update over the option's duration, epsilon-greedy among the options that may start (epsilon
+//! 0.1, learning rate 0.2, gamma 0.99). [`MetaParams`] are its hyperparameters, [`QTable`] the
+//! table and its update, [`QLearning`] the [`MetaController`]; meta.json is the table.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
+use std::path::Path;
 
 use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::amdp::{AbstractMdp, AbstractState};
+use super::{CallOutcome, Choice, Decision, MetaController, Phase};
+use crate::amdp::AbstractState;
+use crate::error::Result;
 
 /// Hyperparameters of the tabular meta-controller (the paper's defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -178,7 +178,7 @@ impl QTable {
         self.values.len()
     }
 
-    /// The table as a list sorted by state (JSON objects need string keys; meta.json uses this).
+    /// The table as a list sorted by state (JSON objects need string keys; meta.json is this).
     pub fn to_entries(&self) -> Vec<QEntry> {
         let mut entries: Vec<QEntry> = self
             .values
@@ -218,175 +218,86 @@ pub struct QEntry {
     pub updates: Vec<u64>,
 }
 
-/// Which option the demonstrations chose in each abstract state, with counts.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct DemoChoices {
-    choices: HashMap<AbstractState, BTreeMap<usize, u32>>,
+/// The file of the table, in a run's folder (and its checkpoint's).
+const TABLE_FILE: &str = "meta.json";
+
+/// The paper's meta-controller: [`QTable`] learned with [`MetaParams`].
+#[derive(Debug, Clone)]
+pub struct QLearning {
+    params: MetaParams,
+    table: QTable,
 }
 
-impl DemoChoices {
-    /// Replays every demonstration's option sequence through the abstract states from the start.
-    pub fn from_amdp(amdp: &AbstractMdp) -> Self {
-        let mut choices: HashMap<AbstractState, BTreeMap<usize, u32>> = HashMap::new();
-        for seq in &amdp.demo_options {
-            let mut state = amdp.start.clone();
-            for id in seq {
-                let Some(o) = amdp.options.iter().position(|o| &o.id == id) else { continue };
-                *choices.entry(state.clone()).or_default().entry(o).or_default() += 1;
-                state.0[amdp.options[o].factor] = Some(amdp.options[o].subgoal);
+impl QLearning {
+    /// An empty table over `n_options` options.
+    pub fn new(params: MetaParams, n_options: usize) -> Self {
+        QLearning { table: QTable::new(n_options), params }
+    }
+
+    /// The table learned so far.
+    pub fn table(&self) -> &QTable {
+        &self.table
+    }
+
+    /// Its choice as training or eval makes it (policy reuse explores through it too).
+    pub(super) fn choose_option(&self, at: &Decision<'_>, rng: &mut ChaCha8Rng) -> Option<usize> {
+        match at.phase {
+            Phase::Train => self.table.choose(&self.params, at.state, at.allowed, rng),
+            // Eval with exploration: the table's values, chosen as training chose (--meta-epsilon).
+            Phase::Eval { epsilon } if epsilon > 0.0 => {
+                let explore = MetaParams { epsilon, ..self.params.clone() };
+                self.table.choose(&explore, at.state, at.allowed, rng)
             }
+            Phase::Eval { .. } => self.table.greedy_random_ties(at.state, at.allowed, rng),
         }
-        DemoChoices { choices }
     }
 
-    /// The option the demonstrations chose most often in `state` among `allowed` (ties: the
-    /// lowest index).
-    pub fn most_common(&self, state: &AbstractState, allowed: &[usize]) -> Option<usize> {
-        let counts = self.choices.get(state)?;
-        allowed
-            .iter()
-            .filter_map(|o| counts.get(o).map(|&c| (c, *o)))
-            .max_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)))
-            .map(|(_, o)| o)
+    fn read(&mut self, path: &Path) -> Result<()> {
+        let entries: Vec<QEntry> = crate::io::read_json(path)?;
+        self.table = QTable::from_entries(self.table.n_options, entries);
+        Ok(())
     }
 }
 
-/// Probabilistic policy reuse: copy the demonstrations' choice with probability decaying
-/// linearly from `start` to 0 over `decay_steps` primitive steps (paper: 0.9 over 5M steps).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PolicyReuse {
-    /// Probability at step 0.
-    pub start: f64,
-    /// Steps until the probability reaches 0.
-    pub decay_steps: u64,
-}
-
-impl Default for PolicyReuse {
-    fn default() -> Self {
-        PolicyReuse { start: 0.9, decay_steps: 5_000_000 }
+impl MetaController for QLearning {
+    fn choose(&mut self, at: &Decision<'_>, rng: &mut ChaCha8Rng) -> Option<Choice> {
+        self.choose_option(at, rng).map(Choice::call)
     }
-}
 
-impl PolicyReuse {
-    /// The reuse probability after `step` primitive steps.
-    pub fn probability(&self, step: u64) -> f64 {
-        if self.decay_steps == 0 {
-            return 0.0;
+    fn call_ended(&mut self, call: &CallOutcome<'_>, _rng: &mut ChaCha8Rng) {
+        if !call.learn {
+            return;
         }
-        self.start * (1.0 - step as f64 / self.decay_steps as f64).max(0.0)
+        let next_allowed = call.amdp.allowed(call.next_state);
+        self.table.update(
+            &self.params,
+            &OptionOutcome {
+                state: call.start,
+                started_at_subgoal: call.started_at_subgoal,
+                option: call.choice.option,
+                discounted_reward: call.discounted_reward,
+                duration: call.duration,
+                next_state: call.next_state,
+                terminal: call.terminal,
+                next_allowed: &next_allowed,
+            },
+        );
     }
 
-    /// The demonstrations' choice with the reuse probability, else the Q-table's epsilon-greedy one.
-    #[allow(clippy::too_many_arguments)]
-    pub fn choose(
-        &self,
-        step: u64,
-        demos: &DemoChoices,
-        table: &QTable,
-        params: &MetaParams,
-        state: &AbstractState,
-        allowed: &[usize],
-        rng: &mut impl Rng,
-    ) -> Option<usize> {
-        if rng.gen::<f64>() < self.probability(step) {
-            if let Some(o) = demos.most_common(state, allowed) {
-                return Some(o);
-            }
-        }
-        table.choose(params, state, allowed, rng)
-    }
-}
-
-/// Follows one demonstration option sequence: the next option after the last one reached;
-/// an option that failed is tried again. After a respawn it picks the sequence up where the
-/// demonstration was in the same abstract state ([`Self::resync`]).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct FixedController {
-    sequence: Vec<usize>,
-    /// The abstract state the demonstration was in before each option of `sequence`.
-    states: Vec<AbstractState>,
-    /// Each option's (factor, subgoal).
-    targets: Vec<(usize, usize)>,
-    next: usize,
-}
-
-impl FixedController {
-    /// Follows the most common of the demonstrations' option sequences (ties: the first).
-    pub fn from_amdp(amdp: &AbstractMdp) -> Self {
-        let mut counts: Vec<(&Vec<String>, usize)> = Vec::new();
-        for seq in &amdp.demo_options {
-            match counts.iter_mut().find(|(s, _)| *s == seq) {
-                Some((_, c)) => *c += 1,
-                None => counts.push((seq, 1)),
-            }
-        }
-        let best = counts.iter().max_by(|a, b| a.1.cmp(&b.1).then(std::cmp::Ordering::Greater)).map(|(s, _)| *s);
-        let sequence: Vec<usize> = best
-            .map(|s| s.iter().filter_map(|id| amdp.options.iter().position(|o| &o.id == id)).collect())
-            .unwrap_or_default();
-        let mut states = Vec::with_capacity(sequence.len());
-        let mut state = amdp.start.clone();
-        for &o in &sequence {
-            states.push(state.clone());
-            let option = &amdp.options[o];
-            state.0[option.factor] = Some(option.subgoal);
-        }
-        let targets = sequence.iter().map(|&o| (amdp.options[o].factor, amdp.options[o].subgoal)).collect();
-        FixedController { sequence, states, targets, next: 0 }
+    fn checkpoint(&self, dir: &Path) -> Result<()> {
+        crate::io::write_json(&dir.join(TABLE_FILE), &self.table.to_entries())
     }
 
-    /// Moves past the options whose subgoals `state` already holds: reaching one subgoal can
-    /// reach the next at the same step (the key subgoal is where the key is taken), and an option
-    /// whose subgoal holds may not start, so the sequence would otherwise wait on it forever.
-    pub fn skip_held(&mut self, state: &AbstractState) {
-        while let Some(&(factor, subgoal)) = self.targets.get(self.next) {
-            if state.0.get(factor).copied().flatten() != Some(subgoal) {
-                break;
-            }
-            self.next += 1;
-        }
+    fn restore(&mut self, dir: &Path) -> Result<()> {
+        self.read(&dir.join(TABLE_FILE))
     }
 
-    /// Continues from the last point of the sequence where the demonstration was in `state`
-    /// (a respawn at the start with the key goes on toward the door, not back to the key); the
-    /// sequence's start when it never was.
-    pub fn resync(&mut self, state: &AbstractState) {
-        self.next = self.states.iter().rposition(|s| s == state).unwrap_or(0);
+    fn save(&self, run_dir: &Path) -> Result<()> {
+        self.checkpoint(run_dir)
     }
 
-    /// True once every option of the sequence has reached its subgoal.
-    pub fn done(&self) -> bool {
-        self.next >= self.sequence.len()
-    }
-
-    /// The sequence's last option, which acts on once the sequence is done: the demonstrations
-    /// reached their last subgoal a step or so before their episodes ended (the door is touched
-    /// one step after the subgoal 5 px short of it), and the sequence has nothing after it.
-    pub fn finisher(&self) -> Option<usize> {
-        self.sequence.last().copied()
-    }
-
-    /// The option to run now (`None` once the sequence is done).
-    pub fn current(&self) -> Option<usize> {
-        self.sequence.get(self.next).copied()
-    }
-
-    /// The current option if it may start (one of `allowed`), else the first allowed one.
-    pub fn choose(&self, allowed: &[usize]) -> Option<usize> {
-        self.current().filter(|o| allowed.contains(o)).or_else(|| allowed.first().copied())
-    }
-
-    /// Records how the current option ended.
-    pub fn finished(&mut self, reached: bool) {
-        if reached {
-            self.next += 1;
-        }
-    }
-
-    /// Starts the sequence over (a new episode).
-    pub fn restart(&mut self) {
-        self.next = 0;
+    fn load(&mut self, run_dir: &Path) -> Result<()> {
+        self.read(&run_dir.join(TABLE_FILE))
     }
 }
 
@@ -510,16 +421,5 @@ mod tests {
         let threes = (0..2000).filter(|_| q.choose(&params, &s, &[1, 2, 3], &mut rng) == Some(3)).count();
         assert!((900..=1100).contains(&threes), "{threes}");
         assert_eq!(q.greedy_random_ties(&s, &[], &mut rng), None);
-    }
-
-    #[test]
-    fn policy_reuse_decays_linearly_from_point_nine_to_zero() {
-        let reuse = PolicyReuse { start: 0.9, decay_steps: 1000 };
-        assert_eq!(reuse.probability(0), 0.9);
-        assert!((reuse.probability(250) - 0.675).abs() < 1e-12);
-        assert!((reuse.probability(500) - 0.45).abs() < 1e-12);
-        assert_eq!(reuse.probability(1000), 0.0);
-        assert_eq!(reuse.probability(5000), 0.0);
-        assert_eq!(PolicyReuse::default().probability(2_500_000), 0.45);
     }
 }
