@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use crate::env::Simulator;
 use clap::{Args, Parser, Subcommand};
 
 /// hsg: hierarchical reinforcement learning from demonstrations.
@@ -10,11 +11,11 @@ use clap::{Args, Parser, Subcommand};
 /// Every stage reads files and writes files, so stages chain in shell scripts; a stage that
 /// writes one file writes it to stdout without -o (or with -o -), and `-` reads stdin:
 ///
-///     hsg segment demos/room/*.csv --features x,y,has_key | hsg build - --env room > amdp.json
+///   hsg segment demos/room/*.csv --features x,y,has_key | hsg build - --env room > amdp.json
 ///
-///     hsg extract demos/room/*.csv --features x,y,has_key -o features/
+///   hsg extract demos/room/*.csv --features x,y,has_key -o features/
 ///
-///     hsg train --config configs/room.toml     (then: hsg eval runs/room)
+///   hsg train --config configs/room.toml     (then: hsg eval runs/room)
 #[derive(Debug, Parser)]
 #[command(name = "hsg", version, propagate_version = true)]
 pub struct Cli {
@@ -184,6 +185,7 @@ pub struct ExtractArgs {
     /// Demonstration CSV files (a file with an `episode` column holds several).
     #[arg(required = true, value_name = "DEMOS")]
     pub demos: Vec<PathBuf>,
+    /// Which features, in which factors.
     #[command(flatten)]
     pub factors: FactorArgs,
     /// Output folder for the features CSVs and factors.json.
@@ -197,6 +199,7 @@ pub struct SegmentArgs {
     /// Demonstration or features CSV files.
     #[arg(required = true, value_name = "DEMOS")]
     pub demos: Vec<PathBuf>,
+    /// Which features, in which factors.
     #[command(flatten)]
     pub factors: FactorArgs,
     /// Output subgoals.json [default: stdout].
@@ -274,30 +277,43 @@ pub struct DemosArgs {
     pub output: PathBuf,
 }
 
-/// Built-in demonstration generators.
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+/// Built-in demonstration generators: a simulator's scripted expert, or the waypoint generator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DemoEnv {
-    /// The scripted expert of the `room` simulator (Montezuma's first room).
-    Room,
-    /// The trotting, waypoint-following expert of the `antmaze` simulator.
-    Antmaze,
-    /// The room's expert played in the real game, closed loop on its RAM (feature `ale`).
-    #[value(name = "ale:montezuma_revenge")]
-    AleMontezumaRevenge,
+    /// The scripted expert of a simulator.
+    Expert(Simulator),
     /// Switched-linear motion through waypoints, with a binary factor (ground truth included).
     Waypoints,
 }
 
-/// Simulators.
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-pub enum SimEnv {
-    /// Montezuma's Revenge's first room, built in (18 Atari actions).
-    Room,
-    /// MuJoCo's ant in a U-shaped maze, on rapier3d (8 continuous actions).
-    Antmaze,
-    /// The real game through the Arcade Learning Environment (hsg built with `--features ale`).
-    #[value(name = "ale:montezuma_revenge")]
-    AleMontezumaRevenge,
+impl clap::ValueEnum for DemoEnv {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[
+            DemoEnv::Expert(Simulator::Room),
+            DemoEnv::Expert(Simulator::AntMaze),
+            DemoEnv::Expert(Simulator::Ale),
+            DemoEnv::Waypoints,
+        ]
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        let (name, help) = match self {
+            DemoEnv::Expert(Simulator::Room) => {
+                ("room", "The scripted expert of the `room` simulator (Montezuma's first room)")
+            }
+            DemoEnv::Expert(Simulator::AntMaze) => {
+                ("antmaze", "The trotting, waypoint-following expert of the `antmaze` simulator")
+            }
+            DemoEnv::Expert(Simulator::Ale) => (
+                Simulator::Ale.name(),
+                "The room's expert played in the real game, closed loop on its RAM (feature `ale`)",
+            ),
+            DemoEnv::Waypoints => {
+                ("waypoints", "Switched-linear motion through waypoints, with a binary factor (ground truth included)")
+            }
+        };
+        Some(clap::builder::PossibleValue::new(name).help(help))
+    }
 }
 
 /// `hsg build`.
@@ -308,7 +324,7 @@ pub struct BuildArgs {
     pub subgoals: PathBuf,
     /// The simulator the options will act in.
     #[arg(long, value_enum)]
-    pub env: SimEnv,
+    pub env: Simulator,
     /// Largest reach threshold of an option (at most half the distance to the nearest other
     /// subgoal of its factor or to the factor's start) [default: 6 for room, 0.5 for antmaze].
     #[arg(long)]
@@ -354,6 +370,10 @@ pub struct TrainArgs {
     /// without it a non-empty `run_dir` is refused, so an old run's networks never mix in.
     #[arg(long, conflicts_with = "resume")]
     pub force: bool,
+    /// Print the resolved config (its bases merged, --set applied, every default filled in:
+    /// what the run's config.toml records) on stdout, and train nothing.
+    #[arg(long)]
+    pub print_config: bool,
 }
 
 /// `hsg eval`.
@@ -404,7 +424,7 @@ pub struct EvalArgs {
 pub struct ReplayArgs {
     /// The simulator.
     #[arg(long, value_enum)]
-    pub env: SimEnv,
+    pub env: Simulator,
     /// A CSV with an `action` column (a demonstration; `-`: stdin).
     #[arg(long, value_name = "FILE")]
     pub actions: PathBuf,
@@ -425,7 +445,7 @@ pub struct ReplayArgs {
 pub struct RenderArgs {
     /// The simulator.
     #[arg(long, value_enum)]
-    pub env: SimEnv,
+    pub env: Simulator,
     /// Demonstration CSVs whose `x`, `y` trajectories to draw.
     #[arg(value_name = "DEMOS")]
     pub demos: Vec<PathBuf>,

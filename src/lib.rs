@@ -9,11 +9,13 @@
 //! and pictures; `hsg report`, `hsg render`). Beside them: [`env`](mod@env) (the simulators and
 //! their scripted experts; `hsg demos`, `hsg replay`), [`agent`] (the learners: meta-controllers,
 //! DQN, PPO and their networks), [`io`], [`progress`] and [`error`]. Every stage the `hsg` binary
-//! runs is callable from here.
+//! runs is callable from here; [`cli`] is its command line and [`commands`] its subcommands.
 #![warn(missing_docs)]
 
 pub mod agent;
 pub mod amdp;
+pub mod cli;
+pub mod commands;
 pub mod demo;
 pub mod env;
 pub mod error;

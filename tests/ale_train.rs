@@ -36,8 +36,8 @@ fn the_room_amdp_binds_to_the_real_game_by_feature_name() {
     }
     let game = open_games(&AleConfig::default(), 1).unwrap().remove(0);
     let mut amdp = common::room_amdp();
-    assert_eq!(amdp.binding.env, "room");
-    amdp.bind(Path::new("amdp.json"), &game, "ale:montezuma_revenge").unwrap();
+    assert_eq!(amdp.binding.env, hsg::env::Simulator::Room);
+    amdp.bind(Path::new("amdp.json"), &game, hsg::env::Simulator::Ale).unwrap();
     assert_eq!(amdp.binding.env, "ale:montezuma_revenge");
     let names = hsg::env::ale::FEATURES;
     for (f, factor) in amdp.factors.iter().enumerate() {

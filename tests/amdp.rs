@@ -9,7 +9,7 @@ use hsg::amdp::{AbstractMdp, AbstractState};
 #[test]
 fn the_room_demos_give_one_option_per_subgoal_and_the_demos_option_sequences() {
     let amdp = room_amdp();
-    assert_eq!(amdp.binding.env, "room");
+    assert_eq!(amdp.binding.env, hsg::env::Simulator::Room);
     assert_eq!(amdp.binding.observation_index, vec![vec![0, 1], vec![2]]);
     let n_subgoals: usize = amdp.factors.iter().map(|f| f.subgoals.len()).sum();
     assert_eq!(amdp.options.len(), n_subgoals);
@@ -217,9 +217,12 @@ fn the_maze_demos_last_subgoal_is_the_goal_itself() {
     let set = hsg::features::FeatureSet::select(&demos, Some(&["x".into(), "y".into()])).unwrap();
     let factors = hsg::features::identify_factors(&set, &Default::default()).unwrap();
     let subgoals = hsg::tsc::segment(&set, &factors, &Default::default(), &hsg::progress::Silent).unwrap();
-    let params = hsg::amdp::BuildParams { goal_snap: false, ..hsg::amdp::BuildParams::for_env("antmaze") };
+    let params =
+        hsg::amdp::BuildParams { goal_snap: false, ..hsg::amdp::BuildParams::for_env(hsg::env::Simulator::AntMaze) };
     let mut env = AntMaze::new(AntMazeConfig::default());
-    let kept = hsg::amdp::build(&subgoals, std::path::Path::new("s.json"), &mut env, "antmaze", &params).unwrap();
+    let kept =
+        hsg::amdp::build(&subgoals, std::path::Path::new("s.json"), &mut env, hsg::env::Simulator::AntMaze, &params)
+            .unwrap();
     let centre = &kept.options.last().unwrap().target;
     let off = (centre[0] - maze::GOAL.0).hypot(centre[1] - maze::GOAL.1);
     assert!(off > maze::GOAL_RADIUS && off < 2.0 * maze::GOAL_RADIUS, "TSC's centre is {off} m from the goal");
@@ -257,9 +260,9 @@ fn a_subgoal_just_over_a_floor_is_moved_onto_it_and_one_over_a_gap_stays() {
     middle.center = vec![70.3, 154.5];
     let middle = middle.id.clone();
     let amdp = |ground_snap| {
-        let params = BuildParams { ground_snap, ..BuildParams::for_env("room") };
+        let params = BuildParams { ground_snap, ..BuildParams::for_env(hsg::env::Simulator::Room) };
         let mut room = Room::new(RoomConfig::default());
-        build(&subgoals, std::path::Path::new("s.json"), &mut room, "room", &params).unwrap()
+        build(&subgoals, std::path::Path::new("s.json"), &mut room, hsg::env::Simulator::Room, &params).unwrap()
     };
     let (snapped, kept) = (amdp(true), amdp(false));
     let target = |amdp: &AbstractMdp, id: &str| amdp.option(id).unwrap().target.clone();

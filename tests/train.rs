@@ -602,3 +602,54 @@ fn eval_trajectories_replay_to_the_same_bytes_and_name_the_acting_option() {
         assert_eq!(std::fs::read_to_string(&written).unwrap(), without_option, "episode {episode}");
     }
 }
+
+/// Layered configs: a config names a `base` (relative to its own folder) and sets only what
+/// differs; the run records the merge; errors name the file that sets the bad key, at its line.
+#[test]
+fn a_config_on_a_base_sets_only_what_differs_and_errors_name_the_file_that_sets_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let sub = dir.path().join("variants");
+    std::fs::create_dir_all(&sub).unwrap();
+    let write = |path: &Path, text: &str| std::fs::write(path, text).unwrap();
+    write(
+        &dir.path().join("base.toml"),
+        "env = \"room\"\nmeta = \"flat\"\nsteps = 10\nseed = 0\nrun_dir = \"r\"\n[dqn]\nlearning_rate = 5e-4\ngamma = 0.9\n",
+    );
+    write(&sub.join("mid.toml"), "base = \"../base.toml\"\nseed = 3\n[dqn]\ngamma = 0.95\n");
+    write(&sub.join("top.toml"), "base = \"mid.toml\"\nsteps = 20\n");
+    let config = TrainConfig::read(&sub.join("top.toml")).unwrap();
+    assert_eq!((config.steps, config.seed), (20, 3), "each key from the nearest file");
+    assert_eq!((config.dqn.learning_rate, config.dqn.gamma), (5e-4, 0.95), "tables merge key by key");
+    // The same config written in one file reads the same.
+    write(
+        &dir.path().join("flat.toml"),
+        "env = \"room\"\nmeta = \"flat\"\nsteps = 20\nseed = 3\nrun_dir = \"r\"\n[dqn]\nlearning_rate = 5e-4\ngamma = 0.95\n",
+    );
+    assert_eq!(TrainConfig::read(&dir.path().join("flat.toml")).unwrap(), config);
+    let error = |text: &str| {
+        write(&sub.join("bad.toml"), text);
+        TrainConfig::read(&sub.join("bad.toml")).unwrap_err().to_string()
+    };
+    // A bad key in the file itself: its line; a bad value the base sets: the base's line.
+    let e = error("base = \"mid.toml\"\n[dqn]\nlearning_rat = 1.0\n");
+    assert!(e.contains("bad.toml:line 3, key learning_rat") && e.contains("unknown field"), "{e}");
+    write(
+        &dir.path().join("base.toml"),
+        "env = \"room\"\nmeta = \"flat\"\nsteps = \"ten\"\nseed = 0\nrun_dir = \"r\"\n",
+    );
+    let e = error("base = \"mid.toml\"\n");
+    assert!(e.contains("base.toml:line 3, key steps") && e.contains("invalid type"), "{e}");
+    // A value check names the key in the config read (the merge's).
+    write(&dir.path().join("base.toml"), "env = \"room\"\nmeta = \"flat\"\nsteps = 10\nseed = 0\nrun_dir = \"r\"\n");
+    let e = error("base = \"mid.toml\"\n[dqn]\nn_step = 0\n");
+    assert!(e.contains("bad.toml:dqn.n_step"), "{e}");
+    // A missing base, a cycle, a base that is not a path.
+    assert!(error("base = \"nope.toml\"\n").contains("bad.toml:base: no file"));
+    assert!(error("base = \"bad.toml\"\n").contains("is a base of itself"));
+    write(&sub.join("loop.toml"), "base = \"bad.toml\"\n");
+    assert!(error("base = \"loop.toml\"\n").contains("is a base of itself"));
+    assert!(error("base = 3\n").contains("bad.toml:base: expected a path"));
+    // An unknown simulator names the key and the choices.
+    let e = error("base = \"mid.toml\"\nenv = \"rooom\"\n");
+    assert!(e.contains("bad.toml:env: unknown simulator \"rooom\"") && e.contains("\"antmaze\""), "{e}");
+}

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use super::{AbstractFactor, AbstractMdp, AbstractState, EnvBinding, IntrinsicReward, SubgoalOption, AMDP_VERSION};
-use crate::env::Env;
+use crate::env::{Env, Simulator};
 use crate::error::{Error, Result};
 use crate::tsc::SubgoalsFile;
 
@@ -40,9 +40,9 @@ impl BuildParams {
     /// The defaults for a simulator, the paper's thresholds: 6 pixels in Montezuma (0.1 per unit
     /// of distance gained, 10 on reaching the subgoal), 0.5 m for the ant (1 per metre gained,
     /// 10 on arrival).
-    pub fn for_env(env: &str) -> Self {
+    pub fn for_env(env: Simulator) -> Self {
         match env {
-            "antmaze" => {
+            Simulator::AntMaze => {
                 BuildParams { threshold: 0.5, distance_scale: 1.0, bonus: 10.0, goal_snap: true, ground_snap: true }
             }
             _ => BuildParams { threshold: 6.0, distance_scale: 0.1, bonus: 10.0, goal_snap: true, ground_snap: true },
@@ -60,13 +60,13 @@ impl BuildParams {
     }
 }
 
-/// Builds the abstract MDP of `subgoals` (read from `path`, for messages) over `env` (named
-/// `env_name`), starting from the observation after `env.reset(0)`.
+/// Builds the abstract MDP of `subgoals` (read from `path`, for messages) over `env` (the
+/// `simulator`), starting from the observation after `env.reset(0)`.
 pub fn build(
     subgoals: &SubgoalsFile,
     path: &Path,
     env: &mut dyn Env,
-    env_name: &str,
+    simulator: Simulator,
     params: &BuildParams,
 ) -> Result<AbstractMdp> {
     params.check()?;
@@ -76,7 +76,7 @@ pub fn build(
     let mut factors = Vec::new();
     let mut indices = Vec::new();
     for (f, factor) in subgoals.factors.iter().enumerate() {
-        let idx = super::feature_indices(path, f, &factor.features, names, &format!("the {env_name} simulator"))?;
+        let idx = super::feature_indices(path, f, &factor.features, names, &format!("the {simulator} simulator"))?;
         indices.push(idx);
         factors.push(AbstractFactor {
             name: factor.name.clone(),
@@ -141,7 +141,7 @@ pub fn build(
         .collect();
     let mut amdp = AbstractMdp {
         version: AMDP_VERSION,
-        binding: EnvBinding { env: env_name.to_owned(), observation_index: indices },
+        binding: EnvBinding { env: simulator, observation_index: indices },
         factors,
         start: AbstractState(vec![None; subgoals.factors.len()]),
         options,

@@ -21,6 +21,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::env::Simulator;
 use crate::error::{Error, Result};
 use crate::io::{read_json, write_json};
 
@@ -49,8 +50,8 @@ pub struct AbstractMdp {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvBinding {
-    /// Simulator name (`room`).
-    pub env: String,
+    /// The simulator, by name (`room`).
+    pub env: Simulator,
     /// Per factor, per feature: its index in the simulator's observation.
     pub observation_index: Vec<Vec<usize>>,
 }
@@ -186,40 +187,37 @@ impl AbstractMdp {
         Ok(amdp)
     }
 
-    /// Binds the abstract MDP (read from `path`) to `env`, called `env_name`, then checks it as
+    /// Binds the abstract MDP (read from `path`) to `env`, the `simulator`, then checks it as
     /// [`Self::check_env`] does.
     ///
     /// One pair of simulators shares coordinates: the built-in room reads its features from the
     /// real game's RAM addresses, so an abstract MDP built on the room binds to the real game
     /// (and back), each factor feature found there by name (the question issue 14 asks: does
     /// an abstraction learned in the simulator carry over?).
-    pub fn bind(&mut self, path: &Path, env: &dyn crate::env::Env, env_name: &str) -> Result<()> {
+    pub fn bind(&mut self, path: &Path, env: &dyn crate::env::Env, simulator: Simulator) -> Result<()> {
         let names = env.feature_names();
-        let same_coordinates = |a: &str, b: &str| {
-            let pair = [crate::env::room::NAME, crate::env::ale::NAME];
-            pair.contains(&a) && pair.contains(&b)
-        };
-        if self.binding.env != env_name && same_coordinates(&self.binding.env, env_name) {
-            let whose = format!("built for {}: {env_name}", self.binding.env);
+        let room_or_game = |s: Simulator| matches!(s, Simulator::Room | Simulator::Ale);
+        if self.binding.env != simulator && room_or_game(self.binding.env) && room_or_game(simulator) {
+            let whose = format!("built for {}: {simulator}", self.binding.env);
             let indices = self
                 .factors
                 .iter()
                 .enumerate()
                 .map(|(f, factor)| feature_indices(path, f, &factor.features, names, &whose))
                 .collect::<Result<Vec<_>>>()?;
-            self.binding = EnvBinding { env: env_name.to_owned(), observation_index: indices };
+            self.binding = EnvBinding { env: simulator, observation_index: indices };
         }
-        self.check_env(path, env, env_name)
+        self.check_env(path, env, simulator)
     }
 
-    /// Checks that the abstract MDP (read from `path`) was built for `env`, called `env_name`:
+    /// Checks that the abstract MDP (read from `path`) was built for `env`, the `simulator`:
     /// the same simulator, and each factor feature where the binding says it is.
-    pub fn check_env(&self, path: &Path, env: &dyn crate::env::Env, env_name: &str) -> Result<()> {
-        if self.binding.env != env_name {
+    pub fn check_env(&self, path: &Path, env: &dyn crate::env::Env, simulator: Simulator) -> Result<()> {
+        if self.binding.env != simulator {
             return Err(Error::malformed(
                 path,
                 "binding.env",
-                format!("built for the {} simulator, not {env_name}", self.binding.env),
+                format!("built for the {} simulator, not {simulator}", self.binding.env),
             ));
         }
         let names = env.feature_names();
@@ -231,7 +229,7 @@ impl AbstractMdp {
                         path,
                         format!("factors[{f}].features[{j}]"),
                         format!(
-                            "the {env_name} simulator has no feature \"{feature}\" at observation index {i}; it has: {}",
+                            "the {simulator} simulator has no feature \"{feature}\" at observation index {i}; it has: {}",
                             names.join(", ")
                         ),
                     ));

@@ -5,14 +5,16 @@
 //! `truncated` (a step limit). The observation is a vector of named features (`feature_names`),
 //! the same names demonstration CSVs use as columns. Simulators: [`room`] (Montezuma's Revenge's
 //! first room), [`antmaze`] (an ant robot in a U-shaped maze, rapier3d physics) and, with cargo
-//! feature `ale`, [`ale`] (the real game).
+//! feature `ale`, [`ale`] (the real game), each named by a [`Simulator`], which makes them.
 
 pub mod ale;
 pub mod antmaze;
 mod replay;
 pub mod room;
+mod simulator;
 
 pub use replay::{action_columns, discrete_actions, every_step, push_step, recorded_actions, replay, step_columns};
+pub use simulator::{Simulator, SimulatorSettings};
 
 use std::fmt;
 

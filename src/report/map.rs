@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::amdp::AbstractMdp;
+use crate::env::Simulator;
 use crate::error::Result;
 
 /// Draws `dir/subgoals.png` for `run` when its config names an amdp.json of `room`, the real game
@@ -38,10 +39,9 @@ pub fn draw_subgoal_map(run: &Path, dir: &Path) -> Result<bool> {
             }
         }
     }
-    let canvas = match amdp.binding.env.as_str() {
-        "room" | crate::env::ale::NAME => crate::env::room::render::trajectories(&paths, &subgoals, 2),
-        "antmaze" => crate::env::antmaze::render::maze_plot(&paths, &subgoals, 8.0),
-        _ => return Ok(false),
+    let canvas = match amdp.binding.env {
+        Simulator::Room | Simulator::Ale => crate::env::room::render::trajectories(&paths, &subgoals, 2),
+        Simulator::AntMaze => crate::env::antmaze::render::maze_plot(&paths, &subgoals, 8.0),
     };
     canvas.save_png(&dir.join("subgoals.png"))?;
     Ok(true)

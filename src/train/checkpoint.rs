@@ -11,7 +11,6 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::config::resolved;
 use super::records::{write_metrics, write_option_calls, EpisodeRecord, OptionEnd, OptionRecord};
 use super::rollout::Hierarchy;
 use super::TrainConfig;
@@ -76,7 +75,7 @@ pub(super) fn write(
     }
     crate::io::write_json(&fresh.join("state.json"), state)?;
     // The config the checkpoint belongs to: resume refuses a config.toml edited since.
-    write_atomic(&fresh.join("config.toml"), resolved(config)?.as_bytes())?;
+    write_atomic(&fresh.join("config.toml"), config.resolved()?.as_bytes())?;
     if dir.exists() {
         std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
     }

@@ -12,11 +12,8 @@ use std::collections::BTreeMap;
 use super::learners;
 use super::records::OptionEnd;
 use super::rollout::{Agent, Mode, Runner, Tally};
-use super::{Simulator, TrainConfig};
+use super::TrainConfig;
 use crate::agent::learner::EvalPolicy;
-use crate::env::antmaze::AntMaze;
-use crate::env::room::Room;
-use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::io::read_json;
 
@@ -93,14 +90,7 @@ pub fn evaluate_into(
 ) -> Result<Evaluation> {
     let config = TrainConfig::read_run(&run_dir.join("config.toml"))?;
     let play = Play { run_dir, episodes, seed, exploration, meta_epsilon, networks, trajectories };
-    match config.simulator() {
-        Simulator::Room => play.on(&config, || Room::new(config.room.clone())),
-        Simulator::AntMaze => play.on(&config, || AntMaze::new(config.antmaze.clone())),
-        #[cfg(feature = "ale")]
-        Simulator::Ale => play.on(&config, crate::env::ale::game_maker(&config.ale, config.num_envs)?),
-        #[cfg(not(feature = "ale"))]
-        Simulator::Ale => Err(crate::env::ale::not_built()),
-    }
+    play.on(&config)
 }
 
 /// What [`evaluate`] was asked for.
@@ -115,8 +105,8 @@ struct Play<'a> {
 }
 
 impl Play<'_> {
-    fn on<E: Env + Send>(&self, config: &TrainConfig, make: impl FnMut() -> E) -> Result<Evaluation> {
-        let mut runner = Runner::new(config.num_envs, make);
+    fn on(&self, config: &TrainConfig) -> Result<Evaluation> {
+        let mut runner = Runner::new(config.env.open(&config.simulator_settings(), None, config.num_envs)?);
         let learners::Agents { mut hierarchy, names, mut learners } =
             learners::agents(config, runner.first_env(), false)?;
         if let Some(h) = &mut hierarchy {

@@ -22,25 +22,25 @@ mod rollout;
 mod shaping;
 pub mod sweep;
 
+pub use crate::env::Simulator;
 pub use checkpoint::checkpoint_dir;
-pub use config::{MetaKind, Simulator, TrainConfig};
+pub use config::{MetaKind, TrainConfig};
 pub use eval::{evaluate, evaluate_into, Evaluation, Exploration, Networks};
 pub use records::{read_option_calls, EpisodeRecord, OptionCallRow, OptionEnd, OptionRecord};
 
 use std::path::{Path, PathBuf};
 
-use crate::env::antmaze::AntMaze;
-use crate::env::room::Room;
-use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 use checkpoint::RunState;
-use config::{changed_key, resolved};
+use config::changed_key;
 use records::{write_metrics, write_option_calls};
 use rollout::{Agent, Mode, Runner, Tally};
 
 /// Receives training progress (the binary draws it) and may ask the run to stop.
 pub trait TrainProgress {
+    /// The run starts (or resumes) toward `budget` primitive steps.
+    fn start(&self, _budget: u64) {}
     /// An episode ended.
     fn episode(&self, _record: &EpisodeRecord) {}
     /// Checked after every episode: true stops the run there, with a checkpoint that
@@ -57,6 +57,8 @@ pub struct TrainReport {
     pub records: Vec<EpisodeRecord>,
     /// Stopped on request before the budget, with a checkpoint in the run directory.
     pub stopped: bool,
+    /// The step this call started from (0, or the checkpoint's after a resume).
+    pub first_step: u64,
 }
 
 /// What `hsg train` writes into a run directory (eval's outputs included).
@@ -113,33 +115,19 @@ pub fn resume(run_dir: &Path, progress: &dyn TrainProgress) -> Result<TrainRepor
     run(&config, Some(&checkpoint_dir(run_dir)), progress)
 }
 
+/// The run, from its start or from the checkpoint in `from`.
 fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) -> Result<TrainReport> {
-    match config.simulator() {
-        Simulator::Room => run_in(config, from, progress, || Room::new(config.room.clone())),
-        Simulator::AntMaze => run_in(config, from, progress, || AntMaze::new(config.antmaze.clone())),
-        #[cfg(feature = "ale")]
-        Simulator::Ale => run_in(config, from, progress, crate::env::ale::game_maker(&config.ale, config.num_envs)?),
-        #[cfg(not(feature = "ale"))]
-        Simulator::Ale => Err(crate::env::ale::not_built()),
-    }
-}
-
-/// The run on simulators that `make` builds.
-fn run_in<E: Env + Send>(
-    config: &TrainConfig,
-    from: Option<&Path>,
-    progress: &dyn TrainProgress,
-    make: impl FnMut() -> E,
-) -> Result<TrainReport> {
-    let mut runner = Runner::new(config.num_envs, make);
+    let mut runner = Runner::new(config.env.open(&config.simulator_settings(), None, config.num_envs)?);
     let learners::Agents { mut hierarchy, names, mut learners } = learners::agents(config, runner.first_env(), true)?;
     let mut state = match from {
         Some(dir) => checkpoint::restore(dir, &names, &mut learners, hierarchy.as_mut())?,
         None => {
-            write_atomic(&config.run_dir.join("config.toml"), resolved(config)?.as_bytes())?;
+            write_atomic(&config.run_dir.join("config.toml"), config.resolved()?.as_bytes())?;
             RunState::new(config.seed)
         }
     };
+    let first_step = state.step;
+    progress.start(config.budget());
     let mut checkpointed_at = state.step;
     // Set when a checkpoint is due: the running episodes finish, no new ones start.
     let mut draining = false;
@@ -163,7 +151,7 @@ fn run_in<E: Env + Send>(
             checkpointed_at = state.step;
             draining = false;
             if stopping {
-                return Ok(TrainReport { records: state.records, stopped: true });
+                return Ok(TrainReport { records: state.records, stopped: true, first_step });
             }
             continue;
         }
@@ -208,7 +196,7 @@ fn run_in<E: Env + Send>(
     if checkpoint.exists() {
         std::fs::remove_dir_all(&checkpoint).map_err(|source| Error::Write { path: checkpoint, source })?;
     }
-    Ok(TrainReport { records: state.records, stopped: false })
+    Ok(TrainReport { records: state.records, stopped: false, first_step })
 }
 
 /// A reward clipped to its sign: -1, 0 or 1 (baselines' ClipRewardEnv, `np.sign`).

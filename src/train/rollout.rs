@@ -154,8 +154,8 @@ struct Episode {
 }
 
 /// A simulator and what it is doing.
-struct Slot<E> {
-    env: E,
+struct Slot {
+    env: Box<dyn Env + Send>,
     episode: Option<Episode>,
     /// This round's observation and action, then the step's outcome.
     observation: Vec<f64>,
@@ -164,22 +164,23 @@ struct Slot<E> {
 }
 
 /// `num_envs` simulators and their episodes.
-pub(super) struct Runner<E> {
-    slots: Vec<Slot<E>>,
+pub(super) struct Runner {
+    slots: Vec<Slot>,
 }
 
-impl<E: Env + Send> Runner<E> {
-    /// Simulators made by `make`, all idle.
-    pub fn new(num_envs: usize, mut make: impl FnMut() -> E) -> Self {
-        let slots = (0..num_envs.max(1))
-            .map(|_| Slot { env: make(), episode: None, observation: Vec::new(), action: None, outcome: None })
+impl Runner {
+    /// The simulators `envs` (at least one), all idle.
+    pub fn new(envs: Vec<Box<dyn Env + Send>>) -> Self {
+        let slots = envs
+            .into_iter()
+            .map(|env| Slot { env, episode: None, observation: Vec::new(), action: None, outcome: None })
             .collect();
         Runner { slots }
     }
 
     /// The first simulator (for what depends on the simulator's spaces alone).
-    pub fn first_env(&self) -> &E {
-        &self.slots[0].env
+    pub fn first_env(&self) -> &dyn Env {
+        &*self.slots[0].env
     }
 
     /// True when no simulator is in an episode.
@@ -203,7 +204,7 @@ impl<E: Env + Send> Runner<E> {
             };
             slot.episode = Some(Episode {
                 number,
-                life: LifeWatch::new(&slot.env, observation),
+                life: LifeWatch::new(&*slot.env, observation),
                 state,
                 at_subgoal: true,
                 segment: SharedSegment::default(),
@@ -249,7 +250,7 @@ impl<E: Env + Send> Runner<E> {
             });
         }
         // All simulators step at once.
-        let step = |slot: &mut Slot<E>| {
+        let step = |slot: &mut Slot| {
             if let Some(action) = &slot.action {
                 slot.outcome = Some(slot.env.step(action));
             }
@@ -269,9 +270,9 @@ impl<E: Env + Send> Runner<E> {
                 episode.trace.push(trace_row(&slot.observation, &action, s.reward, option));
             }
             let over = if agent.hierarchy.is_some() {
-                option_step(agent, tally, &mut slot.env, i, episode, &slot.observation, &action, &s)?
+                option_step(agent, tally, &mut *slot.env, i, episode, &slot.observation, &action, &s)?
             } else {
-                flat_step(agent, tally, &slot.env, i, episode, &slot.observation, &action, &s)
+                flat_step(agent, tally, &*slot.env, i, episode, &slot.observation, &action, &s)
             };
             if over {
                 finished.push(finish(slot.episode.take().expect("in an episode"), *tally.step));
@@ -319,10 +320,10 @@ fn start_call(
 
 /// The step of an option in one simulator; true when the episode is over.
 #[allow(clippy::too_many_arguments)]
-fn option_step<E: Env>(
+fn option_step(
     agent: &mut Agent<'_>,
     tally: &mut Tally<'_>,
-    env: &mut E,
+    env: &mut dyn Env,
     stream: usize,
     episode: &mut Episode,
     obs: &[f64],
@@ -507,10 +508,10 @@ fn h_meta<'a>(agent: &'a mut Agent<'_>) -> &'a mut dyn MetaController {
 /// A step of the flat agent; true when the episode is over. A lost life is terminal for the
 /// learner, as baselines' Atari wrappers make it, and the episode goes on.
 #[allow(clippy::too_many_arguments)]
-fn flat_step<E: Env>(
+fn flat_step(
     agent: &mut Agent<'_>,
     tally: &mut Tally<'_>,
-    env: &E,
+    env: &dyn Env,
     stream: usize,
     episode: &mut Episode,
     obs: &[f64],

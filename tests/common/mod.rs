@@ -8,6 +8,7 @@ use hsg::amdp::{build, AbstractMdp, BuildParams};
 use hsg::demo::read_all;
 use hsg::env::antmaze::{AntMaze, AntMazeConfig};
 use hsg::env::room::{Room, RoomConfig};
+use hsg::env::Simulator;
 use hsg::features::{identify_factors, FactorParams, FeatureSet};
 use hsg::progress::Silent;
 use hsg::train::{EpisodeRecord, TrainProgress};
@@ -18,7 +19,8 @@ use hsg::tsc::{segment, TscParams};
 pub fn room_amdp() -> AbstractMdp {
     let subgoals = room_subgoals();
     let mut room = Room::new(RoomConfig::default());
-    build(&subgoals, Path::new("subgoals.json"), &mut room, "room", &BuildParams::for_env("room")).unwrap()
+    build(&subgoals, Path::new("subgoals.json"), &mut room, Simulator::Room, &BuildParams::for_env(Simulator::Room))
+        .unwrap()
 }
 
 /// segment (defaults) then build over the default maze, from demos/antmaze (`make run-antmaze`).
@@ -26,7 +28,14 @@ pub fn room_amdp() -> AbstractMdp {
 pub fn antmaze_amdp() -> AbstractMdp {
     let subgoals = subgoals_of("demos/antmaze", &["x", "y"]);
     let mut maze = AntMaze::new(AntMazeConfig::default());
-    build(&subgoals, Path::new("subgoals.json"), &mut maze, "antmaze", &BuildParams::for_env("antmaze")).unwrap()
+    build(
+        &subgoals,
+        Path::new("subgoals.json"),
+        &mut maze,
+        Simulator::AntMaze,
+        &BuildParams::for_env(Simulator::AntMaze),
+    )
+    .unwrap()
 }
 
 /// segment (defaults) on demos/room's x, y and has_key: what `make room-amdp` builds from.

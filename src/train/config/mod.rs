@@ -1,6 +1,8 @@
-//! The train config (configs/*.toml): its schema, its checks (every bad key named with its
-//! file and line), `--set` overrides, the resolved config.toml a run keeps, and the comparison
-//! `--resume` makes against the checkpoint's copy.
+//! The train config (configs/*.toml): its schema, its layers (`base`, [`layers`]), its checks
+//! (every bad key named with its file and line), `--set` overrides, the resolved config.toml a
+//! run keeps, and the comparison `--resume` makes against the checkpoint's copy.
+
+mod layers;
 
 use std::path::{Path, PathBuf};
 
@@ -15,43 +17,24 @@ use crate::amdp::AbstractMdp;
 use crate::env::ale::AleConfig;
 use crate::env::antmaze::AntMazeConfig;
 use crate::env::room::RoomConfig;
-use crate::env::Env;
+use crate::env::{Env, Simulator, SimulatorSettings};
 use crate::error::{Error, Result};
 
-/// The simulators `hsg train` runs, by their `env` names.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Simulator {
-    /// `room`: the built-in Montezuma room; DQN options.
-    Room,
-    /// `antmaze`: the ant in its maze; PPO options.
-    AntMaze,
-    /// `ale:montezuma_revenge`: the real game (cargo feature `ale`); DQN options, as the room's.
-    Ale,
-}
-
-impl Simulator {
-    /// The simulator named `name`.
-    pub fn named(name: &str) -> Option<Self> {
-        match name {
-            "room" => Some(Simulator::Room),
-            "antmaze" => Some(Simulator::AntMaze),
-            crate::env::ale::NAME => Some(Simulator::Ale),
-            _ => None,
+/// The config sections (and top-level keys) that belong to another simulator or learner, and
+/// why they do not apply to `simulator`.
+fn foreign_sections(simulator: Simulator) -> (&'static [&'static str], &'static str) {
+    match simulator {
+        Simulator::Room => (
+            &["antmaze", "ppo", "flat_shaping", "tilt_penalty", "ale"],
+            "the room's options are DQN learners ([dqn], [room])",
+        ),
+        Simulator::AntMaze => {
+            (&["room", "dqn", "hdqn", "ale"], "the maze's options are PPO learners ([ppo], [antmaze])")
         }
-    }
-
-    /// The config sections that belong to another simulator or learner.
-    fn foreign_sections(self) -> &'static [&'static str] {
-        match self {
-            Simulator::Room => &["antmaze", "ppo", "flat_shaping", "tilt_penalty", "ale"],
-            Simulator::AntMaze => &["room", "dqn", "hdqn", "ale"],
-            Simulator::Ale => &["room", "antmaze", "ppo", "flat_shaping", "tilt_penalty"],
-        }
-    }
-
-    /// True for the simulators whose options are DQN learners.
-    pub fn has_dqn_options(self) -> bool {
-        matches!(self, Simulator::Room | Simulator::Ale)
+        Simulator::Ale => (
+            &["room", "antmaze", "ppo", "flat_shaping", "tilt_penalty"],
+            "the real game's options are DQN learners ([dqn], [ale])",
+        ),
     }
 }
 
@@ -78,7 +61,7 @@ pub enum MetaKind {
 pub struct TrainConfig {
     /// Simulator: `room` (DQN options), `antmaze` (PPO options) or `ale:montezuma_revenge` (the
     /// real game, DQN options; cargo feature `ale`).
-    pub env: String,
+    pub env: Simulator,
     /// The abstract MDP (not used by `flat`).
     #[serde(default)]
     pub amdp: Option<PathBuf>,
@@ -182,57 +165,46 @@ impl TrainConfig {
     }
 
     fn read_from(path: &Path, check_demos: bool, overrides: &[String]) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
-        let located = |e: toml::de::Error| {
-            let line = e.span().map_or(1, |s| text[..s.start].matches('\n').count() + 1);
-            // Name the key too: the line's text before its `=`.
-            let key = text.lines().nth(line - 1).and_then(|l| l.split_once('=')).map(|(k, _)| k.trim());
-            let location = match key {
-                Some(k) if !k.is_empty() => format!("line {line}, key {k}"),
-                _ => format!("line {line}"),
-            };
-            Error::malformed(path, location, e.message().to_owned())
-        };
-        let mut table: toml::Table = toml::from_str(&text).map_err(located)?;
+        let layers = layers::read(path)?;
+        let file = layers::merged(&layers);
+        let mut table = file.clone();
         for o in overrides {
             apply_override(&mut table, o)?;
         }
+        // The first file that sets `key`, for the errors of the checks below.
+        let setting = |key: &str| layers::setting(&layers, key).unwrap_or(path);
         // The simulator first: it says which sections belong.
         let env = table.get("env").and_then(toml::Value::as_str).unwrap_or_default().to_owned();
         let simulator = Simulator::named(&env).ok_or_else(|| {
-            Error::malformed(
-                path,
-                "env",
-                format!("unknown simulator \"{env}\"; expected \"room\", \"antmaze\" or \"{}\"", crate::env::ale::NAME),
-            )
+            let names: Vec<String> = Simulator::ALL.iter().map(|s| format!("\"{s}\"")).collect();
+            let expected = names.join(", ");
+            Error::malformed(setting("env"), "env", format!("unknown simulator \"{env}\"; expected one of {expected}"))
         })?;
         if simulator == Simulator::Ale && !cfg!(feature = "ale") {
-            return Err(Error::malformed(path, "env", crate::env::ale::not_built_reason()));
+            return Err(Error::malformed(setting("env"), "env", crate::env::ale::not_built_reason()));
         }
-        if let Some(key) = simulator.foreign_sections().iter().find(|k| table.contains_key(**k)) {
-            let why = match simulator {
-                Simulator::Room => "the room's options are DQN learners ([dqn], [room])",
-                Simulator::AntMaze => "the maze's options are PPO learners ([ppo], [antmaze])",
-                Simulator::Ale => "the real game's options are DQN learners ([dqn], [ale])",
-            };
-            return Err(Error::malformed(path, *key, format!("does not apply to env = \"{env}\": {why}")));
+        let (foreign, why) = foreign_sections(simulator);
+        if let Some(key) = foreign.iter().find(|k| table.contains_key(**k)) {
+            return Err(Error::malformed(setting(key), *key, format!("does not apply to env = \"{env}\": {why}")));
         }
         let meta = table.get("meta").and_then(toml::Value::as_str).unwrap_or_default();
         if table.contains_key("hdqn") && meta != "hdqn" {
-            return Err(Error::malformed(path, "hdqn", format!("applies to meta = \"hdqn\" only, not \"{meta}\"")));
+            let message = format!("applies to meta = \"hdqn\" only, not \"{meta}\"");
+            return Err(Error::malformed(setting("hdqn"), "hdqn", message));
         }
-        let config = if overrides.is_empty() {
-            toml::from_str(&text).map_err(located)?
-        } else {
-            TrainConfig::deserialize(toml::Value::Table(table)).map_err(|e| {
-                match breaking_override(&text, overrides) {
-                    Some(o) => Error::parameter("--set", format!("\"{o}\": {}", e.message())),
-                    // The file's own error, with its line, if it has one.
-                    None => toml::from_str::<TrainConfig>(&text).map_err(located).err().unwrap_or_else(|| {
-                        Error::parameter("--set", format!("{}: {}", overrides.join(" "), e.message()))
-                    }),
-                }
-            })?
+        let config = match serde_path_to_error::deserialize::<_, TrainConfig>(toml::Value::Table(table)) {
+            Ok(config) => config,
+            Err(e) => {
+                let (key, message) = (e.path().to_string(), e.inner().message().to_owned());
+                return Err(match breaking_override(&file, overrides) {
+                    Some(o) => Error::parameter("--set", format!("\"{o}\": {message}")),
+                    // A file's own error, at its line.
+                    None if layers::setting(&layers, &key).is_some() || overrides.is_empty() => {
+                        layers::error_at(&layers, &key, &message)
+                    }
+                    None => Error::parameter("--set", format!("{}: {message}", overrides.join(" "))),
+                });
+            }
         };
         config.check(path, check_demos)?;
         Ok(config)
@@ -246,9 +218,14 @@ impl TrainConfig {
         }
     }
 
-    /// The simulator `env` names (checked when the config was read).
+    /// The simulator `env` names.
     pub fn simulator(&self) -> Simulator {
-        Simulator::named(&self.env).unwrap_or(Simulator::Room)
+        self.env
+    }
+
+    /// The settings of the simulators (`[room]`, `[antmaze]`, `[ale]`).
+    pub fn simulator_settings(&self) -> SimulatorSettings {
+        SimulatorSettings { room: self.room.clone(), antmaze: self.antmaze.clone(), ale: self.ale.clone() }
     }
 
     /// Checks every value before anything is built; errors name `path` and the key.
@@ -355,9 +332,9 @@ impl TrainConfig {
 
 /// The one of `overrides` without which the config deserializes, so that a bad `--set` is
 /// named alone (`None`: no single one, as when the file itself is bad).
-fn breaking_override<'a>(text: &str, overrides: &'a [String]) -> Option<&'a str> {
+fn breaking_override<'a>(file: &toml::Table, overrides: &'a [String]) -> Option<&'a str> {
     let parses_without = |skip: usize| {
-        let Ok(mut table) = toml::from_str::<toml::Table>(text) else { return false };
+        let mut table = file.clone();
         let applied = overrides
             .iter()
             .enumerate()
@@ -398,7 +375,7 @@ impl TrainConfig {
             (_, MetaKind::Flat) => Ok(None),
             (Some(path), _) => {
                 let mut amdp = AbstractMdp::read(path)?;
-                amdp.bind(path, env, &self.env)?;
+                amdp.bind(path, env, self.env)?;
                 Ok(Some(amdp))
             }
             (None, _) => Err(Error::Usage("a hierarchical run needs an amdp.json".into())),
@@ -439,12 +416,18 @@ pub(super) fn changed_key(a: &TrainConfig, b: &TrainConfig) -> Result<Option<(St
     Ok(changed)
 }
 
-/// The config with every default filled in, as config.toml of the run.
-/// Sections of the other simulator are left out.
-pub(super) fn resolved(config: &TrainConfig) -> Result<String> {
+impl TrainConfig {
+    /// The config with every default filled in (its bases merged), as the run's config.toml
+    /// records it; the sections of the other simulators and learners are left out.
+    pub fn resolved(&self) -> Result<String> {
+        resolved(self)
+    }
+}
+
+fn resolved(config: &TrainConfig) -> Result<String> {
     let failed = |e: &dyn std::fmt::Display| Error::Failed(format!("cannot write the config: {e}"));
     let mut table = toml::Table::try_from(config).map_err(|e| failed(&e))?;
-    for key in config.simulator().foreign_sections() {
+    for key in foreign_sections(config.simulator()).0 {
         table.remove(*key);
     }
     if config.meta != MetaKind::Hdqn {

@@ -1,0 +1,177 @@
+//! `hsg demos`, `hsg extract`, `hsg segment` and `hsg build`: from demonstrations to an
+//! abstract MDP, one stage a command.
+
+use std::path::PathBuf;
+
+use super::{output_name, Outcome};
+use crate::cli::{BuildArgs, DemoEnv, DemosArgs, ExtractArgs, FactorArgs, SegmentArgs};
+use crate::demo::{self, waypoints, Demonstration};
+use crate::env::{ale, antmaze, room, Simulator};
+use crate::error::{Error, Result};
+use crate::features::{identify_factors, Factor, FactorParams, FactorSet, FeatureSet};
+use crate::progress::Progress;
+use crate::tsc::{self, TscParams};
+
+/// `hsg demos`: a simulator's expert's demonstrations, or the waypoint generator's.
+pub fn demos(args: DemosArgs) -> Result<Outcome> {
+    if args.every.is_some() && args.env != DemoEnv::Expert(Simulator::AntMaze) {
+        return Err(Error::Usage("--every applies to --env antmaze only".into()));
+    }
+    if args.rom.is_some() && args.env != DemoEnv::Expert(Simulator::Ale) {
+        return Err(Error::Usage("--rom applies to --env ale:montezuma_revenge only".into()));
+    }
+    if (args.noise.is_some() || args.speed.is_some()) && args.env != DemoEnv::Waypoints {
+        return Err(Error::Usage("--noise and --speed apply to --env waypoints only".into()));
+    }
+    let demos = match args.env {
+        DemoEnv::Expert(Simulator::AntMaze) => {
+            antmaze::expert::demonstrations(args.n, args.seed, args.every.unwrap_or(5))?
+        }
+        DemoEnv::Expert(Simulator::Ale) => ale::demonstrations(args.n, args.seed, args.rom.as_deref())?,
+        DemoEnv::Expert(Simulator::Room) => room::expert::demonstrations(args.n, args.seed)?,
+        DemoEnv::Waypoints => waypoint_demos(&args)?,
+    };
+    for demo in &demos {
+        demo.write(&args.output.join(&demo.source.file), None)?;
+    }
+    Ok(Outcome::summary(format!("{} demonstrations -> {}", demos.len(), args.output.display())))
+}
+
+/// The waypoint generator's demonstrations; their ground truth goes to `truth.json`.
+fn waypoint_demos(args: &DemosArgs) -> Result<Vec<Demonstration>> {
+    let defaults = waypoints::WaypointParams::default();
+    let noise = args.noise.unwrap_or(defaults.noise);
+    if !(noise.is_finite() && noise >= 0.0) {
+        return Err(Error::Parameter { name: "--noise".into(), message: format!("must be >= 0, got {noise}") });
+    }
+    let speed = match args.speed.as_deref() {
+        None => defaults.speed,
+        Some(&[lo, hi]) if lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi => (lo, hi),
+        Some(other) => {
+            return Err(Error::Parameter {
+                name: "--speed".into(),
+                message: format!("expected MIN,MAX with 0 < MIN <= MAX, got {other:?}"),
+            })
+        }
+    };
+    let params = waypoints::WaypointParams { n: args.n, seed: args.seed, noise, speed, ..defaults };
+    let (demos, truth): (Vec<_>, Vec<_>) = waypoints::generate(&params).into_iter().unzip();
+    let truth: Vec<_> =
+        demos.iter().zip(&truth).map(|(d, t)| serde_json::json!({ "file": d.source.file, "truth": t })).collect();
+    crate::io::write_json(&args.output.join("truth.json"), &serde_json::json!({ "params": params, "demos": truth }))?;
+    Ok(demos)
+}
+
+/// Loads the demos, selects features and settles the factors, as `extract` and `segment` share.
+fn load(paths: &[PathBuf], args: &FactorArgs) -> Result<(Vec<Demonstration>, FeatureSet, Vec<Factor>)> {
+    let demos = demo::read_all(paths)?;
+    if let Some(path) = &args.factors {
+        let set = FactorSet::read(path)?;
+        if let Some(first) = demos.first() {
+            let available: Vec<String> = first.observation_columns().into_iter().map(str::to_owned).collect();
+            set.check_features(path, &available)?;
+        }
+        let features = FeatureSet::select(&demos, Some(&set.features()))?;
+        return Ok((demos, features, set.factors));
+    }
+    let features = FeatureSet::select(&demos, args.features.as_deref())?;
+    let params = FactorParams { window: args.cooccur_window, threshold: args.cooccur_threshold };
+    let factors = identify_factors(&features, &params)?;
+    Ok((demos, features, factors))
+}
+
+/// `hsg extract`: each demo's selected features as a CSV, and factors.json.
+pub fn extract(args: ExtractArgs) -> Result<Outcome> {
+    let (demos, features, factors) = load(&args.demos, &args.factors)?;
+    for (demo, traj) in demos.iter().zip(&features.demos) {
+        let path = args.output.join(features_file_name(&traj.source));
+        let t_col = demo.column_index("t");
+        let width = features.names.len();
+        let mut header = vec!["t"];
+        header.extend(features.names.iter().map(String::as_str));
+        let rows = (0..traj.len).map(|t| {
+            let mut row = vec![t_col.map_or(t as f64, |c| demo.row(t)[c])];
+            row.extend(&traj.values[t * width..(t + 1) * width]);
+            row
+        });
+        demo::write_csv(&path, &header, rows)?;
+    }
+    let factors_path = args.output.join("factors.json");
+    FactorSet::new(factors.clone()).write(&factors_path)?;
+    let groups: Vec<String> = factors.iter().map(|f| format!("({})", f.features.join(", "))).collect();
+    Ok(Outcome::summary(format!(
+        "{} demonstrations -> {}; factors {} -> {}",
+        demos.len(),
+        args.output.display(),
+        groups.join(" "),
+        factors_path.display()
+    )))
+}
+
+/// `demos/a.csv` -> `a.csv`; episode 3 of it -> `a_ep3.csv`.
+fn features_file_name(source: &demo::DemoSource) -> String {
+    let stem = source.file.file_stem().map_or("demo".into(), |s| s.to_string_lossy().into_owned());
+    match source.episode {
+        Some(e) => format!("{stem}_ep{e}.csv"),
+        None => format!("{stem}.csv"),
+    }
+}
+
+/// `hsg segment`: TSC per factor, subgoals.json.
+pub fn segment(args: SegmentArgs, progress: &dyn Progress) -> Result<Outcome> {
+    let params = TscParams {
+        window: args.window,
+        rho: args.rho,
+        copies: args.copies,
+        seed: args.seed,
+        regime_components: args.regime_components,
+        state_components: args.state_components,
+        time_components: args.time_components,
+        reg_covar: args.reg_covar,
+        cross_factor: !args.no_cross_factor,
+        goals: !args.no_goals,
+        tol: args.tol,
+        max_iter: args.max_iter,
+        ..TscParams::default()
+    };
+    params.check()?;
+    let (_, features, factors) = load(&args.demos, &args.factors)?;
+    let subgoals = tsc::segment(&features, &factors, &params, progress)?;
+    subgoals.write(&args.output)?;
+    if args.json && !crate::io::is_stdio(&args.output) {
+        return Ok(Outcome { stdout: Some(subgoals.to_json()), ..Outcome::default() });
+    }
+    let per_factor: Vec<String> = subgoals.factors.iter().map(|f| format!("{} {}", f.subgoals.len(), f.name)).collect();
+    Ok(Outcome::summary(format!(
+        "{} demonstrations, {} factors: {} subgoals ({}) -> {}",
+        subgoals.demos.len(),
+        subgoals.factors.len(),
+        subgoals.subgoals().count(),
+        per_factor.join(", "),
+        output_name(&args.output)
+    )))
+}
+
+/// `hsg build`: the abstract MDP of a subgoals.json over a simulator, amdp.json.
+pub fn build(args: BuildArgs) -> Result<Outcome> {
+    let subgoals = tsc::SubgoalsFile::read(&args.subgoals)?;
+    let mut sim = args.env.open_default(args.rom.as_deref())?;
+    let params = crate::amdp::BuildParams::for_env(args.env);
+    let params = crate::amdp::BuildParams {
+        threshold: args.threshold.unwrap_or(params.threshold),
+        distance_scale: args.distance_scale.unwrap_or(params.distance_scale),
+        bonus: args.bonus.unwrap_or(params.bonus),
+        goal_snap: !args.no_goal_snap,
+        ground_snap: !args.no_ground_snap,
+    };
+    let amdp = crate::amdp::build(&subgoals, &args.subgoals, sim.as_mut(), args.env, &params)?;
+    amdp.write(&args.output)?;
+    Ok(Outcome::summary(format!(
+        "{} factors, {} abstract states, {} options, {} demo option sequences -> {}",
+        amdp.factors.len(),
+        amdp.n_states(),
+        amdp.options.len(),
+        amdp.demo_options.len(),
+        output_name(&args.output)
+    )))
+}
