@@ -1,8 +1,9 @@
 # hsg: build, run the main job, test, benchmark.
 #
 #   make run     build, then the room pipeline on the shipped demos (demos/room): segment, draw, build the
-#                abstract MDP (out/room/), a short hierarchical training run (600k steps) and its evaluation
-#                (runs/room-short/); and the maze's abstract MDP (out/antmaze/, what configs/ant*.toml train on)
+#                abstract MDP (out/room/), train the hierarchical agent (configs/room-fixed.toml, 2M steps)
+#                and evaluate it over 100 episodes (runs/room-fixed/); and the maze's abstract MDP
+#                (out/antmaze/, what configs/ant*.toml train on)
 #   make test    every test: unit, integration, CLI (cli-tests/); then `make lint` (rustfmt, clippy, rustdoc)
 #   make run-antmaze  segment the shipped ant demos (demos/antmaze), draw them, build the abstract MDP (out/antmaze/);
 #                then `hsg train --config configs/ant.toml` trains PPO options on it
@@ -46,9 +47,9 @@ build-torch: $(LIBTORCH_DIR)/.complete
 	cargo build --release --locked --features torch
 
 run: room-amdp run-antmaze
-	$(HSG) train --config configs/room-short.toml
-	$(HSG) eval runs/room-short --episodes 20
-	@echo "room: subgoals in $(OUT)/room/subgoals.json, picture in $(OUT)/room/room.png, abstract MDP in $(OUT)/room/amdp.json, run in runs/room-short/"
+	$(HSG) train --config configs/room-fixed.toml --force
+	$(HSG) eval runs/room-fixed --episodes 100
+	@echo "room: subgoals in $(OUT)/room/subgoals.json, picture in $(OUT)/room/room.png, abstract MDP in $(OUT)/room/amdp.json, run in runs/room-fixed/"
 
 # segment, render and build on the shipped room demos: the amdp.json configs/room*.toml train on.
 room-amdp: build

@@ -8,7 +8,7 @@ range. This script rebuilds the MLP from that alone and feeds it the rows of a d
 the demonstrator's; for a PPO option (the maze) the policy's mean action, clipped to the action
 range, beside the demonstrator's `action_0..action_7`.
 
-    python3 scripts/run_option_torch.py runs/room-short/options/x+y_0.safetensors demos/room/demo_00.csv
+    python3 scripts/run_option_torch.py runs/room-fixed/options/x+y_0.safetensors demos/room/demo_00.csv
     python3 scripts/run_option_torch.py runs/ant/options/x+y_0.safetensors demos/antmaze/demo_00.csv
 
 Needs numpy and torch (make bench's venv has both); reads the file format directly (an 8-byte

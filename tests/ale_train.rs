@@ -38,7 +38,7 @@ fn the_room_amdp_binds_to_the_real_game_by_feature_name() {
     let mut amdp = common::room_amdp();
     assert_eq!(amdp.binding.env, hsg::env::Simulator::Room);
     amdp.bind(Path::new("amdp.json"), &game, hsg::env::Simulator::Ale).unwrap();
-    assert_eq!(amdp.binding.env, "ale:montezuma_revenge");
+    assert_eq!(amdp.binding.env, hsg::env::Simulator::Ale);
     let names = hsg::env::ale::FEATURES;
     for (f, factor) in amdp.factors.iter().enumerate() {
         for (j, feature) in factor.features.iter().enumerate() {
