@@ -1,8 +1,10 @@
 //! The library's error type: every failure a stage can report, typed.
 //!
 //! Errors caused by what the user gave us (a malformed CSV, a factors.json of another version, a
-//! parameter out of range, an output path that cannot be written) are [`Error::is_bad_input`];
-//! the binary maps those to exit code 2 and prints the one-line `Display` form.
+//! parameter out of range, an output path under a file, a run folder another process is
+//! writing) are [`Error::is_bad_input`]; the binary maps those to exit code 2 and prints the
+//! one-line `Display` form. A write the system refuses (a full disk, a read-only folder) is a
+//! failure at run time, exit code 1.
 
 use std::path::PathBuf;
 
@@ -68,12 +70,11 @@ impl Error {
     pub fn is_bad_input(&self) -> bool {
         match self {
             Error::Read { .. }
-            | Error::Write { .. }
             | Error::Malformed { .. }
             | Error::Unusable { .. }
             | Error::Parameter { .. }
             | Error::Usage(_) => true,
-            Error::Failed(_) => false,
+            Error::Write { .. } | Error::Failed(_) => false,
             Error::Mixture(e) => e.is_bad_input(),
         }
     }

@@ -79,12 +79,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         return Err(Error::unusable(path, format!("cannot write: {} is a file, not a folder", parent.display())));
     }
     std::fs::create_dir_all(parent).map_err(write_err)?;
-    let mut tmp = tempfile_in(parent, path).map_err(write_err)?;
-    tmp.1.write_all(bytes).map_err(write_err)?;
-    tmp.1.sync_all().map_err(write_err)?;
-    drop(tmp.1);
-    std::fs::rename(&tmp.0, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp.0);
+    let (tmp_path, mut tmp) = tempfile_in(parent, path).map_err(write_err)?;
+    let written = tmp.write_all(bytes).and_then(|()| tmp.sync_all());
+    drop(tmp);
+    // A failed write (a full disk) leaves no temporary file behind.
+    written.and_then(|()| std::fs::rename(&tmp_path, path)).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp_path);
         write_err(e)
     })
 }

@@ -7,6 +7,7 @@
 //! training and `eval.rs` share: call-and-return on `num_envs` simulators in lock step),
 //! `shaping.rs` (the maze's shaping rewards: toward the goal, the tilt's cost), [`records`]
 //! (metrics.csv, options.csv), [`checkpoint`] (what [`resume`] continues from, bit for bit),
+//! [`lock`] (one process writes a run folder at a time),
 //! [`best`] (each option's best network), [`life`] (lost lives), [`demos`] (the
 //! demonstrations as experience) and [`sweep`] (many runs as one job list).
 
@@ -17,6 +18,7 @@ pub mod demos;
 mod eval;
 pub mod learners;
 pub mod life;
+pub mod lock;
 pub mod records;
 mod rollout;
 mod shaping;
@@ -26,6 +28,7 @@ pub use crate::env::Simulator;
 pub use checkpoint::checkpoint_dir;
 pub use config::{MetaKind, TrainConfig};
 pub use eval::{evaluate, evaluate_into, Evaluation, Exploration, Networks};
+pub use lock::RunLock;
 pub use records::{read_option_calls, EpisodeRecord, OptionCallRow, OptionEnd, OptionRecord};
 
 use std::path::{Path, PathBuf};
@@ -68,9 +71,11 @@ const RUN_FILES: [&str; 8] =
 /// Trains from scratch as `config` says and writes the run directory. A `run_dir` that already
 /// holds a run's files is refused unless `force` (then those files are removed first, and other
 /// files, a job's log say, are left): an old run's files, its best networks say, would
-/// otherwise mix with the new run's.
+/// otherwise mix with the new run's. The run folder is locked ([`RunLock`]) before it is looked
+/// at, so two processes given one `run_dir` never both write it.
 pub fn train(config: &TrainConfig, force: bool, progress: &dyn TrainProgress) -> Result<TrainReport> {
     let dir = &config.run_dir;
+    let _lock = RunLock::acquire(dir)?;
     let old: Vec<PathBuf> = RUN_FILES.iter().map(|f| dir.join(f)).filter(|p| p.exists()).collect();
     if let Some(first) = old.first() {
         if !force {
@@ -93,6 +98,8 @@ pub fn train(config: &TrainConfig, force: bool, progress: &dyn TrainProgress) ->
 /// Continues the run in `run_dir` from its checkpoint, exactly as if it had not stopped; the
 /// run is read from and written to `run_dir`, wherever its config's `run_dir` points.
 pub fn resume(run_dir: &Path, progress: &dyn TrainProgress) -> Result<TrainReport> {
+    // (A folder that is not there has nothing to lock: reading its config says so.)
+    let _lock = run_dir.is_dir().then(|| RunLock::acquire(run_dir)).transpose()?;
     let config_path = run_dir.join("config.toml");
     let mut config = TrainConfig::read(&config_path)?;
     let state = checkpoint_dir(run_dir).join("state.json");
@@ -119,6 +126,8 @@ pub fn resume(run_dir: &Path, progress: &dyn TrainProgress) -> Result<TrainRepor
 fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) -> Result<TrainReport> {
     let mut runner = Runner::new(config.env.open(&config.simulator_settings(), None, config.num_envs)?);
     let learners::Agents { mut hierarchy, names, mut learners } = learners::agents(config, runner.first_env(), true)?;
+    // Before config.toml is written: a Ctrl-C from then on stops the run with a checkpoint.
+    progress.start(config.budget());
     let mut state = match from {
         Some(dir) => checkpoint::restore(dir, &names, &mut learners, hierarchy.as_mut())?,
         None => {
@@ -127,7 +136,6 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         }
     };
     let first_step = state.step;
-    progress.start(config.budget());
     let mut checkpointed_at = state.step;
     // Set when a checkpoint is due: the running episodes finish, no new ones start.
     let mut draining = false;

@@ -418,7 +418,8 @@ pub(super) fn changed_key(a: &TrainConfig, b: &TrainConfig) -> Result<Option<(St
 
 impl TrainConfig {
     /// The config with every default filled in (its bases merged), as the run's config.toml
-    /// records it; the sections of the other simulators and learners are left out.
+    /// records it, its paths made absolute; the sections of the other simulators and learners are
+    /// left out.
     pub fn resolved(&self) -> Result<String> {
         resolved(self)
     }
@@ -426,7 +427,14 @@ impl TrainConfig {
 
 fn resolved(config: &TrainConfig) -> Result<String> {
     let failed = |e: &dyn std::fmt::Display| Error::Failed(format!("cannot write the config: {e}"));
-    let mut table = toml::Table::try_from(config).map_err(|e| failed(&e))?;
+    // The paths as this process reads them (a config's are relative to the working folder), so
+    // that `--resume` and `eval` of the run work from any folder.
+    let absolute = |p: &Path| std::path::absolute(p).map_err(|e| failed(&e));
+    let mut config = config.clone();
+    config.run_dir = absolute(&config.run_dir)?;
+    config.amdp = config.amdp.as_deref().map(absolute).transpose()?;
+    config.demos = config.demos.as_deref().map(absolute).transpose()?;
+    let mut table = toml::Table::try_from(&config).map_err(|e| failed(&e))?;
     for key in foreign_sections(config.simulator()).0 {
         table.remove(*key);
     }
