@@ -414,6 +414,11 @@ pub struct EvalArgs {
     /// antmaze DIR/*.csv` draws the agent's paths, `hsg replay --seed <seed + NNN>` replays one.
     #[arg(long, value_name = "DIR")]
     pub trajectories: Option<PathBuf>,
+    /// Print the meta-controller's greedy route too: from the start, per abstract state, the
+    /// option it picks, its value, and how that option's calls from there ended in training
+    /// and in this eval (eval.json holds it as `route` either way).
+    #[arg(long)]
+    pub route: bool,
     /// Print eval.json on stdout too.
     #[arg(long)]
     pub json: bool,

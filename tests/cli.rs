@@ -437,14 +437,16 @@ fn sweep_writes_one_train_command_per_config_and_seed() {
     }
     want_slurm.push_str(")\neval \"${jobs[$SLURM_ARRAY_TASK_ID]}\"\n");
     assert_eq!(slurm, want_slurm);
-    // The first job, run as written (with this hsg), trains seed 0 into runs/a-seed0 with gamma 0.9.
+    // The first job, run as written (with this hsg), trains seed 0 into runs/a-seed0 with gamma 0.9
+    // (config.toml records the run folder absolute).
     let first: Vec<String> = want.lines().next().unwrap().split(' ').skip(1).map(str::to_owned).collect();
     hsg().current_dir(dir.path()).args(&first).assert().success();
     let resolved = std::fs::read_to_string(dir.path().join("runs/a-seed0/config.toml")).unwrap();
     assert!(
         resolved.contains("seed = 0")
             && resolved.contains("gamma = 0.9")
-            && resolved.contains("run_dir = \"runs/a-seed0\""),
+            && resolved
+                .contains(&format!("run_dir = {:?}", std::fs::canonicalize(dir.path()).unwrap().join("runs/a-seed0"))),
         "{resolved}"
     );
 }

@@ -653,3 +653,40 @@ fn a_config_on_a_base_sets_only_what_differs_and_errors_name_the_file_that_sets_
     let e = error("base = \"mid.toml\"\nenv = \"rooom\"\n");
     assert!(e.contains("bad.toml:env: unknown simulator \"rooom\"") && e.contains("\"antmaze\""), "{e}");
 }
+
+/// The greedy route eval reports (issue 30): from the start, the table's greedy option in each
+/// abstract state and its value, then the state its subgoal leads to; with how that option's
+/// calls from that state ended in training (options.csv's state column) and in eval.
+#[test]
+fn eval_reports_the_greedy_route_and_how_each_of_its_calls_ended_from_its_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = short_room_run(dir.path(), "q_learning", 1000, "");
+    let amdp = hsg::amdp::AbstractMdp::read(&dir.path().join("amdp.json")).unwrap();
+    let explore = hsg::train::Exploration::Epsilon(0.05);
+    let eval = hsg::train::evaluate(&run, 5, 7, explore, hsg::train::Networks::Final).unwrap();
+    let route = &eval.route;
+    assert!(!route.is_empty());
+    assert_eq!(route[0].state, amdp.state_name(&amdp.start));
+    let table: Vec<hsg::agent::meta::QEntry> = hsg::io::read_json(&run.join("meta.json")).unwrap();
+    let calls = hsg::train::read_option_calls(&run.join("options.csv")).unwrap();
+    let mut state = amdp.start.clone();
+    for step in route {
+        assert_eq!(step.state, amdp.state_name(&state));
+        let allowed = amdp.allowed(&state);
+        let o = amdp.options.iter().position(|o| o.id == step.option).unwrap();
+        assert!(allowed.contains(&o), "{} may not start in {}", step.option, step.state);
+        let values =
+            table.iter().find(|e| e.state == state).map(|e| e.values.clone()).unwrap_or(vec![0.0; amdp.options.len()]);
+        let best = allowed.iter().map(|&a| values[a]).fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(step.value, Some(best), "the greedy value in {}", step.state);
+        let from_here: Vec<_> = calls.iter().filter(|c| c.state == step.state && c.option == step.option).collect();
+        assert_eq!(step.training.values().sum::<usize>(), from_here.len());
+        let reached = from_here.iter().filter(|c| c.end == hsg::train::OptionEnd::Reached).count();
+        assert_eq!(step.training["reached"], reached);
+        state.0[amdp.options[o].factor] = Some(amdp.options[o].subgoal);
+    }
+    let eval_calls: usize = route.iter().map(|s| s.eval.values().sum::<usize>()).sum();
+    let all_eval_calls: usize = eval.option_ends.values().flat_map(|e| e.values()).sum();
+    assert!(eval_calls > 0 && eval_calls <= all_eval_calls, "{eval_calls} of {all_eval_calls}");
+    assert!(hsg::train::route_text(route).contains(&format!("-> {}", route[0].option)));
+}

@@ -70,7 +70,7 @@ pub struct AbstractFactor {
 
 /// Per factor, the index (into that factor's `subgoals`) of the subgoal last reached; `None`
 /// is the factor's start.
-#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(transparent)]
 pub struct AbstractState(pub Vec<Option<usize>>);
 
@@ -178,6 +178,18 @@ impl AbstractMdp {
     /// Number of abstract states: the product over factors of (subgoals + 1).
     pub fn n_states(&self) -> usize {
         self.factors.iter().map(|f| f.subgoals.len() + 1).product()
+    }
+
+    /// `state` as options.csv and eval write it: per factor the id of the subgoal last reached,
+    /// or `-` at the factor's start, separated by spaces (`x+y/3 has_key/0`).
+    pub fn state_name(&self, state: &AbstractState) -> String {
+        let names: Vec<&str> = self
+            .factors
+            .iter()
+            .zip(&state.0)
+            .map(|(factor, s)| s.and_then(|k| factor.subgoals.get(k)).map_or("-", String::as_str))
+            .collect();
+        names.join(" ")
     }
 
     /// Reads and validates amdp.json.

@@ -64,14 +64,21 @@ pub fn eval(args: EvalArgs) -> Result<Outcome> {
     if args.json && !crate::io::is_stdio(&path) {
         return Ok(Outcome { stdout: Some(crate::io::to_json(&evaluation)), ..Outcome::default() });
     }
-    Ok(Outcome::summary(format!(
+    let mut summary = format!(
         "{} episodes: mean return {:.1} +- {:.1}, success {:.0}% -> {}",
         evaluation.episodes,
         evaluation.mean_return,
         evaluation.stderr_return,
         100.0 * evaluation.success_rate,
         output_name(&path)
-    )))
+    );
+    if args.route {
+        summary += &match evaluation.route.as_slice() {
+            [] => "\nno greedy route: the meta-controller does not choose by abstract state".to_owned(),
+            route => format!("\ngreedy route:\n{}", train::route_text(route).trim_end()),
+        };
+    }
+    Ok(Outcome::summary(summary))
 }
 
 /// `hsg report`: the runs' table (markdown and CSV), learning curves, the options' success and

@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 use super::learners;
 use super::records::OptionEnd;
 use super::rollout::{Agent, Mode, Runner, Tally};
+use super::route::RouteStep;
 use super::TrainConfig;
 use crate::agent::learner::EvalPolicy;
 use crate::error::{Error, Result};
@@ -37,6 +38,10 @@ pub struct Evaluation {
     /// option fails, and how. The fixed sequence's last option acting on after its subgoal is
     /// not counted; a flat run has no options and an empty map.
     pub option_ends: BTreeMap<String, BTreeMap<&'static str, usize>>,
+    /// The meta-controller's greedy route from the start, with how each of its options ended
+    /// from its state in training and in this eval ([`super::route`]); empty for a flat run
+    /// and h-DQN.
+    pub route: Vec<RouteStep>,
 }
 
 /// How the evaluated policies explore.
@@ -187,6 +192,14 @@ impl Play<'_> {
                     .insert(option.id.clone(), OptionEnd::ALL.iter().map(|&e| (e.name(), of_option(e))).collect());
             }
         }
+        let route = match &hierarchy {
+            Some(h) => {
+                let options_csv = self.run_dir.join("options.csv");
+                let training = if options_csv.exists() { super::read_option_calls(&options_csv)? } else { Vec::new() };
+                super::route::greedy_route(&h.amdp, &*h.meta, &training, &calls)
+            }
+            None => Vec::new(),
+        };
         Ok(Evaluation {
             episodes: played.len(),
             mean_return: mean,
@@ -195,6 +208,7 @@ impl Play<'_> {
             mean_length: played.iter().map(|f| f.record.length as f64).sum::<f64>() / n,
             subgoal_reached: reached.into_iter().map(|(id, c)| (id, c as f64 / n)).collect(),
             option_ends,
+            route,
         })
     }
 }

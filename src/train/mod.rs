@@ -21,6 +21,7 @@ pub mod life;
 pub mod lock;
 pub mod records;
 mod rollout;
+pub mod route;
 mod shaping;
 pub mod sweep;
 
@@ -30,6 +31,7 @@ pub use config::{MetaKind, TrainConfig};
 pub use eval::{evaluate, evaluate_into, Evaluation, Exploration, Networks};
 pub use lock::RunLock;
 pub use records::{read_option_calls, EpisodeRecord, OptionCallRow, OptionEnd, OptionRecord};
+pub use route::{route_text, RouteStep};
 
 use std::path::{Path, PathBuf};
 

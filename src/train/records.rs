@@ -6,7 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::TrainConfig;
-use crate::amdp::AbstractMdp;
+use crate::amdp::{AbstractMdp, AbstractState};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 
@@ -87,6 +87,9 @@ pub struct OptionRecord {
     /// The fixed sequence's last option acting on after its subgoal, not learning.
     #[serde(default)]
     pub acting_only: bool,
+    /// The abstract state the call started in (the meta-controller's choice was made there).
+    #[serde(default)]
+    pub state: AbstractState,
 }
 
 /// options.csv: one row per option call.
@@ -94,7 +97,8 @@ pub(super) fn write_option_calls(config: &TrainConfig, amdp: &AbstractMdp, calls
     let mut csv = format!("{OPTION_CALLS_HEADER}\n");
     for c in calls {
         let id = &amdp.options[c.option].id;
-        let line = format!("{},{},{id},{},{},{}\n", c.step, c.episode, c.end.name(), c.length, u8::from(c.acting_only));
+        let (end, acting_only, state) = (c.end.name(), u8::from(c.acting_only), amdp.state_name(&c.state));
+        let line = format!("{},{},{id},{end},{},{acting_only},{state}\n", c.step, c.episode, c.length);
         csv.push_str(&line);
     }
     write_atomic(&config.run_dir.join("options.csv"), csv.as_bytes())
@@ -116,22 +120,31 @@ pub struct OptionCallRow {
     pub length: u32,
     /// The fixed sequence's last option acting on after its subgoal, not learning.
     pub acting_only: bool,
+    /// The abstract state it started in, as [`AbstractMdp::state_name`] writes it (empty in an
+    /// options.csv written before the column was).
+    pub state: String,
 }
 
 /// Reads a run's options.csv (as training writes it); a bad row is named by its line.
 pub fn read_option_calls(path: &Path) -> Result<Vec<OptionCallRow>> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
     let mut lines = text.lines().enumerate();
-    if lines.next().map(|(_, header)| header) != Some(OPTION_CALLS_HEADER) {
-        return Err(Error::malformed(path, "line 1", format!("expected the header {OPTION_CALLS_HEADER}")));
-    }
+    let header = lines.next().map(|(_, header)| header);
+    // Runs before the state column have one column fewer.
+    let columns = match header {
+        Some(OPTION_CALLS_HEADER) => 7,
+        Some(h) if Some(h) == OPTION_CALLS_HEADER.strip_suffix(",state") => 6,
+        _ => return Err(Error::malformed(path, "line 1", format!("expected the header {OPTION_CALLS_HEADER}"))),
+    };
     lines
         .map(|(i, line)| {
-            let bad = || {
-                Error::malformed(path, format!("line {}", i + 1), "expected step,episode,option,end,length,acting_only")
-            };
-            let cells: Vec<&str> = line.split(',').collect();
-            let [step, episode, option, end, length, acting_only] = cells[..] else { return Err(bad()) };
+            let bad = || Error::malformed(path, format!("line {}", i + 1), format!("expected {OPTION_CALLS_HEADER}"));
+            let mut cells: Vec<&str> = line.split(',').collect();
+            if cells.len() != columns {
+                return Err(bad());
+            }
+            cells.resize(7, "");
+            let [step, episode, option, end, length, acting_only, state] = cells[..] else { return Err(bad()) };
             Ok(OptionCallRow {
                 step: step.parse().map_err(|_| bad())?,
                 episode: episode.parse().map_err(|_| bad())?,
@@ -143,13 +156,14 @@ pub fn read_option_calls(path: &Path) -> Result<Vec<OptionCallRow>> {
                     "1" => true,
                     _ => return Err(bad()),
                 },
+                state: state.to_owned(),
             })
         })
         .collect()
 }
 
 /// options.csv's columns.
-const OPTION_CALLS_HEADER: &str = "step,episode,option,end,length,acting_only";
+const OPTION_CALLS_HEADER: &str = "step,episode,option,end,length,acting_only,state";
 
 /// metrics.csv: one row per episode.
 pub(super) fn write_metrics(config: &TrainConfig, records: &[EpisodeRecord]) -> Result<()> {
@@ -178,15 +192,27 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("options.csv");
         let header = OPTION_CALLS_HEADER;
-        std::fs::write(&path, format!("{header}\n120,0,x+y/0,reached,120,0\n900,0,x+y/1,timed_out,780,1\n")).unwrap();
+        std::fs::write(
+            &path,
+            format!("{header}\n120,0,x+y/0,reached,120,0,- -\n900,0,x+y/1,timed_out,780,1,x+y/0 -\n"),
+        )
+        .unwrap();
         let calls = read_option_calls(&path).unwrap();
         assert_eq!(calls.len(), 2);
         assert_eq!((calls[0].step, calls[0].option.as_str(), calls[0].end), (120, "x+y/0", OptionEnd::Reached));
         assert_eq!((calls[1].end, calls[1].length, calls[1].acting_only), (OptionEnd::TimedOut, 780, true));
+        assert_eq!((calls[0].state.as_str(), calls[1].state.as_str()), ("- -", "x+y/0 -"));
+        // A run written before the state column reads too.
+        let old = header.strip_suffix(",state").unwrap();
+        std::fs::write(&path, format!("{old}\n120,0,x+y/0,reached,120,0\n")).unwrap();
+        assert_eq!(read_option_calls(&path).unwrap()[0].state, "");
 
-        std::fs::write(&path, format!("{header}\n120,0,x+y/0,reached,120,0\n900,0,x+y/1,wandered,780,0\n")).unwrap();
+        std::fs::write(&path, format!("{header}\n120,0,x+y/0,reached,120,0,-\n900,0,x+y/1,wandered,780,0,-\n"))
+            .unwrap();
         let error = read_option_calls(&path).unwrap_err().to_string();
         assert!(error.contains("options.csv:line 3: expected step,episode"), "{error}");
+        std::fs::write(&path, format!("{header}\n120,0,x+y/0,reached,120,0\n")).unwrap();
+        assert!(read_option_calls(&path).unwrap_err().to_string().contains("line 2"), "a row without its state");
         std::fs::write(&path, "step,episode\n").unwrap();
         assert!(read_option_calls(&path).unwrap_err().to_string().contains("line 1"));
     }

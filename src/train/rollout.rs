@@ -472,6 +472,7 @@ fn end_call(
         end,
         length: call.k,
         acting_only: call.finishing,
+        state: call.start.clone(),
     });
     let learn = matches!(agent.mode, Mode::Train);
     if learn && !call.finishing {

@@ -139,4 +139,11 @@ impl MetaController for Fixed {
     fn respawned(&mut self, stream: usize, state: &AbstractState) {
         self.streams[stream].resync(state);
     }
+
+    fn greedy(&self, state: &AbstractState, allowed: &[usize]) -> Option<(usize, Option<f64>)> {
+        let mut sequence = self.sequence.clone();
+        sequence.resync(state);
+        sequence.skip_held(state);
+        sequence.current().filter(|o| allowed.contains(o)).map(|o| (o, None))
+    }
 }

@@ -130,6 +130,13 @@ pub trait MetaController: Send {
     /// The agent in `stream` respawned after a lost life, in abstract state `state`.
     fn respawned(&mut self, _stream: usize, _state: &AbstractState) {}
 
+    /// The option the meta-controller picks in abstract state `state` (among `allowed`) when it
+    /// plays greedily, with its value where it has one (ties: the lowest index): the greedy
+    /// route `hsg eval` reports. `None` where it chooses from the observation (h-DQN).
+    fn greedy(&self, _state: &AbstractState, _allowed: &[usize]) -> Option<(usize, Option<f64>)> {
+        None
+    }
+
     /// The reward of an option's step when the meta-controller pays its options itself (h-DQN's
     /// internal critic), for a step that `reached` the subgoal or `failed` (a life lost, a
     /// fall); `None`: the abstract MDP's intrinsic reward.

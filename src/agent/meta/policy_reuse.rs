@@ -103,6 +103,10 @@ impl MetaController for PolicyReuse {
         self.q.call_ended(call, rng);
     }
 
+    fn greedy(&self, state: &AbstractState, allowed: &[usize]) -> Option<(usize, Option<f64>)> {
+        self.q.greedy(state, allowed)
+    }
+
     fn checkpoint(&self, dir: &Path) -> Result<()> {
         self.q.checkpoint(dir)
     }

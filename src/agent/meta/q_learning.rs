@@ -284,6 +284,15 @@ impl MetaController for QLearning {
         );
     }
 
+    fn greedy(&self, state: &AbstractState, allowed: &[usize]) -> Option<(usize, Option<f64>)> {
+        let value = |o: usize| self.table.value(state, o);
+        let best = allowed.iter().copied().fold(None, |best: Option<usize>, o| match best {
+            Some(b) if value(b) >= value(o) => Some(b),
+            _ => Some(o),
+        })?;
+        Some((best, Some(value(best))))
+    }
+
     fn checkpoint(&self, dir: &Path) -> Result<()> {
         crate::io::write_json(&dir.join(TABLE_FILE), &self.table.to_entries())
     }
