@@ -17,6 +17,8 @@ pub const LOCK_FILE: &str = ".lock";
 pub struct RunLock {
     _file: File,
     path: PathBuf,
+    /// The folder was made for the lock: [`Self::release_unused`] takes it away again.
+    created: bool,
 }
 
 impl RunLock {
@@ -24,6 +26,7 @@ impl RunLock {
     /// process that holds it.
     pub fn acquire(run_dir: &Path) -> Result<RunLock> {
         let write_err = |source| Error::Write { path: run_dir.to_path_buf(), source };
+        let created = !run_dir.exists();
         std::fs::create_dir_all(run_dir).map_err(write_err)?;
         let path = run_dir.join(LOCK_FILE);
         let lock_err = |source| Error::Write { path: path.clone(), source };
@@ -47,7 +50,20 @@ impl RunLock {
         }
         file.set_len(0).and_then(|()| file.rewind()).map_err(lock_err)?;
         writeln!(file, "{}", std::process::id()).and_then(|()| file.flush()).map_err(lock_err)?;
-        Ok(RunLock { _file: file, path })
+        Ok(RunLock { _file: file, path, created })
+    }
+
+    /// Releases the lock, and removes the run folder when the lock made it and nothing else
+    /// was written there (a run that failed before its first file leaves no folder behind).
+    pub fn release_unused(self) {
+        let Some(dir) = self.path.parent().map(Path::to_path_buf) else { return };
+        let only_the_lock = std::fs::read_dir(&dir)
+            .map(|entries| entries.filter_map(|e| e.ok()).all(|e| e.file_name() == LOCK_FILE))
+            .unwrap_or(false);
+        if self.created && only_the_lock {
+            let _ = std::fs::remove_file(&self.path);
+            let _ = std::fs::remove_dir(&dir);
+        }
     }
 
     /// The lock's file.
@@ -71,6 +87,12 @@ mod tests {
         assert!(e.to_string().contains(&format!("pid {pid}")) && e.to_string().contains("is writing this run"), "{e}");
         assert_eq!(std::fs::read_to_string(first.path()).unwrap().trim(), pid);
         drop(first);
-        RunLock::acquire(&run).expect("free again once the holder let go");
+        let again = RunLock::acquire(&run).expect("free again once the holder let go");
+        // The lock made no folder this time (it was there): released, the folder stays.
+        again.release_unused();
+        assert!(run.join(LOCK_FILE).exists());
+        std::fs::remove_dir_all(&run).unwrap();
+        RunLock::acquire(&run).unwrap().release_unused();
+        assert!(!run.exists(), "a folder made for the lock alone is taken away again");
     }
 }

@@ -77,7 +77,7 @@ const RUN_FILES: [&str; 8] =
 /// at, so two processes given one `run_dir` never both write it.
 pub fn train(config: &TrainConfig, force: bool, progress: &dyn TrainProgress) -> Result<TrainReport> {
     let dir = &config.run_dir;
-    let _lock = RunLock::acquire(dir)?;
+    let lock = RunLock::acquire(dir)?;
     let old: Vec<PathBuf> = RUN_FILES.iter().map(|f| dir.join(f)).filter(|p| p.exists()).collect();
     if let Some(first) = old.first() {
         if !force {
@@ -94,7 +94,11 @@ pub fn train(config: &TrainConfig, force: bool, progress: &dyn TrainProgress) ->
             removed.map_err(|source| Error::Write { path: path.clone(), source })?;
         }
     }
-    run(config, None, progress)
+    let report = run(config, None, progress);
+    if report.is_err() {
+        lock.release_unused();
+    }
+    report
 }
 
 /// Continues the run in `run_dir` from its checkpoint, exactly as if it had not stopped; the
