@@ -689,4 +689,10 @@ fn eval_reports_the_greedy_route_and_how_each_of_its_calls_ended_from_its_state(
     let all_eval_calls: usize = eval.option_ends.values().flat_map(|e| e.values()).sum();
     assert!(eval_calls > 0 && eval_calls <= all_eval_calls, "{eval_calls} of {all_eval_calls}");
     assert!(hsg::train::route_text(route).contains(&format!("-> {}", route[0].option)));
+    // hsg report draws it over the room, once eval.json holds it.
+    let report = dir.path().join("report");
+    assert!(!hsg::report::map::draw_route_map(&run, &report).unwrap(), "no eval.json yet");
+    hsg::io::write_json(&run.join("eval.json"), &eval).unwrap();
+    assert!(hsg::report::map::draw_route_map(&run, &report).unwrap());
+    assert!(report.join("route-run.png").is_file());
 }

@@ -104,12 +104,19 @@ pub fn report(args: ReportArgs) -> Result<Outcome> {
             break;
         }
     }
+    let mut routes = 0;
+    for run in &runs {
+        routes += usize::from(map::draw_route_map(&run.run, &args.output)?);
+    }
     let mut written = String::from("table.md, table.csv, curves.png/svg");
     if option_figures > 0 {
         written += &format!(", options-CONFIG.png/svg for {option_figures} configs");
     }
     if drew_map {
         written += ", subgoals.png";
+    }
+    if routes > 0 {
+        written += &format!(", route-RUN.png for {routes} runs");
     }
     Ok(Outcome::summary(format!(
         "{} runs, {} configs -> {} ({written})",

@@ -84,6 +84,22 @@ impl Canvas {
         }
     }
 
+    /// Draws an arrow from `from` to `to`, `thickness` pixels wide, its head at `to`.
+    pub fn arrow(&mut self, from: (f64, f64), to: (f64, f64), thickness: f64, c: Rgb) {
+        self.line(from, to, thickness, c);
+        let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+        let length = (dx * dx + dy * dy).sqrt();
+        if length < 1e-9 {
+            return;
+        }
+        let (ux, uy) = (dx / length, dy / length);
+        let head = (3.0 * thickness).max(6.0).min(length / 2.0);
+        for side in [-1.0, 1.0] {
+            let back = (to.0 - head * (ux - side * 0.6 * uy), to.1 - head * (uy + side * 0.6 * ux));
+            self.line(to, back, thickness, c);
+        }
+    }
+
     /// The canvas as a [`Frame`].
     pub fn into_frame(self) -> Frame {
         Frame { width: self.width, height: self.height, rgb: self.rgb }

@@ -19,12 +19,18 @@ const SHADOW: Rgb = [190, 186, 176];
 const GRID: Rgb = [205, 200, 188];
 
 /// The maze seen from above, `scale` pixels per metre, with each path (torso x, y per step) as a
+/// Where the maze's point `(x, y)` (metres) is drawn at `scale` pixels per metre.
+pub fn point((x, y): (f64, f64), scale: f64) -> (f64, f64) {
+    let [x0, _, _, y1] = maze::bounds();
+    ((x - x0) * scale, (y1 - y) * scale)
+}
+
 /// line and each subgoal (x, y) as a red dot with a ring of the reach radius.
 pub fn maze_plot(paths: &[Vec<(f64, f64)>], subgoals: &[(f64, f64)], scale: f64) -> Canvas {
     let [x0, y0, x1, y1] = maze::bounds();
     let (w, h) = (((x1 - x0) * scale).ceil() as usize, ((y1 - y0) * scale).ceil() as usize);
     let mut c = Canvas::new(w, h, FLOOR);
-    let px = |(x, y): (f64, f64)| ((x - x0) * scale, (y1 - y) * scale);
+    let px = |p| point(p, scale);
     for [bx0, by0, bx1, by1] in maze::wall_boxes() {
         let (a, b) = (px((bx0, by1)), px((bx1, by0)));
         c.rect(a.0, a.1, b.0 - 1.0, b.1 - 1.0, WALL);

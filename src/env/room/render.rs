@@ -78,13 +78,19 @@ pub fn frame(state: &RoomState) -> Frame {
 
 /// Colours of successive trajectories.
 /// The room at its start, `scale` times the frame size, with each trajectory (RAM (x, y) of the
+/// Where the agent at feet position `(x, y)` (RAM coordinates) is drawn at `scale`: its centre
+/// (feet + half its height), so that paths follow the sprite.
+pub fn point((x, y): (f64, f64), scale: usize) -> (f64, f64) {
+    let s = scale as f64;
+    ((frame_x(x) + 0.5) * s, (frame_y(y + AGENT_HEIGHT / 2.0) + 0.5) * s)
+}
+
 /// feet, one point per step) as a line and each subgoal (RAM (x, y)) as a red dot.
 pub fn trajectories(paths: &[Vec<(f64, f64)>], subgoals: &[(f64, f64)], scale: usize) -> Canvas {
     let s = scale as f64;
     let mut c = Canvas::new(WIDTH * scale, HEIGHT * scale, [0, 0, 0]);
     draw_room(&mut c, &super::RoomState::initial(), s);
-    // Draw the agent's centre (feet + half its height) so paths follow the sprite.
-    let point = |(x, y): (f64, f64)| ((frame_x(x) + 0.5) * s, (frame_y(y + AGENT_HEIGHT / 2.0) + 0.5) * s);
+    let point = |p| point(p, scale);
     for (i, path) in paths.iter().enumerate() {
         for pair in path.windows(2) {
             c.line(point(pair[0]), point(pair[1]), s * 0.5, PALETTE[i % PALETTE.len()]);
