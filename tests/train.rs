@@ -126,8 +126,7 @@ fn every_shipped_config_reads() {
     paths.sort();
     assert!(paths.len() >= 20, "{} configs", paths.len());
     for path in paths {
-        let text = std::fs::read_to_string(&path).unwrap();
-        let table: toml::Table = toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let table = TrainConfig::layered(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let env = table.get("env").and_then(|v| v.as_str()).unwrap_or_default();
         let needs_ale = Simulator::named(env) == Some(Simulator::Ale);
         let amdp_built = table.get("amdp").and_then(|v| v.as_str()).is_none_or(|a| Path::new(a).is_file());

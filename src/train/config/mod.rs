@@ -164,6 +164,12 @@ impl TrainConfig {
         Self::read_from(path, true, overrides)
     }
 
+    /// The keys the config at `path` sets, its bases merged under it (`base` taken out), before
+    /// defaults and checks.
+    pub fn layered(path: &Path) -> Result<toml::Table> {
+        Ok(layers::merged(&layers::read(path)?))
+    }
+
     fn read_from(path: &Path, check_demos: bool, overrides: &[String]) -> Result<Self> {
         let layers = layers::read(path)?;
         let file = layers::merged(&layers);
