@@ -72,15 +72,14 @@ pub fn draw_route_map(run: &Path, dir: &Path) -> Result<bool> {
     let Some(position) = amdp.factors.iter().position(|f| f.features == ["x", "y"]) else { return Ok(false) };
     let target = |id: &str| amdp.option(id).filter(|o| o.factor == position).map(|o| (o.target[0], o.target[1]));
     let subgoals: Vec<(f64, f64)> = amdp.options.iter().filter_map(|o| target(&o.id)).collect();
-    let (mut canvas, pixel): (_, Box<dyn Fn((f64, f64)) -> (f64, f64)>) = match amdp.binding.env {
-        Simulator::Room | Simulator::Ale => (
-            crate::env::room::render::trajectories(&[], &subgoals, 3),
-            Box::new(|p| crate::env::room::render::point(p, 3)),
-        ),
-        Simulator::AntMaze => (
-            crate::env::antmaze::render::maze_plot(&[], &subgoals, 12.0),
-            Box::new(|p| crate::env::antmaze::render::point(p, 12.0)),
-        ),
+    let (room_scale, maze_scale) = (3, 12.0);
+    let mut canvas = match amdp.binding.env {
+        Simulator::Room | Simulator::Ale => crate::env::room::render::trajectories(&[], &subgoals, room_scale),
+        Simulator::AntMaze => crate::env::antmaze::render::maze_plot(&[], &subgoals, maze_scale),
+    };
+    let pixel = |p| match amdp.binding.env {
+        Simulator::Room | Simulator::Ale => crate::env::room::render::point(p, room_scale),
+        Simulator::AntMaze => crate::env::antmaze::render::point(p, maze_scale),
     };
     let calls = |step: &serde_json::Value| -> (f64, f64) {
         let ends = step.get("eval").and_then(|e| e.as_object());

@@ -1,4 +1,4 @@
-//! The train config (configs/*.toml): its schema, its layers (`base`, [`layers`]), its checks
+//! The train config (configs/*.toml): its schema, its layers (`base`, layers.rs), its checks
 //! (every bad key named with its file and line), `--set` overrides, the resolved config.toml a
 //! run keeps, and the comparison `--resume` makes against the checkpoint's copy.
 
