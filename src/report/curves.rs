@@ -26,18 +26,8 @@ pub struct Curve {
 
 /// The (step, return) of every episode in `run`'s metrics.csv.
 fn episodes(run: &Path) -> Result<RunEpisodes> {
-    let path = run.join("metrics.csv");
-    let text = std::fs::read_to_string(&path).map_err(|source| Error::Read { path: path.clone(), source })?;
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
-        let cells: Vec<&str> = line.split(',').collect();
-        let number = |c: usize| cells.get(c).and_then(|v| v.parse::<f64>().ok());
-        match (number(0), number(2)) {
-            (Some(step), Some(ret)) => out.push((step, ret)),
-            _ => return Err(Error::malformed(&path, format!("line {}", i + 1), "expected step and return numbers")),
-        }
-    }
-    Ok(out)
+    let records = crate::train::read_metrics(&run.join("metrics.csv"))?;
+    Ok(records.iter().map(|r| (r.step as f64, r.ret)).collect())
 }
 
 /// Mean return per bin of `width` steps (a bin without an episode ending in it repeats the

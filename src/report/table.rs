@@ -36,33 +36,15 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
         return Err(Error::unusable(run, "no such run directory"));
     }
     let metrics = run.join("metrics.csv");
-    let text = std::fs::read_to_string(&metrics).map_err(|_| {
-        Error::unusable(run, "no metrics.csv: not a run of hsg train (or one stopped before its first checkpoint)")
-    })?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let column = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| Error::malformed(&metrics, "line 1", format!("no column \"{name}\"")))
-    };
-    let (step_col, success_col) = (column("step")?, column("success")?);
-    let (mut steps, mut episodes, mut successes, mut first_success) = (0u64, 0u64, 0u64, None);
-    for (i, line) in lines.enumerate() {
-        let cells: Vec<&str> = line.split(',').collect();
-        let number = |c: usize| -> Result<f64> {
-            cells.get(c).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| {
-                Error::malformed(&metrics, format!("line {}, column \"{}\"", i + 2, header[c]), "expected a number")
-            })
-        };
-        steps = number(step_col)? as u64;
-        episodes += 1;
-        if number(success_col)? > 0.0 {
-            successes += 1;
-            first_success.get_or_insert(steps);
-        }
+    if !metrics.is_file() {
+        let why = "no metrics.csv: not a run of hsg train (or one stopped before its first checkpoint)";
+        return Err(Error::unusable(run, why));
     }
+    let records = crate::train::read_metrics(&metrics)?;
+    let steps = records.last().map_or(0, |r| r.step);
+    let episodes = records.len() as u64;
+    let successes = records.iter().filter(|r| r.success).count() as u64;
+    let first_success = records.iter().find(|r| r.success).map(|r| r.step);
     let eval_path = run.join("eval.json");
     let (eval_return, eval_success) = if eval_path.exists() {
         let eval: serde_json::Value = crate::io::read_json(&eval_path)?;

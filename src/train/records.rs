@@ -94,19 +94,22 @@ pub struct OptionRecord {
 
 /// options.csv: one row per option call.
 pub(super) fn write_option_calls(config: &TrainConfig, amdp: &AbstractMdp, calls: &[OptionRecord]) -> Result<()> {
-    let mut csv = format!("{OPTION_CALLS_HEADER}\n");
-    for c in calls {
-        let id = &amdp.options[c.option].id;
-        let (end, acting_only, state) = (c.end.name(), u8::from(c.acting_only), amdp.state_name(&c.state));
-        let line = format!("{},{},{id},{end},{},{acting_only},{state}\n", c.step, c.episode, c.length);
-        csv.push_str(&line);
-    }
-    write_atomic(&config.run_dir.join("options.csv"), csv.as_bytes())
+    let rows = calls.iter().map(|c| OptionCallRow {
+        step: c.step,
+        episode: c.episode,
+        option: amdp.options[c.option].id.clone(),
+        end: c.end,
+        length: c.length,
+        acting_only: c.acting_only,
+        state: amdp.state_name(&c.state),
+    });
+    write_rows(&config.run_dir.join("options.csv"), OPTION_CALLS_HEADER, rows)
 }
 
-/// One row of options.csv read back: an [`OptionRecord`] whose option is named by its subgoal's
-/// id, as the file writes it, so that a reader needs no amdp.json.
-#[derive(Debug, Clone, PartialEq)]
+/// One row of options.csv: an [`OptionRecord`] whose option is named by its subgoal's id and
+/// its state by [`AbstractMdp::state_name`], as the file holds them, so that a reader needs no
+/// amdp.json.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OptionCallRow {
     /// Primitive steps taken in the run when the option ended.
     pub step: u64,
@@ -118,69 +121,128 @@ pub struct OptionCallRow {
     pub end: OptionEnd,
     /// Its steps (the death animation included).
     pub length: u32,
-    /// The fixed sequence's last option acting on after its subgoal, not learning.
+    /// The fixed sequence's last option acting on after its subgoal, not learning (`0`, `1`).
+    #[serde(with = "flag")]
     pub acting_only: bool,
     /// The abstract state it started in, as [`AbstractMdp::state_name`] writes it (empty in an
     /// options.csv written before the column was).
+    #[serde(default)]
     pub state: String,
 }
 
 /// Reads a run's options.csv (as training writes it); a bad row is named by its line.
 pub fn read_option_calls(path: &Path) -> Result<Vec<OptionCallRow>> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
-    let mut lines = text.lines().enumerate();
-    let header = lines.next().map(|(_, header)| header);
-    // Runs before the state column have one column fewer.
-    let columns = match header {
-        Some(OPTION_CALLS_HEADER) => 7,
-        Some(h) if Some(h) == OPTION_CALLS_HEADER.strip_suffix(",state") => 6,
-        _ => return Err(Error::malformed(path, "line 1", format!("expected the header {OPTION_CALLS_HEADER}"))),
-    };
-    lines
-        .map(|(i, line)| {
-            let bad = || Error::malformed(path, format!("line {}", i + 1), format!("expected {OPTION_CALLS_HEADER}"));
-            let mut cells: Vec<&str> = line.split(',').collect();
-            if cells.len() != columns {
-                return Err(bad());
-            }
-            cells.resize(7, "");
-            let [step, episode, option, end, length, acting_only, state] = cells[..] else { return Err(bad()) };
-            Ok(OptionCallRow {
-                step: step.parse().map_err(|_| bad())?,
-                episode: episode.parse().map_err(|_| bad())?,
-                option: option.to_owned(),
-                end: OptionEnd::ALL.into_iter().find(|e| e.name() == end).ok_or_else(bad)?,
-                length: length.parse().map_err(|_| bad())?,
-                acting_only: match acting_only {
-                    "0" => false,
-                    "1" => true,
-                    _ => return Err(bad()),
-                },
-                state: state.to_owned(),
-            })
-        })
-        .collect()
+    read_rows(path, &[OPTION_CALLS_HEADER, OPTION_CALLS_HEADER.trim_end_matches(",state")])
 }
 
-/// options.csv's columns.
+/// options.csv's columns (runs before the state column lack it).
 const OPTION_CALLS_HEADER: &str = "step,episode,option,end,length,acting_only,state";
+
+/// One row of metrics.csv: an [`EpisodeRecord`] as the file names its columns.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct MetricsRow {
+    step: u64,
+    episode: u64,
+    #[serde(rename = "return", serialize_with = "shortest")]
+    ret: f64,
+    length: u64,
+    #[serde(with = "flag")]
+    success: bool,
+    options_run: u64,
+    subgoals_reached: u64,
+}
+
+/// metrics.csv's columns.
+const METRICS_HEADER: &str = "step,episode,return,length,success,options_run,subgoals_reached";
 
 /// metrics.csv: one row per episode.
 pub(super) fn write_metrics(config: &TrainConfig, records: &[EpisodeRecord]) -> Result<()> {
-    let mut csv = String::from("step,episode,return,length,success,options_run,subgoals_reached\n");
-    for r in records {
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{}\n",
-            r.step,
-            r.episode,
-            r.ret,
-            r.length,
-            u8::from(r.success),
-            r.options_run,
-            r.subgoals_reached
-        ));
+    let rows = records.iter().map(|r| MetricsRow {
+        step: r.step,
+        episode: r.episode,
+        ret: r.ret,
+        length: r.length,
+        success: r.success,
+        options_run: r.options_run,
+        subgoals_reached: r.subgoals_reached,
+    });
+    write_rows(&config.run_dir.join("metrics.csv"), METRICS_HEADER, rows)
+}
+
+/// Reads a run's metrics.csv (as training writes it); a bad row is named by its line.
+pub fn read_metrics(path: &Path) -> Result<Vec<EpisodeRecord>> {
+    let rows: Vec<MetricsRow> = read_rows(path, &[METRICS_HEADER])?;
+    Ok(rows
+        .into_iter()
+        .map(|r| EpisodeRecord {
+            step: r.step,
+            episode: r.episode,
+            ret: r.ret,
+            length: r.length,
+            success: r.success,
+            options_run: r.options_run,
+            subgoals_reached: r.subgoals_reached,
+        })
+        .collect())
+}
+
+/// Writes `rows` as CSV (a header of the field names, then a line each) to `path`, atomically
+/// (`header` alone when there is none).
+fn write_rows<T: Serialize>(path: &Path, header: &str, rows: impl Iterator<Item = T>) -> Result<()> {
+    let failed = |e: csv::Error| Error::Failed(format!("{}: cannot write: {e}", path.display()));
+    let mut out = csv::Writer::from_writer(Vec::new());
+    for row in rows {
+        out.serialize(row).map_err(failed)?;
     }
-    write_atomic(&config.run_dir.join("metrics.csv"), csv.as_bytes())
+    let mut bytes = out.into_inner().map_err(|e| failed(e.into_error().into()))?;
+    if bytes.is_empty() {
+        bytes = format!("{header}\n").into_bytes();
+    }
+    write_atomic(path, &bytes)
+}
+
+/// Reads the CSV at `path` whose header is one of `headers`; a bad row is named by its line.
+fn read_rows<T: serde::de::DeserializeOwned>(path: &Path, headers: &[&str]) -> Result<Vec<T>> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+    let header = text.lines().next().unwrap_or_default();
+    if !headers.contains(&header) {
+        return Err(Error::malformed(path, "line 1", format!("expected the header {}", headers[0])));
+    }
+    let names = csv::StringRecord::from(header.split(',').collect::<Vec<_>>());
+    let mut reader = csv::ReaderBuilder::new().flexible(true).from_reader(text.as_bytes());
+    let mut rows = Vec::new();
+    for (i, record) in reader.records().enumerate() {
+        let line = i + 2;
+        let bad = || Error::malformed(path, format!("line {line}"), format!("expected {header}"));
+        let record = record.map_err(|_| bad())?;
+        if record.len() != names.len() {
+            return Err(bad());
+        }
+        rows.push(record.deserialize(Some(&names)).map_err(|_| bad())?);
+    }
+    Ok(rows)
+}
+
+/// A number as `{}` writes it (`400`, `-1.5`): the files' format since their first version.
+fn shortest<S: serde::Serializer>(value: &f64, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+    serializer.collect_str(value)
+}
+
+/// A flag as `0` or `1`.
+mod flag {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(value: &bool, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_u8(u8::from(*value))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<bool, D::Error> {
+        match u8::deserialize(deserializer)? {
+            0 => Ok(false),
+            1 => Ok(true),
+            other => Err(serde::de::Error::custom(format!("expected 0 or 1, found {other}"))),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -215,5 +277,62 @@ mod tests {
         assert!(read_option_calls(&path).unwrap_err().to_string().contains("line 2"), "a row without its state");
         std::fs::write(&path, "step,episode\n").unwrap();
         assert!(read_option_calls(&path).unwrap_err().to_string().contains("line 1"));
+    }
+
+    /// metrics.csv through its one writer and its one reader: the bytes as they always were
+    /// (`400`, not `400.0`; flags 0 and 1), and the records back.
+    #[test]
+    fn metrics_write_as_before_and_read_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let config = TrainConfig::read_run(&write_config(dir.path())).unwrap();
+        let records = vec![
+            EpisodeRecord {
+                step: 120,
+                episode: 0,
+                ret: 0.0,
+                length: 120,
+                success: false,
+                options_run: 3,
+                subgoals_reached: 1,
+            },
+            EpisodeRecord {
+                step: 900,
+                episode: 1,
+                ret: 400.0,
+                length: 780,
+                success: true,
+                options_run: 9,
+                subgoals_reached: 8,
+            },
+            EpisodeRecord {
+                step: 950,
+                episode: 2,
+                ret: -1.5,
+                length: 50,
+                success: false,
+                options_run: 0,
+                subgoals_reached: 0,
+            },
+        ];
+        write_metrics(&config, &records).unwrap();
+        let path = config.run_dir.join("metrics.csv");
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            format!("{METRICS_HEADER}\n120,0,0,120,0,3,1\n900,1,400,780,1,9,8\n950,2,-1.5,50,0,0,0\n")
+        );
+        assert_eq!(read_metrics(&path).unwrap(), records);
+        write_metrics(&config, &[]).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), format!("{METRICS_HEADER}\n"), "the header alone");
+        std::fs::write(&path, format!("{METRICS_HEADER}\n120,0,0,120,2,3,1\n")).unwrap();
+        assert!(read_metrics(&path).unwrap_err().to_string().contains("metrics.csv:line 2"));
+    }
+
+    /// A flat room config whose run folder is in `dir`.
+    fn write_config(dir: &Path) -> std::path::PathBuf {
+        let path = dir.join("config.toml");
+        let run = dir.join("run");
+        std::fs::write(&path, format!("env = \"room\"\nmeta = \"flat\"\nsteps = 10\nseed = 0\nrun_dir = {run:?}\n"))
+            .unwrap();
+        path
     }
 }
