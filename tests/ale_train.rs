@@ -64,7 +64,9 @@ fn a_short_real_game_run_trains_and_a_stopped_run_resumes_to_the_same_bytes() {
     let report = train(&stopped, false, &StopAfter::new(1)).unwrap();
     assert!(report.stopped);
     resume(&stopped.run_dir, &Quiet).unwrap();
-    for file in ["metrics.csv", "options.csv", "meta.json", "options/x+y_0.safetensors"] {
+    // (The fixed meta-controller of ale-room-sim-amdp keeps no meta.json: it learns nothing.)
+    assert!(!straight.run_dir.join("meta.json").exists());
+    for file in ["metrics.csv", "options.csv", "options/x+y_0.safetensors"] {
         let (a, b) =
             (std::fs::read(straight.run_dir.join(file)).unwrap(), std::fs::read(stopped.run_dir.join(file)).unwrap());
         assert!(a == b, "{file} differs after the resume");

@@ -10,7 +10,7 @@ use crate::amdp::{AbstractMdp, AbstractState};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 
-/// One finished episode.
+/// One finished episode: a row of metrics.csv (and of the checkpoint's state.json).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRecord {
     /// Primitive steps taken so far in the run.
@@ -18,10 +18,12 @@ pub struct EpisodeRecord {
     /// Episode number.
     pub episode: u64,
     /// Extrinsic return.
+    #[serde(rename = "return", serialize_with = "number")]
     pub ret: f64,
     /// Steps in the episode.
     pub length: u64,
     /// The task was solved ([`crate::env::Env::is_success`]: a door opened, the goal reached).
+    #[serde(with = "flag")]
     pub success: bool,
     /// Options started.
     pub options_run: u64,
@@ -138,52 +140,17 @@ pub fn read_option_calls(path: &Path) -> Result<Vec<OptionCallRow>> {
 /// options.csv's columns (runs before the state column lack it).
 const OPTION_CALLS_HEADER: &str = "step,episode,option,end,length,acting_only,state";
 
-/// One row of metrics.csv: an [`EpisodeRecord`] as the file names its columns.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-struct MetricsRow {
-    step: u64,
-    episode: u64,
-    #[serde(rename = "return", serialize_with = "shortest")]
-    ret: f64,
-    length: u64,
-    #[serde(with = "flag")]
-    success: bool,
-    options_run: u64,
-    subgoals_reached: u64,
-}
-
 /// metrics.csv's columns.
 const METRICS_HEADER: &str = "step,episode,return,length,success,options_run,subgoals_reached";
 
 /// metrics.csv: one row per episode.
 pub(super) fn write_metrics(config: &TrainConfig, records: &[EpisodeRecord]) -> Result<()> {
-    let rows = records.iter().map(|r| MetricsRow {
-        step: r.step,
-        episode: r.episode,
-        ret: r.ret,
-        length: r.length,
-        success: r.success,
-        options_run: r.options_run,
-        subgoals_reached: r.subgoals_reached,
-    });
-    write_rows(&config.run_dir.join("metrics.csv"), METRICS_HEADER, rows)
+    write_rows(&config.run_dir.join("metrics.csv"), METRICS_HEADER, records.iter())
 }
 
 /// Reads a run's metrics.csv (as training writes it); a bad row is named by its line.
 pub fn read_metrics(path: &Path) -> Result<Vec<EpisodeRecord>> {
-    let rows: Vec<MetricsRow> = read_rows(path, &[METRICS_HEADER])?;
-    Ok(rows
-        .into_iter()
-        .map(|r| EpisodeRecord {
-            step: r.step,
-            episode: r.episode,
-            ret: r.ret,
-            length: r.length,
-            success: r.success,
-            options_run: r.options_run,
-            subgoals_reached: r.subgoals_reached,
-        })
-        .collect())
+    read_rows(path, &[METRICS_HEADER])
 }
 
 /// Writes `rows` as CSV (a header of the field names, then a line each) to `path`, atomically
@@ -223,9 +190,14 @@ fn read_rows<T: serde::de::DeserializeOwned>(path: &Path, headers: &[&str]) -> R
     Ok(rows)
 }
 
-/// A number as `{}` writes it (`400`, `-1.5`): the files' format since their first version.
-fn shortest<S: serde::Serializer>(value: &f64, serializer: S) -> std::result::Result<S::Ok, S::Error> {
-    serializer.collect_str(value)
+/// A number written as metrics.csv always has: a whole one without a fraction (`400`, not
+/// `400.0`), any other in its shortest form (`-1.5`).
+fn number<S: serde::Serializer>(value: &f64, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+    if value.fract() == 0.0 && value.abs() < 2f64.powi(53) {
+        serializer.serialize_i64(*value as i64)
+    } else {
+        serializer.serialize_f64(*value)
+    }
 }
 
 /// A flag as `0` or `1`.
