@@ -18,12 +18,12 @@ fn spawn(cwd: &Path, args: &[&str]) -> Child {
 }
 
 /// A flat run in the room at `run` with `seed`, slow enough per step (an update every step)
-/// that two processes started together overlap.
-fn flat_config(dir: &Path, name: &str, run: &Path, seed: u64, steps: u64) -> PathBuf {
+/// that two processes started together overlap; a checkpoint every `checkpoint_every` steps.
+fn flat_config(dir: &Path, name: &str, run: &Path, (seed, steps, checkpoint_every): (u64, u64, u64)) -> PathBuf {
     let path = dir.join(format!("{name}.toml"));
     let text = format!(
-        "env = \"room\"\nmeta = \"flat\"\nsteps = {steps}\nseed = {seed}\nrun_dir = {run:?}\ncheckpoint_every = 0\n\
-         [dqn]\nlearning_starts = 200\ntrain_freq = 1\n"
+        "env = \"room\"\nmeta = \"flat\"\nsteps = {steps}\nseed = {seed}\nrun_dir = {run:?}\n\
+         checkpoint_every = {checkpoint_every}\n[dqn]\nlearning_starts = 200\ntrain_freq = 1\n"
     );
     std::fs::write(&path, text).unwrap();
     path
@@ -47,7 +47,7 @@ fn stderr(out: &Output) -> String {
 fn two_trainings_into_one_run_folder_one_runs_and_the_other_exits_2_naming_the_holder() {
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("run");
-    let configs = [1, 2].map(|seed| flat_config(dir.path(), &format!("seed{seed}"), &run, seed, 30_000));
+    let configs = [1, 2].map(|seed| flat_config(dir.path(), &format!("seed{seed}"), &run, (seed, 30_000, 0)));
     let children: Vec<Child> =
         configs.iter().map(|c| spawn(dir.path(), &["-q", "--config", c.to_str().unwrap()])).collect();
     let outs: Vec<Output> = children.into_iter().map(|c| c.wait_with_output().unwrap()).collect();
@@ -70,12 +70,7 @@ fn two_trainings_into_one_run_folder_one_runs_and_the_other_exits_2_naming_the_h
 fn a_killed_run_resumes_at_once_and_two_resumes_of_it_cannot_share_it() {
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("run");
-    let config = flat_config(dir.path(), "long", &run, 0, 50_000_000);
-    std::fs::write(
-        &config,
-        std::fs::read_to_string(&config).unwrap().replace("checkpoint_every = 0", "checkpoint_every = 1000"),
-    )
-    .unwrap();
+    let config = flat_config(dir.path(), "long", &run, (0, 50_000_000, 1000));
     let mut first = spawn(dir.path(), &["-q", "--config", config.to_str().unwrap()]);
     wait_for(&run.join("checkpoint/state.json"));
     first.kill().unwrap();
@@ -180,12 +175,7 @@ fn temporaries(dir: &Path) -> Vec<PathBuf> {
 fn a_write_that_fails_exits_1_and_leaves_no_temporary_files() {
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("run");
-    let config = flat_config(dir.path(), "flat", &run, 0, 5_000);
-    std::fs::write(
-        &config,
-        std::fs::read_to_string(&config).unwrap().replace("checkpoint_every = 0", "checkpoint_every = 1000"),
-    )
-    .unwrap();
+    let config = flat_config(dir.path(), "flat", &run, (0, 5_000, 1000));
     let out = Command::new("sh")
         .arg("-c")
         .arg("trap '' XFSZ; ulimit -f 64; exec \"$0\" train -q --config \"$1\"")
