@@ -4,8 +4,8 @@
 //! Each simulator runs its own episode. One round ([`Runner::advance`]) is: in simulator order,
 //! every simulator whose option has ended gets a new one from the meta-controller and every
 //! option picks its action; then all simulators step at once (rayon: the physics is the cost);
-//! then, in simulator order again, every learner records its step, options end, the Q-table
-//! learns and finished episodes are handed back. Every random choice is made in the ordered
+//! then, in simulator order again, every call takes its step ([`call_step`]: the learner
+//! records it, options end, the meta-controller learns) and finished episodes are handed back. Every random choice is made in the ordered
 //! phases from one RNG, so the same seed and `num_envs` give the same run, and one simulator
 //! gives exactly the sequential loop of the paper.
 //!
@@ -14,8 +14,9 @@
 //! from its intrinsic reward; when the agent reaches another option's subgoal, the steps since
 //! the last subgoal go to that option too if it takes shared experience (DQN); the
 //! meta-controller learns from the discounted extrinsic reward over the call (SMDP
-//! Q-learning). Eval runs the same code without learning: greedy meta-controller, each option
-//! with its evaluation action.
+//! Q-learning). The flat agent runs the same loop with one call that lasts the episode. Eval
+//! runs the same code without learning: greedy meta-controller, each option with its
+//! evaluation action.
 
 use std::collections::BTreeSet;
 
@@ -269,11 +270,7 @@ impl Runner {
                 let option = episode.call.as_ref().map_or(-1.0, |c| c.option as f64);
                 episode.trace.push(trace_row(&slot.observation, &action, s.reward, option));
             }
-            let over = if agent.hierarchy.is_some() {
-                option_step(agent, tally, &mut *slot.env, i, episode, &slot.observation, &action, &s)?
-            } else {
-                flat_step(agent, tally, &*slot.env, i, episode, &slot.observation, &action, &s)
-            };
+            let over = call_step(agent, tally, &mut *slot.env, i, episode, &slot.observation, &action, &s)?;
             if over {
                 finished.push(finish(slot.episode.take().expect("in an episode"), *tally.step));
             }
@@ -318,9 +315,15 @@ fn start_call(
     true
 }
 
-/// The step of an option in one simulator; true when the episode is over.
+/// One step of the call running in one simulator, Algorithm 1's inner loop: the learner of the
+/// call's option records it (paid the option's intrinsic reward, its trajectory ending at the
+/// subgoal, a lost life, a fall or the option's timeout) and shares it with the options whose
+/// subgoals it reached; the step counts toward the episode; and the call ends where its option
+/// ended, the meta-controller learning of it. The flat agent's call is one that lasts the
+/// episode: paid the simulator's own reward, it never reaches a subgoal or times out, and a lost
+/// life ends its learner's trajectory while the episode goes on. True when the episode is over.
 #[allow(clippy::too_many_arguments)]
-fn option_step(
+fn call_step(
     agent: &mut Agent<'_>,
     tally: &mut Tally<'_>,
     env: &mut dyn Env,
@@ -331,28 +334,28 @@ fn option_step(
     s: &Step,
 ) -> Result<bool> {
     let config = agent.config;
-    let h = agent.hierarchy.as_deref_mut().expect("an option step has a hierarchy");
-    let amdp = &h.amdp;
-    let call = episode.call.as_mut().expect("an option is running");
+    let call = episode.call.as_mut().expect("a call is running");
     let o = call.option;
     let next = env.observation().to_vec();
-    let option = &amdp.options[o];
     let lost = episode.life.lost(obs, &next);
     let success = env.is_success(s);
     // A simulator without lives fails by ending its episode otherwise (the ant falls); the
     // room's game over is its last life lost.
     let fell = s.terminated && !success && !episode.life.has_lives();
-    let mut reached = option.reached(amdp, &next) && !call.finishing;
+    let mut reached = match agent.hierarchy.as_deref() {
+        Some(h) => h.amdp.options[o].reached(&h.amdp, &next) && !call.finishing,
+        None => false,
+    };
+    let timeout = if agent.hierarchy.is_some() { config.option_timeout } else { u32::MAX };
     let learning = matches!(agent.mode, Mode::Train);
     if learning && !call.finishing {
-        // The meta-controller's own critic (h-DQN), else the abstract MDP's reward.
-        let reward = h.meta.critic(reached, lost || fell).unwrap_or_else(|| {
-            let penalty = if lost || fell { config.death_penalty } else { 0.0 };
-            option.intrinsic_reward(amdp, obs, &next) - penalty - shaping::tilt_cost(config, &next)
-        });
+        let reward = match agent.hierarchy.as_deref() {
+            Some(h) => option_reward(config, h, o, (obs, &next), reached, lost || fell),
+            None => flat_reward(config, (obs, &next), action, s),
+        };
         let end = if reached || s.terminated || lost {
             StepEnd::Terminal
-        } else if s.truncated || call.k + 1 >= config.option_timeout || *tally.step + 1 >= tally.budget {
+        } else if s.truncated || call.k + 1 >= timeout || *tally.step + 1 >= tally.budget {
             StepEnd::Truncated
         } else {
             StepEnd::Continues
@@ -363,15 +366,17 @@ fn option_step(
             &Transition { observation: obs, action, reward, next_observation: &next, end },
             tally.rng,
         );
-        if let (true, Action::Discrete(a)) = (learner.accepts_shared(), action) {
+        if let (Some(h), true, Action::Discrete(a)) = (agent.hierarchy.as_deref(), learner.accepts_shared(), action) {
             episode.segment.record(obs, *a, &next);
+            let amdp = &h.amdp;
             let others: Vec<usize> = amdp.newly_reached(obs, &next).into_iter().filter(|&p| p != o).collect();
             if !others.is_empty() || reached {
                 share(&mut episode.segment, &others, amdp, agent.learners);
             }
         }
     }
-    if !learning {
+    if let (Some(h), false) = (agent.hierarchy.as_deref(), learning) {
+        let amdp = &h.amdp;
         episode.reached.extend((0..amdp.options.len()).filter(|&p| amdp.options[p].reached(amdp, &next)));
     }
     call.discounted += config.meta_params.gamma.powi(call.k as i32) * s.reward;
@@ -381,6 +386,9 @@ fn option_step(
     call.k += 1;
     episode.length += 1;
     *tally.step += 1;
+    // The flat agent's call goes on to the episode's end.
+    let Some(h) = agent.hierarchy.as_deref() else { return Ok(s.done() || *tally.step >= tally.budget) };
+    let amdp = &h.amdp;
     episode.state = amdp.next_state(&episode.state, &next);
     let mut over = s.done();
     let mut terminated = s.terminated;
@@ -506,45 +514,33 @@ fn h_meta<'a>(agent: &'a mut Agent<'_>) -> &'a mut dyn MetaController {
     &mut *agent.hierarchy.as_deref_mut().expect("an option step has a hierarchy").meta
 }
 
-/// A step of the flat agent; true when the episode is over. A lost life is terminal for the
-/// learner, as baselines' Atari wrappers make it, and the episode goes on.
-#[allow(clippy::too_many_arguments)]
-fn flat_step(
-    agent: &mut Agent<'_>,
-    tally: &mut Tally<'_>,
-    env: &dyn Env,
-    stream: usize,
-    episode: &mut Episode,
-    obs: &[f64],
-    action: &Action,
-    s: &Step,
-) -> bool {
-    let config = agent.config;
-    let next = env.observation();
-    if matches!(agent.mode, Mode::Train) {
-        let lost = episode.life.lost(obs, next);
-        let reward = match action {
-            // Rewards clipped to their sign, as baselines' Atari wrappers do.
-            Action::Discrete(_) => clip_reward(s.reward),
-            Action::Continuous(_) => {
-                s.reward + shaping::toward_goal(config, obs, next, s.terminated) - shaping::tilt_cost(config, next)
-            }
-        };
-        let end = if s.terminated || lost {
-            StepEnd::Terminal
-        } else if s.truncated || *tally.step + 1 >= tally.budget {
-            StepEnd::Truncated
-        } else {
-            StepEnd::Continues
-        };
-        let t = Transition { observation: obs, action, reward, next_observation: next, end };
-        agent.learners[0].record(stream, &t, tally.rng);
+/// What an option's learner is paid for a step from `obs` to `next`: the meta-controller's own
+/// critic (h-DQN), else the abstract MDP's intrinsic reward less the death penalty (a life lost,
+/// a fall) and the tilt's cost.
+fn option_reward(
+    config: &TrainConfig,
+    h: &Hierarchy,
+    o: usize,
+    (obs, next): (&[f64], &[f64]),
+    reached: bool,
+    failed: bool,
+) -> f64 {
+    h.meta.critic(reached, failed).unwrap_or_else(|| {
+        let penalty = if failed { config.death_penalty } else { 0.0 };
+        h.amdp.options[o].intrinsic_reward(&h.amdp, obs, next) - penalty - shaping::tilt_cost(config, next)
+    })
+}
+
+/// What the flat agent's learner is paid for a step: the reward clipped to its sign for
+/// discrete actions (as baselines' Atari wrappers do), the maze's reward with its shaping and the
+/// tilt's cost for continuous ones.
+fn flat_reward(config: &TrainConfig, (obs, next): (&[f64], &[f64]), action: &Action, s: &Step) -> f64 {
+    match action {
+        Action::Discrete(_) => clip_reward(s.reward),
+        Action::Continuous(_) => {
+            s.reward + shaping::toward_goal(config, obs, next, s.terminated) - shaping::tilt_cost(config, next)
+        }
     }
-    episode.ret += s.reward;
-    episode.length += 1;
-    *tally.step += 1;
-    episode.success |= env.is_success(s);
-    s.done() || *tally.step >= tally.budget
 }
 
 /// Gives the steps since the last subgoal to every option in `to` (with its intrinsic reward).
