@@ -695,3 +695,17 @@ fn eval_reports_the_greedy_route_and_how_each_of_its_calls_ended_from_its_state(
     assert!(hsg::report::map::draw_route_map(&run, &report).unwrap());
     assert!(report.join("route-run.png").is_file());
 }
+
+/// Regression: the flat agent's eval trace named option 0 (its one call) where the docs say -1.
+#[test]
+fn a_flat_runs_eval_trajectories_name_no_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = flat_config(dir.path(), "flat", "");
+    train(&config, false, &Quiet).unwrap();
+    let traces = dir.path().join("traces");
+    let explore = hsg::train::Exploration::Epsilon(0.05);
+    hsg::train::evaluate_into(&config.run_dir, 1, 7, explore, 0.0, hsg::train::Networks::Final, Some(&traces)).unwrap();
+    let demo = hsg::demo::read_demonstrations(&traces.join("episode_000.csv")).unwrap().remove(0);
+    let option = demo.column_index("option").expect("an option column");
+    assert!(demo.len() > 0 && (0..demo.len()).all(|t| demo.row(t)[option] == -1.0));
+}

@@ -267,7 +267,11 @@ impl Runner {
             let s = outcome.map_err(|e| Error::Failed(e.to_string()))?;
             let episode = slot.episode.as_mut().expect("stepped in an episode");
             if let Mode::Eval { trace: true, .. } = agent.mode {
-                let option = episode.call.as_ref().map_or(-1.0, |c| c.option as f64);
+                // The flat agent's one call is no option of an abstract MDP: -1.
+                let option = match (&agent.hierarchy, &episode.call) {
+                    (Some(_), Some(c)) => c.option as f64,
+                    _ => -1.0,
+                };
                 episode.trace.push(trace_row(&slot.observation, &action, s.reward, option));
             }
             let over = call_step(agent, tally, &mut *slot.env, i, episode, &slot.observation, &action, &s)?;
