@@ -707,5 +707,5 @@ fn a_flat_runs_eval_trajectories_name_no_option() {
     hsg::train::evaluate_into(&config.run_dir, 1, 7, explore, 0.0, hsg::train::Networks::Final, Some(&traces)).unwrap();
     let demo = hsg::demo::read_demonstrations(&traces.join("episode_000.csv")).unwrap().remove(0);
     let option = demo.column_index("option").expect("an option column");
-    assert!(demo.len() > 0 && (0..demo.len()).all(|t| demo.row(t)[option] == -1.0));
+    assert!(!demo.is_empty() && (0..demo.len()).all(|t| demo.row(t)[option] == -1.0));
 }
