@@ -34,7 +34,7 @@ fn the_room_amdp_binds_to_the_real_game_by_feature_name() {
     if !common::rom_or_skip() {
         return;
     }
-    let game = open_games(&AleConfig::default(), 1).unwrap().remove(0);
+    let game = open_games(&AleConfig::default(), None, 1).unwrap().remove(0);
     let mut amdp = common::room_amdp();
     assert_eq!(amdp.binding.env, hsg::env::Simulator::Room);
     amdp.bind(Path::new("amdp.json"), &game, hsg::env::Simulator::Ale).unwrap();

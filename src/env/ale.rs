@@ -101,19 +101,12 @@ pub fn find_rom(given: Option<&Path>) -> Result<PathBuf> {
     })
 }
 
-/// `n` real games (at least one) on the ROM [`find_rom`] finds, for the simulators of a run.
+/// `n` real games (at least one) on the ROM [`find_rom`] finds from `rom`, for the simulators
+/// of a run ([`super::Simulator::open`]).
 #[cfg(feature = "ale")]
-pub fn open_games(config: &AleConfig, n: usize) -> Result<Vec<Ale>> {
-    let rom = find_rom(None)?;
+pub fn open_games(config: &AleConfig, rom: Option<&Path>, n: usize) -> Result<Vec<Ale>> {
+    let rom = find_rom(rom)?;
     (0..n.max(1)).map(|_| Ale::open(&rom, config.clone())).collect()
-}
-
-/// [`open_games`] handed out one per call, as the episode runner makes its `n` simulators:
-/// opened up front, so that a missing ROM is an error here and not inside the runner.
-#[cfg(feature = "ale")]
-pub fn game_maker(config: &AleConfig, n: usize) -> Result<impl FnMut() -> Ale> {
-    let mut games = open_games(config, n)?.into_iter();
-    Ok(move || games.next().expect("the runner makes one simulator per opened game"))
 }
 
 /// `n` expert demonstrations played in the real game (columns `t`, the game's features,

@@ -49,7 +49,7 @@ impl Simulator {
     /// Its name, as `--env`, `env` and amdp.json write it.
     pub fn name(self) -> &'static str {
         match self {
-            Simulator::Room => "room",
+            Simulator::Room => super::room::NAME,
             Simulator::AntMaze => "antmaze",
             Simulator::Ale => super::ale::NAME,
         }
@@ -66,8 +66,8 @@ impl Simulator {
     }
 
     /// `n` (at least one) fresh simulators with `settings`; the real game's ROM from `rom` or
-    /// where [`super::ale::find_rom`] looks. All are made here, so that a missing ROM is an
-    /// error before anything runs.
+    /// where `ale::find_rom` looks. All are made up front, so that a missing ROM is an error
+    /// before anything runs.
     pub fn open(self, settings: &SimulatorSettings, rom: Option<&Path>, n: usize) -> Result<Vec<Box<dyn Env + Send>>> {
         let n = n.max(1);
         match self {
@@ -75,8 +75,7 @@ impl Simulator {
             Simulator::AntMaze => Ok((0..n).map(|_| Box::new(AntMaze::new(settings.antmaze.clone())) as _).collect()),
             #[cfg(feature = "ale")]
             Simulator::Ale => {
-                let rom = super::ale::find_rom(rom)?;
-                (0..n).map(|_| Ok(Box::new(super::ale::Ale::open(&rom, settings.ale.clone())?) as _)).collect()
+                Ok(super::ale::open_games(&settings.ale, rom, n)?.into_iter().map(|g| Box::new(g) as _).collect())
             }
             #[cfg(not(feature = "ale"))]
             Simulator::Ale => {

@@ -29,7 +29,7 @@ use super::records::{EpisodeRecord, OptionEnd, OptionRecord};
 use super::shaping;
 use super::{clip_reward, TrainConfig};
 use crate::agent::learner::{EvalPolicy, OptionLearner, StepEnd, Transition};
-use crate::agent::meta::{CallOutcome, Choice, Decision, MetaController, MetaParams, Phase};
+use crate::agent::meta::{CallOutcome, Choice, Decision, MetaController, Phase};
 use crate::agent::replay::{Experience, SharedSegment};
 use crate::agent::tensors::TensorFile;
 use crate::amdp::{AbstractMdp, AbstractState};
@@ -106,8 +106,9 @@ pub(super) struct Finished {
 
 /// The option running in one simulator.
 struct Call {
+    /// The meta-controller's choice: the option, and whether it acts only
+    /// ([`Choice::acting_only`]).
     choice: Choice,
-    option: usize,
     /// The abstract state and the observation the meta-controller chose at.
     start: AbstractState,
     start_observation: Vec<f64>,
@@ -116,21 +117,17 @@ struct Call {
     extrinsic: f64,
     /// Steps so far.
     k: u32,
-    /// The option acts only ([`Choice::acting_only`]).
-    finishing: bool,
 }
 
 impl Call {
     fn new(choice: Choice, start: &AbstractState, observation: &[f64]) -> Self {
         Call {
             choice,
-            option: choice.option,
             start: start.clone(),
             start_observation: observation.to_vec(),
             discounted: 0.0,
             extrinsic: 0.0,
             k: 0,
-            finishing: choice.acting_only,
         }
     }
 }
@@ -233,7 +230,7 @@ impl Runner {
                 let observation = slot.env.observation();
                 if let Some(call) = episode.call.take() {
                     // The budget ran out while another simulator stepped.
-                    let end = CallEnd { end: OptionEnd::Budget, over: false, terminal: false };
+                    let end = CallEnd { end: OptionEnd::Budget, over: false, terminated: false };
                     end_call(agent, tally, i, episode, call, end, observation);
                 }
                 let started = *tally.step < tally.budget && start_call(agent, tally, i, episode, observation);
@@ -242,7 +239,7 @@ impl Runner {
                     continue;
                 }
             }
-            let o = episode.call.as_ref().map_or(0, |c| c.option);
+            let o = episode.call.as_ref().map_or(0, |c| c.choice.option);
             slot.observation.clear();
             slot.observation.extend_from_slice(slot.env.observation());
             slot.action = Some(match agent.mode {
@@ -269,7 +266,7 @@ impl Runner {
             if let Mode::Eval { trace: true, .. } = agent.mode {
                 // The flat agent's one call is no option of an abstract MDP: -1.
                 let option = match (&agent.hierarchy, &episode.call) {
-                    (Some(_), Some(c)) => c.option as f64,
+                    (Some(_), Some(c)) => c.choice.option as f64,
                     _ => -1.0,
                 };
                 episode.trace.push(trace_row(&slot.observation, &action, s.reward, option));
@@ -339,20 +336,20 @@ fn call_step(
 ) -> Result<bool> {
     let config = agent.config;
     let call = episode.call.as_mut().expect("a call is running");
-    let o = call.option;
+    let (o, acting_only) = (call.choice.option, call.choice.acting_only);
     let next = env.observation().to_vec();
     let lost = episode.life.lost(obs, &next);
     let success = env.is_success(s);
     // A simulator without lives fails by ending its episode otherwise (the ant falls); the
     // room's game over is its last life lost.
     let fell = s.terminated && !success && !episode.life.has_lives();
-    let mut reached = match agent.hierarchy.as_deref() {
-        Some(h) => h.amdp.options[o].reached(&h.amdp, &next) && !call.finishing,
+    let reached = match agent.hierarchy.as_deref() {
+        Some(h) => h.amdp.options[o].reached(&h.amdp, &next) && !acting_only,
         None => false,
     };
     let timeout = if agent.hierarchy.is_some() { config.option_timeout } else { u32::MAX };
     let learning = matches!(agent.mode, Mode::Train);
-    if learning && !call.finishing {
+    if learning && !acting_only {
         let reward = match agent.hierarchy.as_deref() {
             Some(h) => option_reward(config, h, o, (obs, &next), reached, lost || fell),
             None => flat_reward(config, (obs, &next), action, s),
@@ -399,7 +396,7 @@ fn call_step(
     let mut respawned = false;
     if lost && !s.done() {
         let (tracing, option, trace) =
-            (matches!(agent.mode, Mode::Eval { trace: true, .. }), call.option as f64, &mut episode.trace);
+            (matches!(agent.mode, Mode::Eval { trace: true, .. }), o as f64, &mut episode.trace);
         let (waited, ended) = episode.life.wait_out(env, |before, action, reward| {
             if tracing {
                 trace.push(trace_row(before, action, reward, option));
@@ -416,7 +413,6 @@ fn call_step(
         respawned = true;
     }
     if reached || lost || over || call.k >= config.option_timeout || *tally.step >= tally.budget {
-        reached &= !call.finishing;
         let end = if reached {
             OptionEnd::Reached
         } else if lost {
@@ -431,8 +427,7 @@ fn call_step(
             OptionEnd::Budget
         };
         let call = episode.call.take().expect("an option is running");
-        let terminal = table_terminal(end, terminated, &config.meta_params);
-        end_call(agent, tally, stream, episode, call, CallEnd { end, over, terminal }, env.observation());
+        end_call(agent, tally, stream, episode, call, CallEnd { end, over, terminated }, env.observation());
         if respawned {
             h_meta(agent).respawned(stream, &episode.state);
         }
@@ -447,15 +442,8 @@ struct CallEnd {
     end: OptionEnd,
     /// The episode is over (terminated or truncated).
     over: bool,
-    /// The tabular meta-controller's update does not bootstrap ([`table_terminal`]).
-    terminal: bool,
-}
-
-/// Whether a call that ended as `end` is terminal for the Q-table: when the episode terminated
-/// (a step limit's truncation is not an end of the task: the state still has a value), and,
-/// with `lost_life_terminal`, when it lost a life.
-fn table_terminal(end: OptionEnd, terminated: bool, params: &MetaParams) -> bool {
-    terminated || (end == OptionEnd::LostLife && params.lost_life_terminal)
+    /// The episode terminated (not a step limit's truncation).
+    terminated: bool,
 }
 
 /// An option call is over (`how`) at `observation`: its row of options.csv, the best networks,
@@ -469,13 +457,13 @@ fn end_call(
     how: CallEnd,
     observation: &[f64],
 ) {
-    let CallEnd { end, over, terminal } = how;
+    let CallEnd { end, over, terminated } = how;
     let Some(h) = agent.hierarchy.as_deref_mut() else { return };
     let reached = end == OptionEnd::Reached;
     episode.reached_count += u64::from(reached);
     // Where this call started is where the last one left the agent.
     let started_at_subgoal = std::mem::replace(&mut episode.at_subgoal, reached);
-    let o = call.option;
+    let (o, acting_only) = (call.choice.option, call.choice.acting_only);
     // Eval keeps them too: how its calls ended is why its episodes failed.
     tally.option_calls.push(OptionRecord {
         step: *tally.step,
@@ -483,11 +471,11 @@ fn end_call(
         option: o,
         end,
         length: call.k,
-        acting_only: call.finishing,
+        acting_only,
         state: call.start.clone(),
     });
     let learn = matches!(agent.mode, Mode::Train);
-    if learn && !call.finishing {
+    if learn && !acting_only {
         agent.learners[o].call_ended(reached);
         if h.best.record(o, reached) {
             h.kept[o] = Some(agent.learners[o].weights());
@@ -506,7 +494,8 @@ fn end_call(
         duration: call.k,
         next_state: &episode.state,
         next_observation: observation,
-        terminal,
+        terminated,
+        lost_life: end == OptionEnd::LostLife,
         over,
         learn,
     };
@@ -573,29 +562,5 @@ fn finish(episode: Episode, step: u64) -> Finished {
         },
         reached: episode.reached,
         trace: episode.trace,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Regression (issue 30): the table bootstrapped after a truncated episode as after a real
-    /// end, and took a lost life as nothing lost.
-    #[test]
-    fn the_table_bootstraps_after_a_truncation_and_not_after_a_lost_life_when_asked() {
-        let paper = MetaParams::default();
-        let lives = MetaParams { lost_life_terminal: true, ..MetaParams::default() };
-        // A truncated episode (the maze's step cap during a call): not terminal.
-        assert!(!table_terminal(OptionEnd::EpisodeOver, false, &paper));
-        assert!(!table_terminal(OptionEnd::TimedOut, false, &lives));
-        // A real end: the goal reached, the ant fallen, the last life lost.
-        assert!(table_terminal(OptionEnd::Reached, true, &paper));
-        assert!(table_terminal(OptionEnd::Fell, true, &paper));
-        assert!(table_terminal(OptionEnd::LostLife, true, &paper));
-        // A life lost with lives left: the paper's setting bootstraps from the respawn.
-        assert!(!table_terminal(OptionEnd::LostLife, false, &paper));
-        assert!(table_terminal(OptionEnd::LostLife, false, &lives));
-        assert!(!table_terminal(OptionEnd::TimedOut, false, &lives));
     }
 }

@@ -106,9 +106,11 @@ pub struct CallOutcome<'a> {
     pub next_state: &'a AbstractState,
     /// The observation where it ended.
     pub next_observation: &'a [f64],
-    /// Nothing follows the call to bootstrap from: the episode terminated (a truncation is not
-    /// an end), or the call lost a life with [`MetaParams::lost_life_terminal`].
-    pub terminal: bool,
+    /// The episode terminated with it (the task's end: a door, the goal, a fall, the last life;
+    /// not a step limit's truncation, after which the state still has a value).
+    pub terminated: bool,
+    /// It lost a life (the episode may go on).
+    pub lost_life: bool,
     /// The episode is over, terminated or truncated.
     pub over: bool,
     /// Training: the meta-controller learns from it (eval only keeps its place).

@@ -221,6 +221,12 @@ pub struct QEntry {
 /// The file of the table, in a run's folder (and its checkpoint's).
 const TABLE_FILE: &str = "meta.json";
 
+/// Whether a call is terminal for the table (no bootstrap): when the episode terminated, and,
+/// with `lost_life_terminal`, when it lost a life.
+fn terminal(terminated: bool, lost_life: bool, params: &MetaParams) -> bool {
+    terminated || (lost_life && params.lost_life_terminal)
+}
+
 /// The paper's meta-controller: [`QTable`] learned with [`MetaParams`].
 #[derive(Debug, Clone)]
 pub struct QLearning {
@@ -232,11 +238,6 @@ impl QLearning {
     /// An empty table over `n_options` options.
     pub fn new(params: MetaParams, n_options: usize) -> Self {
         QLearning { table: QTable::new(n_options), params }
-    }
-
-    /// The table learned so far.
-    pub fn table(&self) -> &QTable {
-        &self.table
     }
 
     /// Its choice as training or eval makes it (policy reuse explores through it too).
@@ -278,7 +279,7 @@ impl MetaController for QLearning {
                 discounted_reward: call.discounted_reward,
                 duration: call.duration,
                 next_state: call.next_state,
-                terminal: call.terminal,
+                terminal: terminal(call.terminated, call.lost_life, &self.params),
                 next_allowed: &next_allowed,
             },
         );
@@ -430,5 +431,22 @@ mod tests {
         let threes = (0..2000).filter(|_| q.choose(&params, &s, &[1, 2, 3], &mut rng) == Some(3)).count();
         assert!((900..=1100).contains(&threes), "{threes}");
         assert_eq!(q.greedy_random_ties(&s, &[], &mut rng), None);
+    }
+
+    /// Regression (issue 30): the table bootstrapped after a truncated episode as after a real
+    /// end, and took a lost life as nothing lost.
+    #[test]
+    fn the_table_bootstraps_after_a_truncation_and_not_after_a_lost_life_when_asked() {
+        let paper = MetaParams::default();
+        let lives = MetaParams { lost_life_terminal: true, ..MetaParams::default() };
+        // A truncated episode (the maze's step cap during a call): not terminal.
+        assert!(!terminal(false, false, &paper));
+        assert!(!terminal(false, false, &lives));
+        // A real end: the goal reached, the ant fallen, the last life lost.
+        assert!(terminal(true, false, &paper));
+        assert!(terminal(true, true, &paper));
+        // A life lost with lives left: the paper's setting bootstraps from the respawn.
+        assert!(!terminal(false, true, &paper));
+        assert!(terminal(false, true, &lives));
     }
 }

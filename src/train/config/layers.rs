@@ -77,25 +77,27 @@ fn merge(into: &mut toml::Table, over: &toml::Table) {
 /// The file that sets `key` (dotted, `dqn.learning_rate`), nearest first: where an error in
 /// its value is reported.
 pub(super) fn setting<'a>(layers: &'a [Layer], key: &str) -> Option<&'a Path> {
+    layers.iter().find(|l| sets(&l.table, key)).map(|l| l.path.as_path())
+}
+
+/// True when `table` sets dotted `key`.
+fn sets(table: &toml::Table, key: &str) -> bool {
     let parts: Vec<&str> = key.split('.').collect();
-    let sets = |table: &toml::Table| {
-        let mut here = table;
-        for (i, part) in parts.iter().enumerate() {
-            match here.get(*part) {
-                Some(toml::Value::Table(inner)) if i + 1 < parts.len() => here = inner,
-                Some(_) => return i + 1 == parts.len(),
-                None => return false,
-            }
+    let mut here = table;
+    for (i, part) in parts.iter().enumerate() {
+        match here.get(*part) {
+            Some(toml::Value::Table(inner)) if i + 1 < parts.len() => here = inner,
+            Some(_) => return i + 1 == parts.len(),
+            None => return false,
         }
-        false
-    };
-    layers.iter().find(|l| sets(&l.table)).map(|l| l.path.as_path())
+    }
+    false
 }
 
 /// A deserialization error of the merged config at dotted `key`, reported in the file that
 /// sets it, with the key's line (else in the config itself, `layers[0]`).
 pub(super) fn error_at(layers: &[Layer], key: &str, message: &str) -> Error {
-    let Some(layer) = layers.iter().find(|l| Some(l.path.as_path()) == setting(layers, key)) else {
+    let Some(layer) = layers.iter().find(|l| sets(&l.table, key)) else {
         let name = if key.is_empty() || key == "." { "config" } else { key };
         return Error::malformed(&layers[0].path, name, message.to_owned());
     };
