@@ -336,8 +336,9 @@ pub struct BuildArgs {
     /// Intrinsic reward on reaching the subgoal [default: 10].
     #[arg(long)]
     pub bonus: Option<f64>,
-    /// Keep TSC's centre for the demos' last subgoal even where it lies on the edge of the
-    /// simulator's goal (antmaze): by default that option targets the goal itself.
+    /// Keep TSC's centres for the demos' last subgoals even where they lie on the edge of the
+    /// simulator's goal (the maze's goal disc, the room's and the game's doors): by default
+    /// such an option targets the goal itself.
     #[arg(long)]
     pub no_goal_snap: bool,
     /// Keep TSC's centre for a subgoal in the air just over a floor (room, ale): by default its

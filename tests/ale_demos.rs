@@ -1,7 +1,8 @@
 //! The real game's demonstrations (cargo feature `ale`, ROM from `make rom`; `make test-ale`):
 //! the room's expert, closed loop on the game's RAM, plays every shipped demo again to the same
 //! bytes, each takes the key and opens a door without losing a life, and `hsg replay` in the game
-//! reproduces one exactly. Each test is skipped, saying so, when no ROM is found.
+//! reproduces one exactly, and the options `hsg build` makes of them for the doors end at the
+//! doors. Each test is skipped, saying so, when no ROM is found.
 #![cfg(feature = "ale")]
 
 use std::path::Path;
@@ -47,4 +48,16 @@ fn a_game_demo_replays_to_the_same_bytes() {
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(std::fs::read(&replayed).unwrap() == std::fs::read(shipped).unwrap(), "the replay differs");
+}
+
+/// The room's regression (tests/amdp.rs) in the game: its demos too end the step before a door
+/// opens (x 128 walking right, the room's 125), and the doors' options must end at the doors.
+#[test]
+fn the_game_demos_last_options_are_reached_when_the_door_opens_and_not_before() {
+    if !common::rom_or_skip() {
+        return;
+    }
+    let mut game = hsg::env::ale::open_games(&hsg::env::ale::AleConfig::default(), None, 1).unwrap().remove(0);
+    let subgoals = common::subgoals_of("demos/ale-room", &["x", "y", "has_key"]);
+    common::last_options_reached_when_the_door_opens(&mut game, hsg::env::Simulator::Ale, "demos/ale-room", &subgoals);
 }

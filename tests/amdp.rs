@@ -34,19 +34,39 @@ fn each_door_the_demos_open_is_a_goal_subgoal_and_every_demo_ends_at_one() {
     // Regression: without the demos' final states as subgoals no option led to a door, and the
     // agent could only open one by chance after its last option.
     let amdp = room_amdp();
-    let doors = [(25.0, "left"), (125.0, "right")];
+    let doors = hsg::env::room::door_regions();
     let mut goal_ids = Vec::new();
-    for (x, side) in doors {
+    for (door, side) in doors.iter().zip(["left", "right"]) {
         let goal = amdp
             .options
             .iter()
-            .find(|o| o.factor == 0 && (o.target[0] - x).abs() < 3.0 && (o.target[1] - 235.0).abs() < 3.0)
+            .find(|o| o.factor == 0 && o.target == door.center)
             .unwrap_or_else(|| panic!("no subgoal at the {side} door: {:?}", amdp.options));
+        assert_eq!(goal.threshold, door.radius);
         goal_ids.push(goal.id.clone());
     }
     for seq in &amdp.demo_options {
         assert!(goal_ids.contains(seq.last().unwrap()), "{seq:?} does not end at a door");
     }
+}
+
+/// Regression: the room demos' last row is the step before the door opens (x 125 walking right,
+/// the door touched from 129), so TSC's last subgoals lay 5 units short of the doors and their
+/// options ended there, with the key, the door unopened: the Q-learning meta-controller's last
+/// step was whichever option walked into the door by accident (shipped demos, seed 1: x+y/3, dying
+/// in 299 of its 383 eval calls). Build makes each door's option target the door itself: replaying
+/// each demo, its last option is reached on the step that opens the door and not before; TSC's
+/// centre (`goal_snap: false`) was reached steps earlier.
+#[test]
+fn the_room_demos_last_options_are_reached_when_the_door_opens_and_not_before() {
+    use hsg::env::room::{Room, RoomConfig};
+    let mut room = Room::new(RoomConfig::default());
+    common::last_options_reached_when_the_door_opens(
+        &mut room,
+        hsg::env::Simulator::Room,
+        "demos/room",
+        &common::room_subgoals(),
+    );
 }
 
 /// A hand-made abstract MDP: position subgoals at (0, 0) and (10, 0), a flag subgoal at 1.

@@ -19,12 +19,14 @@ pub struct BuildParams {
     pub distance_scale: f64,
     /// Intrinsic reward on reaching the target.
     pub bonus: f64,
-    /// Where the simulator has a goal region ([`crate::env::Env::goal_region`]) and the
-    /// demonstrations' last subgoal lies within `threshold` of its edge, that option targets the
-    /// goal itself (its centre, the goal's radius). The demos end on entering the goal, so
-    /// their last transition states lie on its edge and TSC's centre falls short of it by
-    /// about the radius (the maze: 0.51 m from the goal point, the goal's radius 0.5 m): an
-    /// option that reached that centre would stop outside the goal.
+    /// Where the simulator has goal regions ([`crate::env::Env::goal_regions`]) and a
+    /// demonstration's last subgoal lies within `threshold` of one's edge, that option targets
+    /// the region itself (its centre, its radius). The demos end on entering the goal, so their
+    /// last transition states lie on its edge and TSC's centre falls short of it: the maze's by
+    /// about the radius (0.51 m from the goal point, the goal's radius 0.5 m), the room's 5 units
+    /// short of the door the demos open next (their last row is the step before it opens). An
+    /// option that reached that centre stopped outside the goal, and the task's last step was
+    /// left to another option reaching it by accident.
     pub goal_snap: bool,
     /// Where a subgoal lies in the air just over a floor ([`crate::env::Env::jump_floor`]: no
     /// higher than a jump rises), its option targets the floor under it. TSC's centre of
@@ -153,23 +155,27 @@ pub fn build(
     Ok(amdp)
 }
 
-/// The demonstrations' last subgoal made the simulator's goal ([`BuildParams::goal_snap`]).
+/// The demonstrations' last subgoals made the simulator's goals ([`BuildParams::goal_snap`]).
 fn snap_to_goal(subgoals: &SubgoalsFile, env: &dyn Env, options: &mut [SubgoalOption], threshold: f64) {
-    let Some(goal) = env.goal_region() else { return };
-    // The subgoal every demonstration reached last.
-    let mut last = subgoals.demos.iter().map(|d| d.transitions.last().map(|t| t.subgoal.as_str()));
-    let Some(Some(id)) = last.next() else { return };
-    if !last.all(|other| other == Some(id)) {
-        return;
-    }
-    let Some(option) = options.iter_mut().find(|o| o.id == id) else { return };
-    let factor = &subgoals.factors[option.factor];
-    if factor.features.len() != goal.features.len() || factor.features.iter().zip(goal.features).any(|(a, b)| a != b) {
-        return;
-    }
-    let to_goal = option.target.iter().zip(&goal.center).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
-    if to_goal <= goal.radius + threshold {
-        option.target = goal.center.clone();
-        option.threshold = option.threshold.min(goal.radius);
+    let goals = env.goal_regions();
+    let mut last: Vec<&str> =
+        subgoals.demos.iter().filter_map(|d| d.transitions.last().map(|t| t.subgoal.as_str())).collect();
+    last.sort_unstable();
+    last.dedup();
+    for id in last {
+        let Some(option) = options.iter_mut().find(|o| o.id == id) else { continue };
+        let features = &subgoals.factors[option.factor].features;
+        let distance =
+            |center: &[f64]| option.target.iter().zip(center).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        let nearest = goals
+            .iter()
+            .filter(|g| features.len() == g.features.len() && features.iter().zip(g.features).all(|(a, b)| a == b))
+            .map(|g| (distance(&g.center), g))
+            .filter(|(d, g)| *d <= g.radius + threshold)
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((_, goal)) = nearest {
+            option.target = goal.center.clone();
+            option.threshold = option.threshold.min(goal.radius);
+        }
     }
 }

@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 #[cfg(feature = "ale")]
-use super::{Action, ActionSpace, Env, Frame, InvalidAction, ObservationSpace, Step};
+use super::{Action, ActionSpace, Env, Frame, GoalRegion, InvalidAction, ObservationSpace, Step};
 #[cfg(feature = "ale")]
 use crate::env::room::actions::ATARI_ACTIONS;
 #[cfg(feature = "ale")]
@@ -403,6 +403,11 @@ impl Env for Ale {
     fn jump_floor(&self, features: &[String], point: &[f64]) -> Option<Vec<f64>> {
         // The game's RAM coordinates are the room's, and so is its layout.
         crate::env::room::jump_floor(features, point)
+    }
+
+    fn goal_regions(&self) -> Vec<GoalRegion> {
+        // The doors too (the game's agent opens the right one walking from x 128).
+        crate::env::room::door_regions()
     }
 
     fn is_success(&self, step: &Step) -> bool {

@@ -125,7 +125,8 @@ fn describe_invalid(action: &Action, space: &ActionSpace) -> String {
     }
 }
 
-/// A ball in some features where a task is solved: reaching within `radius` of `center`.
+/// A ball in some features where a task is solved, or finished by the step that enters it:
+/// within `radius` of `center` (strictly, as an option's reach is measured).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GoalRegion {
     /// The features, by name.
@@ -152,10 +153,12 @@ pub trait Env {
     fn observation(&self) -> &[f64];
     /// A picture of the current state.
     fn render(&self) -> Frame;
-    /// Where the task is solved, when that is a region of some features (the maze's goal
-    /// disc); `None` for tasks solved otherwise (the room's doors).
-    fn goal_region(&self) -> Option<GoalRegion> {
-        None
+    /// Where the task is solved, as regions of some features: the maze's goal disc; the room's
+    /// and the game's two doors (the positions that touch one, which opens it with the key).
+    /// Empty for tasks solved otherwise. What `hsg build` moves the demos' last subgoals onto
+    /// ([`crate::amdp::BuildParams::goal_snap`]).
+    fn goal_regions(&self) -> Vec<GoalRegion> {
+        Vec::new()
     }
     /// Where an agent passing through `point` (the values of `features`, a subgoal's) in a jump
     /// stands before and after it: for the room and the game, a position in the air over a

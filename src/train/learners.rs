@@ -200,7 +200,9 @@ fn egocentric_targets(
             })
             .collect(),
         None => {
-            let goal = env.goal_region().ok_or_else(|| refuse("this simulator has no goal region".into()))?;
+            let [goal] = &env.goal_regions()[..] else {
+                return Err(refuse("this simulator has no single goal region".into()));
+            };
             Ok(vec![Some(
                 planar(goal.features, &goal.center)
                     .ok_or_else(|| refuse(format!("the goal is over {:?}", goal.features)))?,

@@ -44,7 +44,9 @@ pub fn room_subgoals() -> hsg::tsc::SubgoalsFile {
     subgoals_of("demos/room", &["x", "y", "has_key"])
 }
 
-fn subgoals_of(folder: &str, features: &[&str]) -> hsg::tsc::SubgoalsFile {
+/// segment (defaults) on the demos of `folder`, over `features`.
+#[allow(dead_code)]
+pub fn subgoals_of(folder: &str, features: &[&str]) -> hsg::tsc::SubgoalsFile {
     let mut files: Vec<_> = std::fs::read_dir(folder).unwrap().map(|e| e.unwrap().path()).collect();
     files.sort();
     let demos = read_all(&files).unwrap();
@@ -52,6 +54,51 @@ fn subgoals_of(folder: &str, features: &[&str]) -> hsg::tsc::SubgoalsFile {
     let set = FeatureSet::select(&demos, Some(&features)).unwrap();
     let factors = identify_factors(&set, &FactorParams::default()).unwrap();
     segment(&set, &factors, &TscParams::default(), &Silent).unwrap()
+}
+
+/// Replays each demo of `folder` in `env` (reset with seed 0) and checks that the option of its
+/// last subgoal, in the abstract MDP `hsg build` makes of `subgoals`, is reached on the step that
+/// opens the door and not before, while TSC's centre (`goal_snap: false`) was reached earlier.
+#[allow(dead_code)]
+pub fn last_options_reached_when_the_door_opens(
+    env: &mut dyn hsg::env::Env,
+    simulator: Simulator,
+    folder: &str,
+    subgoals: &hsg::tsc::SubgoalsFile,
+) {
+    use hsg::env::Action;
+    let params = BuildParams::for_env(simulator);
+    let snapped = build(subgoals, Path::new("s.json"), env, simulator, &params).unwrap();
+    let unsnapped =
+        build(subgoals, Path::new("s.json"), env, simulator, &BuildParams { goal_snap: false, ..params }).unwrap();
+    let mut files: Vec<_> = std::fs::read_dir(folder).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    let demos = read_all(&files).unwrap();
+    assert_eq!(demos.len(), snapped.demo_options.len());
+    for (demo, seq) in demos.iter().zip(&snapped.demo_options) {
+        let last = snapped.option(seq.last().unwrap()).unwrap();
+        let tsc_centre = unsnapped.option(&last.id).unwrap();
+        env.reset(0);
+        let (mut door_step, mut reached_at, mut centre_at) = (None, None, None);
+        for (t, action) in hsg::env::discrete_actions(demo).unwrap().into_iter().enumerate() {
+            let step = env.step(&Action::Discrete(action)).unwrap();
+            let observation = env.observation().to_vec();
+            if reached_at.is_none() && last.reached(&snapped, &observation) {
+                reached_at = Some(t);
+            }
+            if centre_at.is_none() && tsc_centre.reached(&unsnapped, &observation) {
+                centre_at = Some(t);
+            }
+            if step.reward >= hsg::env::room::DOOR_REWARD {
+                door_step = Some(t);
+                break;
+            }
+        }
+        let file = demo.source.file.display();
+        assert!(door_step.is_some(), "{file}: the replay opens a door");
+        assert_eq!(reached_at, door_step, "{file}: {} is reached when the door opens, not before", last.id);
+        assert!(centre_at.unwrap() < door_step.unwrap(), "{file}: TSC's centre is reached before the door");
+    }
 }
 
 /// Asks a training run to stop at the first check after `after` episodes.

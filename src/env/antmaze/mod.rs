@@ -338,8 +338,8 @@ impl Env for AntMaze {
         render::robot_view(self, 320, 240).into_frame()
     }
 
-    fn goal_region(&self) -> Option<GoalRegion> {
-        Some(GoalRegion { features: &["x", "y"], center: vec![maze::GOAL.0, maze::GOAL.1], radius: maze::GOAL_RADIUS })
+    fn goal_regions(&self) -> Vec<GoalRegion> {
+        vec![GoalRegion { features: &["x", "y"], center: vec![maze::GOAL.0, maze::GOAL.1], radius: maze::GOAL_RADIUS }]
     }
 
     fn is_success(&self, step: &Step) -> bool {

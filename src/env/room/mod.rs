@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 
 use self::actions::{controls, ActionSet, Controls};
 use self::geometry::*;
-use super::{Action, ActionSpace, Env, Frame, InvalidAction, ObservationSpace, Step};
+use super::{Action, ActionSpace, Env, Frame, GoalRegion, InvalidAction, ObservationSpace, Step};
 
 /// The room's name in `--env` and in train configs.
 pub const NAME: &str = "room";
@@ -520,6 +520,26 @@ pub fn jump_floor(features: &[String], point: &[f64]) -> Option<Vec<f64>> {
     }
 }
 
+/// [`Env::goal_regions`] in the room's layout, which the real game shares: for each door, the
+/// positions (features `x`, `y`) from which the agent standing on the top floor touches it, and
+/// with the key opens it. The ball's centre is the door's middle; its radius half the door's
+/// width, the agent's half width and the half unit a closed door pushes an agent without the key
+/// back by, so that the push-back position lies on its edge, outside (reach is strict). An option
+/// that targets the region is not reached until the door is touched: the demos' last row is the
+/// step before the door opens (the room: x 125 walking right, the door touched from 129; the game:
+/// 128), and an option that stopped there left the last step to whatever the meta-controller
+/// chose next.
+pub fn door_regions() -> Vec<GoalRegion> {
+    DOORS
+        .iter()
+        .map(|door| GoalRegion {
+            features: &["x", "y"],
+            center: vec![0.5 * (door.x0 + door.x1), TOP_FLOOR],
+            radius: 0.5 * (door.x1 - door.x0) + AGENT_HALF_WIDTH + 0.5,
+        })
+        .collect()
+}
+
 /// The room's features and their bounds (the same for every [`RoomConfig`]; the real game scales
 /// the features it shares with the room by these too).
 pub fn observation_space() -> ObservationSpace {
@@ -574,6 +594,10 @@ impl Env for Room {
 
     fn jump_floor(&self, features: &[String], point: &[f64]) -> Option<Vec<f64>> {
         jump_floor(features, point)
+    }
+
+    fn goal_regions(&self) -> Vec<GoalRegion> {
+        door_regions()
     }
 
     fn is_success(&self, step: &Step) -> bool {
