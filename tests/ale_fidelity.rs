@@ -243,3 +243,59 @@ fn the_first_step_out_of_a_death_is_at_the_start_in_the_game_as_in_the_room() {
         }
     }
 }
+
+/// Share of the first `steps` steps on which x and y are both within `tolerance`.
+fn share_within(a: &Demonstration, b: &Demonstration, steps: usize, tolerance: f64) -> (usize, usize) {
+    let (ax, ay, bx, by) = (
+        a.column_index("x").unwrap(),
+        a.column_index("y").unwrap(),
+        b.column_index("x").unwrap(),
+        b.column_index("y").unwrap(),
+    );
+    let n = a.len().min(b.len()).min(steps);
+    let close = (0..n)
+        .filter(|&t| {
+            (a.row(t)[ax] - b.row(t)[bx]).abs() <= tolerance && (a.row(t)[ay] - b.row(t)[by]).abs() <= tolerance
+        })
+        .count();
+    (close, n)
+}
+
+/// Random scripts from the conveyor (down the middle ladder, then runs of one action each):
+/// jumps onto and off the rope from wherever the walk ends, falls, deaths. A recorded script the
+/// fixed ones above did not cover caught the rope 5 units lower than the game for 10 of its first
+/// 60 steps (issue 30); each of these must stay within 4 units on at least 90% of them.
+///
+/// Ignored until the room follows them: 124 of the 200 stray (session 21). The first difference
+/// found, in most of them: the game's agent lands from a jump into a pause of about 3 steps
+/// (airborne in RAM at floor height, carried by the conveyor, its input ignored), where the
+/// room's jumps again at once if FIRE is held. Run it with `cargo test --release --features ale
+/// --test ale_fidelity -- --ignored` (the PATH and HSG_ROM of `make test-ale`).
+#[test]
+#[ignore = "the room does not follow random scripts yet (issue 30): 124 of 200 stray"]
+fn random_scripts_around_the_rope_follow_the_real_game() {
+    use rand::{Rng, SeedableRng};
+    let mut ale = game();
+    let mut room = Room::new(RoomConfig::default());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let choices = [NOOP, RIGHT, LEFT, RIGHTFIRE, LEFTFIRE, 2, DOWN, 1];
+    let mut failing = Vec::new();
+    for case in 0..200 {
+        let mut actions = vec![DOWN; 8];
+        while actions.len() < 60 {
+            let a = choices[rng.gen_range(0..choices.len())];
+            let n = rng.gen_range(1..=6);
+            actions.extend(std::iter::repeat_n(a, n));
+        }
+        actions.truncate(60);
+        let (real, ours) = (trajectory(&mut ale, &actions), trajectory(&mut room, &actions));
+        let (close, n) = share_within(&real, &ours, 60, 4.0);
+        if (close as f64) < 0.9 * n as f64 {
+            failing.push((case, close, n, actions));
+        }
+    }
+    for (case, close, n, actions) in &failing {
+        println!("case {case}: {close} of {n} within 4: {actions:?}");
+    }
+    assert!(failing.is_empty(), "{} of 200 scripts stray", failing.len());
+}
