@@ -267,7 +267,7 @@ fn share_within(a: &Demonstration, b: &Demonstration, steps: usize, tolerance: f
 /// 60 steps (issue 30); each of these must stay within 4 units on at least 90% of them.
 ///
 /// Ignored until the room follows them: 124 of the 200 stray (session 21). The first difference
-/// found, in most of them: the game's agent lands from a jump into a pause of about 3 steps
+/// in the one looked at (case 197): the game's agent lands from a jump into a pause of about 3 steps
 /// (airborne in RAM at floor height, carried by the conveyor, its input ignored), where the
 /// room's jumps again at once if FIRE is held. Run it with `cargo test --release --features ale
 /// --test ale_fidelity -- --ignored` (the PATH and HSG_ROM of `make test-ale`).
