@@ -281,6 +281,9 @@ fn runs_in_parallel_threads_start_from_the_same_weights_as_alone() {
     }
 }
 
+/// Regression (session 21): with the doors' options targeting the doors, the demos' last step
+/// (the door opening, no row after it in the CSV) is the only one that reaches them, and the
+/// door options had no demo segment until that step was taken into the goal region.
 #[test]
 fn the_demonstrations_become_experiences_of_the_options_they_reach() {
     let amdp = common::room_amdp();

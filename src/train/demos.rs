@@ -6,7 +6,8 @@
 //! agent's own steps: the steps since the previous subgoal become experiences of every option
 //! whose subgoal the last step reached, with that option's intrinsic reward, done on the last
 //! step. The transitions come from the CSV rows themselves (the observation before each action
-//! and the next row's), so no simulator seed has to match. An option that is rarely run to
+//! and the next row's), so no simulator seed has to match; a demo's last step, which has no next
+//! row, counts where it paid and entered a goal region (the door it opens: `goal_entered`). An option that is rarely run to
 //! success (the door, reached from the respawn point after a jump over a fatal gap) otherwise
 //! hardly ever sees its subgoal; with them every minibatch can hold a few steps that do.
 
@@ -158,10 +159,19 @@ pub fn option_experiences(
     for demo in demos {
         let steps = demo_steps(demo, env, actions)?;
         let mut segment = SharedSegment::default();
-        for t in 0..demo.len().saturating_sub(1) {
-            let (before, after) = (&steps.observations[t], &steps.observations[t + 1]);
-            segment.record(before, steps.actions[t], after);
-            let reached = amdp.newly_reached(before, after);
+        let last = demo.len().saturating_sub(1);
+        for t in 0..demo.len() {
+            let before = &steps.observations[t];
+            let after = if t < last {
+                steps.observations[t + 1].clone()
+            } else {
+                match goal_entered(demo, before, amdp, env) {
+                    Some(after) => after,
+                    None => break,
+                }
+            };
+            segment.record(before, steps.actions[t], &after);
+            let reached = amdp.newly_reached(before, &after);
             if !reached.is_empty() {
                 segment.share_with(
                     &reached,
@@ -172,6 +182,42 @@ pub fn option_experiences(
         }
     }
     Ok(out)
+}
+
+/// Where a demo's last step, which paid (its `reward` is positive) and ended it, took the agent,
+/// when that is into a goal region that an option targets (the door the demo opens): the CSV
+/// holds no row after it, so the position is taken on the region's edge, on the way from the
+/// last row toward its centre (the room: 128.5 where the agent stands at 129). Without it the
+/// door's option, whose subgoal is the door itself, had no demo segment ending on it. `None`
+/// when the step did not pay, or no goal option's target lies within twice its region's radius
+/// of the last row.
+fn goal_entered(demo: &Demonstration, last: &[f64], amdp: &AbstractMdp, env: &dyn Env) -> Option<Vec<f64>> {
+    let reward = demo.column_index("reward").map(|c| demo.row(demo.len() - 1)[c])?;
+    if reward <= 0.0 {
+        return None;
+    }
+    let names = env.feature_names();
+    let goals = env.goal_regions();
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for option in &amdp.options {
+        let index = &amdp.binding.observation_index[option.factor];
+        let features: Vec<&str> = index.iter().map(|&i| names[i]).collect();
+        let Some(goal) = goals.iter().find(|g| g.features == features.as_slice() && g.center == option.target) else {
+            continue;
+        };
+        let offset: Vec<f64> = index.iter().zip(&goal.center).map(|(&i, c)| last[i] - c).collect();
+        let distance = offset.iter().map(|d| d * d).sum::<f64>().sqrt();
+        if distance > 2.0 * goal.radius || best.as_ref().is_some_and(|(d, _)| *d <= distance) {
+            continue;
+        }
+        let scale = if distance > 0.0 { goal.radius * (1.0 - 1e-6) / distance } else { 0.0 };
+        let mut after = last.to_vec();
+        for ((&i, c), d) in index.iter().zip(&goal.center).zip(&offset) {
+            after[i] = c + d * scale.min(1.0);
+        }
+        best = Some((distance, after));
+    }
+    best.map(|(_, after)| after)
 }
 
 /// The flat learner's experiences from `demos` (DQfD, Hester et al. 2018: the demonstrations
