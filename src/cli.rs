@@ -11,7 +11,7 @@ use clap::{Args, Parser, Subcommand};
 /// Every stage reads files and writes files, so stages chain in shell scripts; a stage that
 /// writes one file writes it to stdout without -o (or with -o -), and `-` reads stdin:
 ///
-///   hsg segment demos/room/*.csv --features x,y,has_key | hsg build - --env room > amdp.json
+///   hsg segment demos/room/*.csv | hsg build - --env room > amdp.json
 ///
 ///   hsg extract demos/room/*.csv --features x,y,has_key -o features/
 ///
@@ -35,6 +35,7 @@ pub enum Command {
     /// Writes one features CSV per demonstration (the column `t` and the selected features) and
     /// factors.json into DIR. Two features belong to one factor when the Jaccard index of their
     /// activity (steps within --cooccur-window of a change) is at least --cooccur-threshold.
+    /// Without --features or --factors the features are chosen as `hsg segment --help` says.
     Extract(ExtractArgs),
     /// Find subgoals with Transition State Clustering, per factor, and write subgoals.json.
     ///
@@ -44,6 +45,28 @@ pub enum Command {
     /// rare visit times. A switch time of one factor also becomes a transition of the others
     /// (the paper's cross-factor step). Output: each subgoal's centre, radius, support and mean
     /// time, and each demo's transitions (time, factor, subgoal id).
+    ///
+    /// Without --features or --factors the features are chosen from the demos, and stderr says
+    /// which, and why each other column was dropped (a line each). A column goes by the first
+    /// of these rules it meets:
+    ///
+    /// 1. constant: it never changes;
+    ///
+    /// 2. moves on its own: on 90% or more of the steps where some demo changes it, every demo
+    ///    has the same value (within 5% of its range): a rolling enemy, a clock;
+    ///
+    /// 3. moves back and forth: its range in a demo is below 10% of the path it travels (summed
+    ///    over the demos): a joint angle, a velocity, a posture flag that flips to and fro;
+    ///
+    /// 4. a flag without pay (where the demos have a `reward` column): it changes on fewer than
+    ///    5% of the steps and fewer than half its changes come within 2 steps of a nonzero
+    ///    reward: a key that pays stays, a life counter or a death flag goes;
+    ///
+    /// 5. determined by others: taken most directed first (range / path), a column that the
+    ///    ones before it predict with R^2 >= 0.85 (nearest step of another demo) goes: a flag for
+    ///    being on a ladder, given the position.
+    ///
+    /// The shipped demos give x, y, has_key (room, real game, waypoints) and x, y (maze).
     Segment(SegmentArgs),
     /// Build the abstract MDP (amdp.json) of a subgoals.json over a simulator.
     ///
@@ -165,7 +188,8 @@ pub struct CompletionsArgs {
 /// How features are chosen and grouped into factors.
 #[derive(Debug, Args)]
 pub struct FactorArgs {
-    /// Feature columns, comma-separated (default: every column but t, episode, action*, reward).
+    /// Feature columns, comma-separated [default: chosen from the demos, see `hsg segment --help`;
+    /// never t, episode, action*, reward].
     #[arg(long, value_delimiter = ',', value_name = "A,B,...")]
     pub features: Option<Vec<String>>,
     /// Use the factors in this factors.json (`-`: stdin) instead of identifying them.

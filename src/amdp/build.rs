@@ -155,6 +155,54 @@ pub fn build(
     Ok(amdp)
 }
 
+/// The factors the demonstrations' choices never depend on: for each, its name and how many
+/// times it multiplies the abstract states (its subgoals and "none yet"). Walking each demo's
+/// transitions a time step at a time, the state before a step is every factor's last subgoal,
+/// and the choice is the set of subgoals newly reached at that step; a factor matters when two
+/// choices differ whose states differ in it alone. One that does not only divides the
+/// meta-controller's experience among more states.
+pub fn idle_factors(subgoals: &SubgoalsFile) -> Vec<(String, usize)> {
+    let n = subgoals.factors.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    let index = |name: &str| subgoals.factors.iter().position(|f| f.name == name);
+    let mut choices: Vec<(Vec<Option<&str>>, Vec<&str>)> = Vec::new();
+    for demo in &subgoals.demos {
+        let mut state: Vec<Option<&str>> = vec![None; n];
+        let mut k = 0;
+        while k < demo.transitions.len() {
+            let t = demo.transitions[k].t;
+            let before = state.clone();
+            let mut reached = Vec::new();
+            while k < demo.transitions.len() && demo.transitions[k].t == t {
+                let transition = &demo.transitions[k];
+                if let Some(f) = index(&transition.factor) {
+                    if state[f] != Some(transition.subgoal.as_str()) {
+                        reached.push(transition.subgoal.as_str());
+                        state[f] = Some(transition.subgoal.as_str());
+                    }
+                }
+                k += 1;
+            }
+            if !reached.is_empty() {
+                reached.sort_unstable();
+                choices.push((before, reached));
+            }
+        }
+    }
+    (0..n)
+        .filter(|&f| {
+            !choices.iter().enumerate().any(|(i, (a, next_a))| {
+                choices[i + 1..]
+                    .iter()
+                    .any(|(b, next_b)| next_a != next_b && a[f] != b[f] && (0..n).all(|g| g == f || a[g] == b[g]))
+            })
+        })
+        .map(|f| (subgoals.factors[f].name.clone(), subgoals.factors[f].subgoals.len() + 1))
+        .collect()
+}
+
 /// The demonstrations' last subgoals made the simulator's goals ([`BuildParams::goal_snap`]).
 fn snap_to_goal(subgoals: &SubgoalsFile, env: &dyn Env, options: &mut [SubgoalOption], threshold: f64) {
     let goals = env.goal_regions();

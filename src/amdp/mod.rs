@@ -15,7 +15,7 @@
 
 mod build;
 
-pub use build::{build, BuildParams};
+pub use build::{build, idle_factors, BuildParams};
 
 use std::path::Path;
 

@@ -8,7 +8,7 @@ use crate::cli::{BuildArgs, DemoEnv, DemosArgs, ExtractArgs, FactorArgs, Segment
 use crate::demo::{self, waypoints, Demonstration};
 use crate::env::{ale, antmaze, room, Simulator};
 use crate::error::{Error, Result};
-use crate::features::{identify_factors, Factor, FactorParams, FactorSet, FeatureSet};
+use crate::features::{identify_factors, select_features, Factor, FactorParams, FactorSet, FeatureSet, SelectParams};
 use crate::progress::Progress;
 use crate::tsc::{self, TscParams};
 
@@ -62,8 +62,9 @@ fn waypoint_demos(args: &DemosArgs) -> Result<Vec<Demonstration>> {
     Ok(demos)
 }
 
-/// Loads the demos, selects features and settles the factors, as `extract` and `segment` share.
-fn load(paths: &[PathBuf], args: &FactorArgs) -> Result<(Vec<Demonstration>, FeatureSet, Vec<Factor>)> {
+/// Loads the demos, selects features and settles the factors, as `extract` and `segment` share;
+/// the last value says, a line each, what was chosen when the user named no features.
+fn load(paths: &[PathBuf], args: &FactorArgs) -> Result<(Vec<Demonstration>, FeatureSet, Vec<Factor>, Vec<String>)> {
     let demos = demo::read_all(paths)?;
     if let Some(path) = &args.factors {
         let set = FactorSet::read(path)?;
@@ -72,17 +73,28 @@ fn load(paths: &[PathBuf], args: &FactorArgs) -> Result<(Vec<Demonstration>, Fea
             set.check_features(path, &available)?;
         }
         let features = FeatureSet::select(&demos, Some(&set.features()))?;
-        return Ok((demos, features, set.factors));
+        return Ok((demos, features, set.factors, Vec::new()));
     }
-    let features = FeatureSet::select(&demos, args.features.as_deref())?;
+    let (features, lines) = match args.features.as_deref() {
+        Some(names) => (FeatureSet::select(&demos, Some(names))?, Vec::new()),
+        None => {
+            let all = FeatureSet::select(&demos, None)?;
+            let rewards: Option<Vec<Vec<f64>>> = demos
+                .iter()
+                .map(|d| d.column_index("reward").map(|c| (0..d.len()).map(|t| d.row(t)[c]).collect()))
+                .collect();
+            let selection = select_features(&all, rewards.as_deref(), &SelectParams::default())?;
+            (FeatureSet::select(&demos, Some(&selection.kept))?, selection.lines())
+        }
+    };
     let params = FactorParams { window: args.cooccur_window, threshold: args.cooccur_threshold };
     let factors = identify_factors(&features, &params)?;
-    Ok((demos, features, factors))
+    Ok((demos, features, factors, lines))
 }
 
 /// `hsg extract`: each demo's selected features as a CSV, and factors.json.
 pub fn extract(args: ExtractArgs) -> Result<Outcome> {
-    let (demos, features, factors) = load(&args.demos, &args.factors)?;
+    let (demos, features, factors, chosen) = load(&args.demos, &args.factors)?;
     for (demo, traj) in demos.iter().zip(&features.demos) {
         let path = args.output.join(features_file_name(&traj.source));
         let t_col = demo.column_index("t");
@@ -99,13 +111,21 @@ pub fn extract(args: ExtractArgs) -> Result<Outcome> {
     let factors_path = args.output.join("factors.json");
     FactorSet::new(factors.clone()).write(&factors_path)?;
     let groups: Vec<String> = factors.iter().map(|f| format!("({})", f.features.join(", "))).collect();
-    Ok(Outcome::summary(format!(
-        "{} demonstrations -> {}; factors {} -> {}",
-        demos.len(),
-        args.output.display(),
-        groups.join(" "),
-        factors_path.display()
+    Ok(Outcome::summary(with_choice(
+        chosen,
+        format!(
+            "{} demonstrations -> {}; factors {} -> {}",
+            demos.len(),
+            args.output.display(),
+            groups.join(" "),
+            factors_path.display()
+        ),
     )))
+}
+
+/// The feature choice's lines, then `summary`.
+fn with_choice(chosen: Vec<String>, summary: String) -> String {
+    chosen.into_iter().chain([summary]).collect::<Vec<_>>().join("\n")
 }
 
 /// `demos/a.csv` -> `a.csv`; episode 3 of it -> `a_ep3.csv`.
@@ -135,20 +155,23 @@ pub fn segment(args: SegmentArgs, progress: &dyn Progress) -> Result<Outcome> {
         ..TscParams::default()
     };
     params.check()?;
-    let (_, features, factors) = load(&args.demos, &args.factors)?;
+    let (_, features, factors, chosen) = load(&args.demos, &args.factors)?;
     let subgoals = tsc::segment(&features, &factors, &params, progress)?;
     subgoals.write(&args.output)?;
     if args.json && !crate::io::is_stdio(&args.output) {
         return Ok(Outcome { stdout: Some(subgoals.to_json()), ..Outcome::default() });
     }
     let per_factor: Vec<String> = subgoals.factors.iter().map(|f| format!("{} {}", f.subgoals.len(), f.name)).collect();
-    Ok(Outcome::summary(format!(
-        "{} demonstrations, {} factors: {} subgoals ({}) -> {}",
-        subgoals.demos.len(),
-        subgoals.factors.len(),
-        subgoals.subgoals().count(),
-        per_factor.join(", "),
-        output_name(&args.output)
+    Ok(Outcome::summary(with_choice(
+        chosen,
+        format!(
+            "{} demonstrations, {} factors: {} subgoals ({}) -> {}",
+            subgoals.demos.len(),
+            subgoals.factors.len(),
+            subgoals.subgoals().count(),
+            per_factor.join(", "),
+            output_name(&args.output)
+        ),
     )))
 }
 
@@ -166,12 +189,25 @@ pub fn build(args: BuildArgs) -> Result<Outcome> {
     };
     let amdp = crate::amdp::build(&subgoals, &args.subgoals, sim.as_mut(), args.env, &params)?;
     amdp.write(&args.output)?;
-    Ok(Outcome::summary(format!(
-        "{} factors, {} abstract states, {} options, {} demo option sequences -> {}",
-        amdp.factors.len(),
-        amdp.n_states(),
-        amdp.options.len(),
-        amdp.demo_options.len(),
-        output_name(&args.output)
-    )))
+    let notes = crate::amdp::idle_factors(&subgoals)
+        .into_iter()
+        .map(|(name, times)| {
+            format!(
+                "note: factor {name} multiplies the {} abstract states by {times}, and the demos' choices never depend on it: \
+                 segment without it (--features, --factors) for a smaller table",
+                amdp.n_states()
+            )
+        })
+        .collect();
+    Ok(Outcome {
+        notes,
+        ..Outcome::summary(format!(
+            "{} factors, {} abstract states, {} options, {} demo option sequences -> {}",
+            amdp.factors.len(),
+            amdp.n_states(),
+            amdp.options.len(),
+            amdp.demo_options.len(),
+            output_name(&args.output)
+        ))
+    })
 }

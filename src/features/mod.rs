@@ -1,11 +1,14 @@
-//! Feature selection and factors: which columns of a demonstration TSC looks at, and how they
-//! split into factors (features that change together, segmented separately).
+//! Feature selection and factors: which columns of a demonstration TSC looks at (named by the
+//! user, or chosen from the demos by [`select_features`]), and how they split into factors
+//! (features that change together, segmented separately).
 
 mod factors;
 mod identify;
+mod select;
 
 pub use factors::{Factor, FactorSet, FACTORS_VERSION};
 pub use identify::{identify_factors, FactorParams};
+pub use select::{select_features, Dropped, SelectParams, Selection};
 
 use crate::demo::Demonstration;
 use crate::error::{Error, Result};
