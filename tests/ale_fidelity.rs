@@ -35,14 +35,14 @@ fn trajectory(env: &mut dyn Env, actions: &[usize]) -> Demonstration {
     replay(env, &actions, 0, DemoSource { file: "script".into(), episode: None }).unwrap().0
 }
 
+/// The columns of x and y.
+fn xy(d: &Demonstration) -> (usize, usize) {
+    (d.column_index("x").unwrap(), d.column_index("y").unwrap())
+}
+
 /// Largest |dx| and |dy| over the first `steps` steps both simulators played.
 fn largest_difference(a: &Demonstration, b: &Demonstration, steps: usize) -> (f64, f64, usize) {
-    let (ax, ay, bx, by) = (
-        a.column_index("x").unwrap(),
-        a.column_index("y").unwrap(),
-        b.column_index("x").unwrap(),
-        b.column_index("y").unwrap(),
-    );
+    let ((ax, ay), (bx, by)) = (xy(a), xy(b));
     let n = a.len().min(b.len()).min(steps);
     let dx = (0..n).map(|t| (a.row(t)[ax] - b.row(t)[bx]).abs()).fold(0.0, f64::max);
     let dy = (0..n).map(|t| (a.row(t)[ay] - b.row(t)[by]).abs()).fold(0.0, f64::max);
@@ -246,12 +246,7 @@ fn the_first_step_out_of_a_death_is_at_the_start_in_the_game_as_in_the_room() {
 
 /// Share of the first `steps` steps on which x and y are both within `tolerance`.
 fn share_within(a: &Demonstration, b: &Demonstration, steps: usize, tolerance: f64) -> (usize, usize) {
-    let (ax, ay, bx, by) = (
-        a.column_index("x").unwrap(),
-        a.column_index("y").unwrap(),
-        b.column_index("x").unwrap(),
-        b.column_index("y").unwrap(),
-    );
+    let ((ax, ay), (bx, by)) = (xy(a), xy(b));
     let n = a.len().min(b.len()).min(steps);
     let close = (0..n)
         .filter(|&t| {
