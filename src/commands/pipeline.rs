@@ -62,9 +62,17 @@ fn waypoint_demos(args: &DemosArgs) -> Result<Vec<Demonstration>> {
     Ok(demos)
 }
 
-/// Loads the demos, selects features and settles the factors, as `extract` and `segment` share;
-/// the last value says, a line each, what was chosen when the user named no features.
-fn load(paths: &[PathBuf], args: &FactorArgs) -> Result<(Vec<Demonstration>, FeatureSet, Vec<Factor>, Vec<String>)> {
+/// What `extract` and `segment` start from.
+struct Loaded {
+    demos: Vec<Demonstration>,
+    features: FeatureSet,
+    factors: Vec<Factor>,
+    /// What was chosen when the user named no features, a line each.
+    chosen: Vec<String>,
+}
+
+/// Loads the demos, selects features and settles the factors, as `extract` and `segment` share.
+fn load(paths: &[PathBuf], args: &FactorArgs) -> Result<Loaded> {
     let demos = demo::read_all(paths)?;
     if let Some(path) = &args.factors {
         let set = FactorSet::read(path)?;
@@ -73,9 +81,9 @@ fn load(paths: &[PathBuf], args: &FactorArgs) -> Result<(Vec<Demonstration>, Fea
             set.check_features(path, &available)?;
         }
         let features = FeatureSet::select(&demos, Some(&set.features()))?;
-        return Ok((demos, features, set.factors, Vec::new()));
+        return Ok(Loaded { demos, features, factors: set.factors, chosen: Vec::new() });
     }
-    let (features, lines) = match args.features.as_deref() {
+    let (features, chosen) = match args.features.as_deref() {
         Some(names) => (FeatureSet::select(&demos, Some(names))?, Vec::new()),
         None => {
             let all = FeatureSet::select(&demos, None)?;
@@ -89,12 +97,12 @@ fn load(paths: &[PathBuf], args: &FactorArgs) -> Result<(Vec<Demonstration>, Fea
     };
     let params = FactorParams { window: args.cooccur_window, threshold: args.cooccur_threshold };
     let factors = identify_factors(&features, &params)?;
-    Ok((demos, features, factors, lines))
+    Ok(Loaded { demos, features, factors, chosen })
 }
 
 /// `hsg extract`: each demo's selected features as a CSV, and factors.json.
 pub fn extract(args: ExtractArgs) -> Result<Outcome> {
-    let (demos, features, factors, chosen) = load(&args.demos, &args.factors)?;
+    let Loaded { demos, features, factors, chosen } = load(&args.demos, &args.factors)?;
     for (demo, traj) in demos.iter().zip(&features.demos) {
         let path = args.output.join(features_file_name(&traj.source));
         let t_col = demo.column_index("t");
@@ -155,7 +163,7 @@ pub fn segment(args: SegmentArgs, progress: &dyn Progress) -> Result<Outcome> {
         ..TscParams::default()
     };
     params.check()?;
-    let (_, features, factors, chosen) = load(&args.demos, &args.factors)?;
+    let Loaded { features, factors, chosen, .. } = load(&args.demos, &args.factors)?;
     let subgoals = tsc::segment(&features, &factors, &params, progress)?;
     subgoals.write(&args.output)?;
     if args.json && !crate::io::is_stdio(&args.output) {
