@@ -92,11 +92,16 @@ fn column(d: &super::FeatureTrajectory, f: usize, p: usize) -> Vec<f64> {
     (0..d.len).map(|t| d.at(t, f, p)).collect()
 }
 
+/// Rule 1 of the module doc: `b` is a change from `a` (relative to |a|, at least 1e-9).
+pub(super) fn changed(a: f64, b: f64) -> bool {
+    (b - a).abs() > 1e-9 * a.abs().max(1.0)
+}
+
 /// Steps within `window` of a change of `x`.
 fn activity(x: &[f64], window: usize) -> Vec<bool> {
     let mut active = vec![false; x.len()];
     for t in 1..x.len() {
-        if (x[t] - x[t - 1]).abs() > 1e-9 * x[t - 1].abs().max(1.0) {
+        if changed(x[t - 1], x[t]) {
             let lo = t.saturating_sub(window);
             let hi = (t + window).min(x.len() - 1);
             active[lo..=hi].iter_mut().for_each(|a| *a = true);

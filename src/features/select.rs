@@ -23,6 +23,7 @@
 
 use std::fmt;
 
+use super::identify::changed;
 use super::FeatureSet;
 use crate::error::{Error, Result};
 
@@ -184,8 +185,9 @@ pub fn select_features(set: &FeatureSet, rewards: Option<&[Vec<f64>]>, params: &
     Ok(selection)
 }
 
-fn changed(a: f64, b: f64) -> bool {
-    (b - a).abs() > 1e-9 * a.abs().max(1.0)
+/// (smallest, largest) of `values`.
+fn bounds<'a>(values: impl IntoIterator<Item = &'a f64>) -> (f64, f64) {
+    values.into_iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)))
 }
 
 /// (steps on which the feature changes, all steps), over the demos.
@@ -199,7 +201,7 @@ fn change_count(demos: &[Vec<f64>]) -> (usize, usize) {
 fn directedness_of(demos: &[Vec<f64>]) -> f64 {
     let (mut range, mut path) = (0.0, 0.0);
     for x in demos {
-        let (lo, hi) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        let (lo, hi) = bounds(x);
         if x.len() >= 2 {
             range += hi - lo;
             path += x.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>();
@@ -220,14 +222,13 @@ fn own_course(demos: &[Vec<f64>]) -> Option<f64> {
         return None;
     }
     let len = demos.iter().map(Vec::len).min()?;
-    let (lo, hi) =
-        demos.iter().flatten().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = bounds(demos.iter().flatten());
     let tolerance = 0.05 * (hi - lo);
     let (mut changing, mut same) = (0usize, 0usize);
     for t in 1..len {
         if demos.iter().any(|x| changed(x[t - 1], x[t])) {
             changing += 1;
-            let (a, b) = demos.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x[t]), b.max(x[t])));
+            let (a, b) = bounds(demos.iter().map(|x| &x[t]));
             same += usize::from(b - a <= tolerance);
         }
     }
@@ -255,10 +256,7 @@ fn nearest_neighbour_r2(columns: &[Vec<Vec<f64>>], predictors: &[usize], target:
     let scaled: Vec<Vec<Vec<f64>>> = predictors
         .iter()
         .map(|&g| {
-            let (lo, hi) = columns[g]
-                .iter()
-                .flatten()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+            let (lo, hi) = bounds(columns[g].iter().flatten());
             let span = if hi > lo { hi - lo } else { 1.0 };
             columns[g].iter().map(|x| x.iter().map(|v| (v - lo) / span).collect()).collect()
         })
