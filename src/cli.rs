@@ -80,7 +80,8 @@ pub enum Command {
     ///
     /// The TOML config names the simulator, the amdp.json, the meta-controller (q_learning,
     /// policy_reuse, fixed, or flat for the baseline), the step budget, the seed and the run_dir,
-    /// which gets config.toml, metrics.csv, meta.json and options/*.safetensors. Ctrl-C stops
+    /// which gets config.toml, metrics.csv, meta.json, options/*.safetensors and TensorBoard's
+    /// events.out.tfevents.hsg (written as it trains: `tensorboard --logdir runs/`). Ctrl-C stops
     /// at the end of the episode with a checkpoint (exit 130); `--resume RUN` continues it
     /// exactly. `--set KEY=VALUE` overrides a config key.
     Train(TrainArgs),

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 mod common;
 
 use common::StopAfter;
+use hsg::train::tensorboard::{read_events, EVENT_FILE};
 use hsg::train::{resume, train, TrainConfig, TrainProgress};
 
 struct Quiet;
@@ -35,6 +36,12 @@ fn run_files(run: &Path) -> Vec<(PathBuf, Vec<u8>)> {
             let p = e.unwrap().path();
             if p.is_dir() {
                 stack.push(p);
+            } else if p.file_name().unwrap() == EVENT_FILE {
+                // TensorBoard's events hold wall times; their steps and values are compared
+                // (losses aside: a restored learner reports none until it learns again).
+                let mut events = read_events(&p).unwrap();
+                events.iter_mut().for_each(|e| e.values.retain(|(tag, _)| !tag.ends_with("/loss")));
+                out.push((p.strip_prefix(run).unwrap().to_path_buf(), format!("{events:?}").into_bytes()));
             } else if p.file_name().unwrap() != "config.toml" {
                 out.push((p.strip_prefix(run).unwrap().to_path_buf(), std::fs::read(&p).unwrap()));
             }

@@ -6,6 +6,7 @@ use std::path::Path;
 
 mod common;
 
+use hsg::train::tensorboard::{read_events, EventWriter, EVENT_FILE};
 use hsg::train::{checkpoint_dir, resume, train, EpisodeRecord, Simulator, TrainConfig, TrainProgress};
 
 struct Quiet;
@@ -188,12 +189,43 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
         let first = train(&parts, false, &StopAt { at: 9_000, seen: Default::default() }).unwrap();
         assert!(first.stopped && first.records.len() < straight.records.len());
         assert!(checkpoint_dir(&parts.run_dir).join("state.json").exists());
+        // As if killed after the checkpoint: a later event, then a record cut short.
+        let stopped_at = first.records.last().unwrap().step;
+        let mut w = EventWriter::resume(&parts.run_dir, u64::MAX).unwrap();
+        w.scalars(stopped_at + 7, &[("episode/return".into(), -1.0)]).unwrap();
+        w.flush().unwrap();
+        drop(w);
+        let event_file = parts.run_dir.join(EVENT_FILE);
+        let mut bytes = std::fs::read(&event_file).unwrap();
+        bytes.extend_from_slice(&[9, 0, 0, 0, 0, 0]);
+        std::fs::write(&event_file, bytes).unwrap();
         // The replay buffer (3,000) has wrapped by then, and Adam has taken steps.
         let rest = resume(&parts.run_dir, &Quiet).unwrap();
         assert!(!rest.stopped);
         assert_eq!(rest.records, straight.records, "{meta}: the resumed run's episodes differ");
         let read = |run: &Path| std::fs::read_to_string(run.join("metrics.csv")).unwrap();
         assert_eq!(read(&parts.run_dir), read(&whole.run_dir));
+        // TensorBoard's curves: the resumed run's file holds the uninterrupted run's events, none
+        // twice (losses aside: a restored learner has none until it learns again).
+        let events = |run: &Path| {
+            let mut events = read_events(&run.join(EVENT_FILE)).unwrap();
+            events.iter_mut().for_each(|e| e.values.retain(|(tag, _)| !tag.ends_with("/loss")));
+            events
+        };
+        let (resumed_events, straight_events) = (events(&parts.run_dir), events(&whole.run_dir));
+        assert_eq!(resumed_events, straight_events, "{meta}: the resumed run's TensorBoard events differ");
+        let returns: Vec<(i64, f32)> = straight_events
+            .iter()
+            .filter_map(|e| e.values.iter().find(|(t, _)| t == "episode/return").map(|v| (e.step, v.1)))
+            .collect();
+        let expected: Vec<(i64, f32)> = straight.records.iter().map(|r| (r.step as i64, r.ret as f32)).collect();
+        assert_eq!(returns, expected, "{meta}: one episode/return per metrics.csv row");
+        let tag = match meta {
+            "flat" => "flat/epsilon",
+            "hdqn" => "option/x+y_0/reach_rate",
+            _ => "option/x+y_0/epsilon",
+        };
+        assert!(straight_events.iter().any(|e| e.values.iter().any(|(t, _)| t == tag)), "{meta}: no {tag}");
         if meta == "hdqn" {
             let w = |run: &Path| tensors(&run.join("options/x+y_0.safetensors"));
             assert_eq!(w(&parts.run_dir), w(&whole.run_dir), "h-DQN's shared controller differs");

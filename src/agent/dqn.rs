@@ -160,6 +160,9 @@ pub struct Dqn {
     return_bound: Option<ReturnBound>,
     /// Experiences from the demonstrations, kept for the whole run (`demo_fraction`).
     demonstrations: Vec<Experience>,
+    /// The loss of the last minibatch learned from (TensorBoard's; not checkpointed, so a
+    /// resumed run reports none until it learns again).
+    last_loss: Option<f32>,
 }
 
 /// What the loss needs to know of one minibatch sample besides its Q-values.
@@ -190,9 +193,10 @@ fn loss_gradient(
     actions: usize,
     double: bool,
     margin: (f32, f32),
-) -> Vec<f32> {
+) -> (Vec<f32>, f32) {
     let (a, b) = (actions, samples.len() as f32);
     let mut grad = vec![0f32; online_q.len()];
+    let mut loss = 0f32;
     for (i, sample) in samples.iter().enumerate() {
         let next = &next_q[i * a..(i + 1) * a];
         let mut next_value = if double {
@@ -207,16 +211,19 @@ fn loss_gradient(
         let target = sample.reward + sample.discount * next_value;
         let row = &online_q[i * a..(i + 1) * a];
         let taken = sample.action;
-        grad[i * a + taken] += (row[taken] - target).clamp(-1.0, 1.0) / b;
+        let error = row[taken] - target;
+        loss += if error.abs() <= 1.0 { 0.5 * error * error } else { error.abs() - 0.5 } / b;
+        grad[i * a + taken] += error.clamp(-1.0, 1.0) / b;
         if sample.from_demos && margin.1 > 0.0 {
             // The first action of the largest q(a) + margin (a != demo's).
             let with_margin = |k: usize| if k == taken { row[k] } else { row[k] + margin.0 };
             let best = (1..a).fold(0, |best, k| if with_margin(k) > with_margin(best) { k } else { best });
+            loss += margin.1 * (with_margin(best) - row[taken]) / b;
             grad[i * a + best] += margin.1 / b;
             grad[i * a + taken] -= margin.1 / b;
         }
     }
-    grad
+    (grad, loss)
 }
 
 /// An upper bound on a learner's discounted return from an observation on.
@@ -291,6 +298,7 @@ impl Dqn {
             steps: 0,
             return_bound: None,
             demonstrations: Vec::new(),
+            last_loss: None,
         }
     }
 
@@ -405,7 +413,9 @@ impl Dqn {
             })
             .collect();
         let margin = (self.params.demo_margin as f32, self.params.demo_margin_weight as f32);
-        let q_gradient = loss_gradient(&online_q, &next_q, &samples, self.n_actions, self.params.double, margin);
+        let (q_gradient, loss) =
+            loss_gradient(&online_q, &next_q, &samples, self.n_actions, self.params.double, margin);
+        self.last_loss = Some(loss);
         self.passes.backward(&self.online, &q_gradient, &mut self.gradient);
         self.optimizer.step(self.online.parameters_mut(), &mut self.gradient);
     }
@@ -418,6 +428,12 @@ impl Dqn {
     /// Its hyperparameters.
     pub fn params(&self) -> &DqnParams {
         &self.params
+    }
+
+    /// The loss of the last minibatch it learned from (none before the first, or since a
+    /// restore).
+    pub fn last_loss(&self) -> Option<f32> {
+        self.last_loss
     }
 
     /// A copy of the online network, with what a user of its weights file needs to know.
@@ -608,7 +624,8 @@ mod tests {
         loss
     }
 
-    /// [`loss_gradient`] against central differences of the loss: plain and double targets,
+    /// [`loss_gradient`] against central differences of the loss (and its loss against the
+    /// loss): plain and double targets,
     /// caps, a terminal sample, and the margin loss on the first three samples.
     #[test]
     fn the_loss_gradient_is_the_finite_difference_gradient_of_the_loss() {
@@ -627,9 +644,12 @@ mod tests {
                     from_demos: i < 3,
                 })
                 .collect();
-            let grad = loss_gradient(&online_q, &next_q, &samples, a, double, (0.8, 1.5));
+            let (grad, loss) = loss_gradient(&online_q, &next_q, &samples, a, double, (0.8, 1.5));
             let q64: Vec<f64> = online_q.iter().map(|&v| f64::from(v)).collect();
             let n64: Vec<f64> = next_q.iter().map(|&v| f64::from(v)).collect();
+            // The loss it reports (TensorBoard's option/*/loss) is the loss it differentiates.
+            let exact = loss_value(&q64, &n64, &samples, a, double, (0.8, 1.5));
+            assert!((f64::from(loss) - exact).abs() < 1e-4 * exact.abs().max(1.0), "loss {loss} vs {exact}");
             assert_eq!(grad.len(), online_q.len());
             for k in 0..online_q.len() {
                 let h = 1e-4;

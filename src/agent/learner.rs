@@ -94,6 +94,11 @@ pub trait OptionLearner: Send {
     fn checkpoint(&self, path: &Path) -> Result<()>;
     /// Restores what [`Self::checkpoint`] wrote.
     fn restore(&mut self, path: &Path) -> Result<()>;
+    /// What the learner is doing now, as (name, value) pairs for TensorBoard: its exploration
+    /// and its last loss, where it has them.
+    fn scalars(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
 }
 
 impl OptionLearner for Dqn {
@@ -151,6 +156,12 @@ impl OptionLearner for Dqn {
 
     fn restore(&mut self, path: &Path) -> Result<()> {
         Dqn::restore(self, path)
+    }
+
+    fn scalars(&self) -> Vec<(&'static str, f64)> {
+        let mut out = vec![("epsilon", self.params().epsilon(Dqn::steps(self)))];
+        out.extend(self.last_loss().map(|loss| ("loss", f64::from(loss))));
+        out
     }
 }
 
@@ -230,5 +241,14 @@ impl OptionLearner for PpoOption {
 
     fn restore(&mut self, path: &Path) -> Result<()> {
         self.ppo.restore(path)
+    }
+
+    fn scalars(&self) -> Vec<(&'static str, f64)> {
+        let log_std = self.ppo.log_std();
+        let std = log_std.iter().map(|s| f64::from(*s).exp()).sum::<f64>() / log_std.len().max(1) as f64;
+        let mut out =
+            vec![("learning_rate", self.ppo.params().learning_rate_at(self.ppo.steps())), ("action_std", std)];
+        out.extend(self.ppo.last_loss().map(|loss| ("loss", loss)));
+        out
     }
 }

@@ -420,6 +420,8 @@ pub struct Ppo {
     demonstrations: Vec<(Vec<f64>, Vec<f64>)>,
     steps: u64,
     updates: u64,
+    /// The mean minibatch loss of the last update (TensorBoard's; not checkpointed).
+    last_loss: Option<f64>,
 }
 
 impl Ppo {
@@ -459,6 +461,7 @@ impl Ppo {
             demonstrations: Vec::new(),
             steps: 0,
             updates: 0,
+            last_loss: None,
         }
     }
 
@@ -641,6 +644,7 @@ impl Ppo {
         let size = (n / self.params.minibatches).max(1);
         let learning_rate = self.params.learning_rate_at(self.steps);
         let mut order: Vec<usize> = (0..n).collect();
+        let (mut loss_sum, mut minibatches) = (0.0, 0);
         for _ in 0..self.params.epochs {
             order.shuffle(rng);
             for batch in order.chunks(size) {
@@ -661,11 +665,13 @@ impl Ppo {
                     batch.iter().flat_map(|&i| rollout.observations[i * d..(i + 1) * d].iter().copied()).collect();
                 let means = self.policy_passes.forward(&self.policy, &x, batch.len());
                 let values = self.value_passes.forward(&self.value, &x, batch.len());
-                let (_, d_mean, d_log_std, d_value) =
+                let (loss, d_mean, d_log_std, d_value) =
                     minibatch_gradient(&means, &self.log_std, &values, &samples, &self.params);
+                (loss_sum, minibatches) = (loss_sum + loss, minibatches + 1);
                 self.step(&d_mean, &d_log_std, &d_value, learning_rate, rng);
             }
         }
+        self.last_loss = (minibatches > 0).then(|| loss_sum / f64::from(minibatches));
         self.updates += 1;
     }
 
@@ -712,6 +718,17 @@ impl Ppo {
     /// Rollouts learned from so far.
     pub fn updates(&self) -> u64 {
         self.updates
+    }
+
+    /// The mean minibatch loss (clipped surrogate, value and entropy terms) of the last update
+    /// (none before the first, or since a restore).
+    pub fn last_loss(&self) -> Option<f64> {
+        self.last_loss
+    }
+
+    /// Its hyperparameters.
+    pub fn params(&self) -> &PpoParams {
+        &self.params
     }
 
     /// The policy's log standard deviations.

@@ -45,6 +45,13 @@ impl BestNetworks {
         true
     }
 
+    /// The success rate of `option` over its last calls, up to [`WINDOW`] of them (none before
+    /// its first call).
+    pub fn recent_rate(&self, option: usize) -> Option<f64> {
+        let recent = &self.recent[option];
+        (!recent.is_empty()).then(|| recent.iter().filter(|&&r| r).count() as f64 / recent.len() as f64)
+    }
+
     /// The best success rate of `option` so far (none before [`WINDOW`] calls).
     pub fn best_rate(&self, option: usize) -> Option<f64> {
         self.best[option]
@@ -63,6 +70,8 @@ mod tests {
             assert!(!b.record(0, i % 2 == 0));
         }
         assert_eq!(b.best_rate(0), None);
+        assert_eq!(b.recent_rate(0), Some(50.0 / 99.0));
+        assert_eq!(b.recent_rate(1), None);
         // The 100th: 50 of 100 reached (calls 0, 2, .., 98).
         assert!(b.record(0, false));
         assert_eq!(b.best_rate(0), Some(0.5));

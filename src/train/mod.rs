@@ -9,7 +9,8 @@
 //! (metrics.csv, options.csv), [`checkpoint`] (what [`resume`] continues from, bit for bit),
 //! [`lock`] (one process writes a run folder at a time),
 //! [`best`] (each option's best network), [`life`] (lost lives), [`demos`] (the
-//! demonstrations as experience) and [`sweep`] (many runs as one job list).
+//! demonstrations as experience), [`tensorboard`] (the curves, live) and [`sweep`] (many runs
+//! as one job list).
 
 pub mod best;
 pub mod checkpoint;
@@ -24,6 +25,7 @@ mod rollout;
 pub mod route;
 mod shaping;
 pub mod sweep;
+pub mod tensorboard;
 
 pub use crate::env::Simulator;
 pub use checkpoint::checkpoint_dir;
@@ -41,6 +43,7 @@ use checkpoint::RunState;
 use config::changed_key;
 use records::{write_metrics, write_option_calls};
 use rollout::{Agent, Mode, Runner, Tally};
+use tensorboard::{EventWriter, LEARNER_EVERY};
 
 /// Receives training progress (the binary draws it) and may ask the run to stop.
 pub trait TrainProgress {
@@ -67,8 +70,17 @@ pub struct TrainReport {
 }
 
 /// What `hsg train` writes into a run directory (eval's outputs included).
-const RUN_FILES: [&str; 8] =
-    ["config.toml", "metrics.csv", "options.csv", "meta.json", "eval.json", "options", "checkpoint", "checkpoint.tmp"];
+const RUN_FILES: [&str; 9] = [
+    "config.toml",
+    "metrics.csv",
+    "options.csv",
+    "meta.json",
+    "eval.json",
+    "options",
+    "checkpoint",
+    "checkpoint.tmp",
+    tensorboard::EVENT_FILE,
+];
 
 /// Trains from scratch as `config` says and writes the run directory. A `run_dir` that already
 /// holds a run's files is refused unless `force` (then those files are removed first, and other
@@ -143,6 +155,14 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
     };
     let first_step = state.step;
     let mut checkpointed_at = state.step;
+    let mut events = match (config.tensorboard, from) {
+        (false, _) => None,
+        (true, None) => Some(EventWriter::create(&config.run_dir)?),
+        (true, Some(_)) => Some(EventWriter::resume(&config.run_dir, state.step)?),
+    };
+    // The learners' scalars are written at the first episode end past each multiple of
+    // LEARNER_EVERY; a resumed run continues from its last episode's.
+    let mut learners_written = state.records.last().map_or(0, |r| r.step / LEARNER_EVERY);
     // Set when a checkpoint is due: the running episodes finish, no new ones start.
     let mut draining = false;
     let mut stopping = false;
@@ -181,7 +201,18 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         }
         for f in finished {
             progress.episode(&f.record);
+            if let Some(events) = &mut events {
+                events.scalars(f.record.step, &tensorboard::episode_scalars(&f.record))?;
+                if f.record.step / LEARNER_EVERY > learners_written {
+                    learners_written = f.record.step / LEARNER_EVERY;
+                    let calls = hierarchy.as_ref().map(|h| &h.best);
+                    events.scalars(f.record.step, &tensorboard::learner_scalars(&names, &learners, calls))?;
+                }
+            }
             state.records.push(f.record);
+        }
+        if let Some(events) = &mut events {
+            events.flush()?;
         }
         if state.step < config.budget() {
             stopping |= progress.stop_requested();

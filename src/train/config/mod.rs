@@ -100,6 +100,10 @@ pub struct TrainConfig {
     /// 0 writes one only when the run is stopped.
     #[serde(default = "default_checkpoint_every")]
     pub checkpoint_every: u64,
+    /// Write TensorBoard event files into the run folder while training
+    /// (`RUN/events.out.tfevents.hsg`: `tensorboard --logdir runs/` shows the run live).
+    #[serde(default = "default_tensorboard")]
+    pub tensorboard: bool,
     /// Simulators stepped in parallel, each running its own episode; the learners take their
     /// steps in simulator order, so the same seed and `num_envs` give the same run.
     #[serde(default = "default_num_envs")]
@@ -139,6 +143,10 @@ fn default_checkpoint_every() -> u64 {
 
 fn default_timeout() -> u32 {
     1000
+}
+
+fn default_tensorboard() -> bool {
+    true
 }
 
 fn default_death_penalty() -> f64 {
