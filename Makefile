@@ -4,11 +4,16 @@
 #                abstract MDP (out/room/), train the hierarchical agent (configs/room-fixed.toml, 2M steps)
 #                and evaluate it over 100 episodes (runs/room-fixed/); and the maze's abstract MDP
 #                (out/antmaze/, what configs/ant*.toml train on)
-#   make test    every test: unit, integration, CLI (cli-tests/); then `make lint` (rustfmt, clippy, rustdoc)
+#   make test    every test: unit, integration, CLI (cli-tests/), the Python package's (pytest); then
+#                `make lint` (rustfmt, clippy, rustdoc)
+#   make python  the Python package (python/: PyO3), installed editable into the project's venv
+#                (~/.cache/hsg/venv) with numpy, gymnasium, tensorboard and pytest; a wheel for
+#                another environment: `maturin build --release -m python/Cargo.toml`
 #   make run-antmaze  segment the shipped ant demos (demos/antmaze), draw them, build the abstract MDP (out/antmaze/);
 #                then `hsg train --config configs/ant.toml` trains PPO options on it
 #   make bench   criterion benchmarks, hsg against sklearn-based TSC on the same files, MuJoCo's Ant,
-#                a Python + PyTorch DQN and CleanRL's PPO (the learner alone, and end to end on Ant-v5)
+#                a Python + PyTorch DQN and CleanRL's PPO (the learner alone, and end to end on Ant-v5),
+#                the room stepped from Python (single and vectorised) against ale_py's game
 #   make reproduce  the room experiment (scripts/room-experiment.sh): every room config x seeds 0-4
 #                (REPRO_SEEDS), each config's budget (REPRO_STEPS overrides), REPRO_JOBS at a time,
 #                through hsg sweep; each run evaluated; hsg report into docs/results/. About an hour
@@ -36,7 +41,7 @@ VENV             := $(CACHE)/venv
 PYTHON           := $(VENV)/bin/python
 OUT              ?= out
 
-.PHONY: all build build-torch run room-amdp run-waypoints run-antmaze test lint test-torch bench fixtures rom build-ale ale-room-amdp test-ale reproduce clean
+.PHONY: all build build-torch run room-amdp run-waypoints run-antmaze test test-python python lint test-torch bench fixtures rom build-ale ale-room-amdp test-ale reproduce clean
 
 all: build
 
@@ -46,7 +51,7 @@ build:
 build-torch: $(LIBTORCH_DIR)/.complete
 	cargo build --release --locked --features torch
 
-run: room-amdp run-antmaze
+run: room-amdp run-antmaze python
 	$(HSG) train --config configs/room-fixed.toml --force
 	$(HSG) eval runs/room-fixed --episodes 100
 	@echo "room: subgoals in $(OUT)/room/subgoals.json, picture in $(OUT)/room/room.png, abstract MDP in $(OUT)/room/amdp.json, run in runs/room-fixed/"
@@ -72,12 +77,24 @@ run-antmaze: build
 
 test:
 	cargo test --release --locked
+	$(MAKE) test-python
 	$(MAKE) lint
+
+# The Python package: the extension module built by cargo (the same release build the rest
+# shares; `maturin develop` would rebuild every crate with its own flags) and placed in
+# python/hsg/, and python/ put on the venv's path (what an editable install does).
+python: build $(VENV)/.python
+	PYO3_PYTHON=$(PYTHON) cargo build --release --locked -p hsg-python
+	cp $(CARGO_TARGET_DIR)/release/lib_hsg.so python/hsg/_hsg$$($(PYTHON) -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))')
+	echo "$(CURDIR)/python" > $$($(PYTHON) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/hsg-dev.pth
+
+test-python: python
+	cd python && HSG=$(HSG) $(PYTHON) -m pytest -q tests
 
 # Formatting, and clippy's and rustdoc's warnings as errors (part of `make test`).
 lint:
-	cargo fmt --check
-	cargo clippy --release --locked --all-targets -- -D warnings
+	cargo fmt --all --check
+	PYO3_PYTHON=$(PYTHON) cargo clippy --release --locked --workspace --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" cargo doc --release --locked --no-deps --lib
 
 # The same suite with the libtorch backend compiled in: its passes checked against the plain ones.
@@ -95,7 +112,8 @@ reproduce: room-amdp
 	  RUNS=$(REPRO_RUNS) REPORT=docs/results scripts/room-experiment.sh
 
 # Python tools in a cached venv: numpy + scikit-learn (benchmark, fixtures), gymnasium +
-# MuJoCo (the ant benchmark), PyTorch (the DQN benchmark), cmake < 4 (the vendored ALE's CMakeLists predate CMake 4).
+# MuJoCo (the ant benchmark), the Python package's dependencies and tests (numpy, gymnasium,
+# tensorboard, pytest; ale-py for its benchmark against the real game), PyTorch (the DQN benchmark), cmake < 4 (the vendored ALE's CMakeLists predate CMake 4).
 $(PYTHON):
 	python3 -m venv $(VENV)
 
@@ -107,6 +125,10 @@ $(VENV)/.mujoco: $(PYTHON)
 	$(PYTHON) -m pip install --quiet "gymnasium[mujoco]==1.2.2"
 	touch $@
 
+$(VENV)/.python: $(PYTHON)
+	$(PYTHON) -m pip install --quiet "numpy==2.4.6" "gymnasium==1.2.2" "tensorboard==2.20.0" "pytest==8.4.2" "ale-py==0.12.1"
+	touch $@
+
 $(VENV)/.cmake: $(PYTHON)
 	$(PYTHON) -m pip install --quiet "cmake>=3.20,<4"
 	touch $@
@@ -115,13 +137,14 @@ $(VENV)/.torch: $(PYTHON)
 	$(PYTHON) -m pip install --quiet "torch==2.11.0"
 	touch $@
 
-bench: room-amdp $(VENV)/.sklearn $(VENV)/.mujoco $(VENV)/.torch
+bench: room-amdp python $(VENV)/.sklearn $(VENV)/.mujoco $(VENV)/.torch
 	cargo bench --locked --bench segment --bench room --bench antmaze --bench dqn
 	$(PYTHON) scripts/bench_segment.py --hsg $(HSG) --work $(CACHE)/bench --shipped demos/waypoints
 	$(PYTHON) scripts/bench_ant_mujoco.py
 	$(PYTHON) scripts/bench_dqn_torch.py --hsg $(HSG)
 	cargo build --release --locked --example ppo_standin
 	$(PYTHON) scripts/bench_ppo_torch.py --hsg $(HSG) --standin $(CARGO_TARGET_DIR)/release/examples/ppo_standin
+	$(PYTHON) scripts/bench_python_env.py
 
 fixtures: $(VENV)/.sklearn
 	$(PYTHON) scripts/dpgmm_fixture.py

@@ -73,7 +73,11 @@ struct Loaded {
 
 /// Loads the demos, selects features and settles the factors, as `extract` and `segment` share.
 fn load(paths: &[PathBuf], args: &FactorArgs) -> Result<Loaded> {
-    let demos = demo::read_all(paths)?;
+    settle(demo::read_all(paths)?, args)
+}
+
+/// Selects the features of `demos` and settles their factors as `args` say.
+fn settle(demos: Vec<Demonstration>, args: &FactorArgs) -> Result<Loaded> {
     if let Some(path) = &args.factors {
         let set = FactorSet::read(path)?;
         if let Some(first) = demos.first() {
@@ -147,24 +151,9 @@ fn features_file_name(source: &demo::DemoSource) -> String {
 
 /// `hsg segment`: TSC per factor, subgoals.json.
 pub fn segment(args: SegmentArgs, progress: &dyn Progress) -> Result<Outcome> {
-    let params = TscParams {
-        window: args.window,
-        rho: args.rho,
-        copies: args.copies,
-        seed: args.seed,
-        regime_components: args.regime_components,
-        state_components: args.state_components,
-        time_components: args.time_components,
-        reg_covar: args.reg_covar,
-        cross_factor: !args.no_cross_factor,
-        goals: !args.no_goals,
-        tol: args.tol,
-        max_iter: args.max_iter,
-        ..TscParams::default()
-    };
-    params.check()?;
-    let Loaded { features, factors, chosen, .. } = load(&args.demos, &args.factors)?;
-    let subgoals = tsc::segment(&features, &factors, &params, progress)?;
+    // The parameters are checked before any file is read.
+    tsc_params(&args).check()?;
+    let (subgoals, chosen) = segment_demonstrations(demo::read_all(&args.demos)?, &args, progress)?;
     subgoals.write(&args.output)?;
     if args.json && !crate::io::is_stdio(&args.output) {
         return Ok(Outcome { stdout: Some(subgoals.to_json()), ..Outcome::default() });
@@ -181,6 +170,39 @@ pub fn segment(args: SegmentArgs, progress: &dyn Progress) -> Result<Outcome> {
             output_name(&args.output)
         ),
     )))
+}
+
+/// TSC's parameters as `hsg segment`'s flags set them.
+fn tsc_params(args: &SegmentArgs) -> TscParams {
+    TscParams {
+        window: args.window,
+        rho: args.rho,
+        copies: args.copies,
+        seed: args.seed,
+        regime_components: args.regime_components,
+        state_components: args.state_components,
+        time_components: args.time_components,
+        reg_covar: args.reg_covar,
+        cross_factor: !args.no_cross_factor,
+        goals: !args.no_goals,
+        tol: args.tol,
+        max_iter: args.max_iter,
+        ..TscParams::default()
+    }
+}
+
+/// What `hsg segment` computes of demonstrations read already (`args.demos` is not read):
+/// the subgoals, and the feature choice's lines when `args` names no features. Python's
+/// `hsg.segment` calls this on arrays, so both give the same numbers.
+pub fn segment_demonstrations(
+    demos: Vec<Demonstration>,
+    args: &SegmentArgs,
+    progress: &dyn Progress,
+) -> Result<(tsc::SubgoalsFile, Vec<String>)> {
+    let params = tsc_params(args);
+    params.check()?;
+    let Loaded { features, factors, chosen, .. } = settle(demos, &args.factors)?;
+    Ok((tsc::segment(&features, &factors, &params, progress)?, chosen))
 }
 
 /// `hsg build`: the abstract MDP of a subgoals.json over a simulator, amdp.json.

@@ -23,14 +23,7 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Vec<Demonstration>> {
     let mut reader = csv::ReaderBuilder::new().has_headers(true).trim(csv::Trim::All).from_reader(bytes);
     let header = reader.headers().map_err(|e| csv_error(path, &e))?.clone();
     let columns: Vec<String> = header.iter().map(str::to_owned).collect();
-    for (i, name) in columns.iter().enumerate() {
-        if name.is_empty() {
-            return Err(Error::malformed(path, "line 1", format!("column {} has an empty name", i + 1)));
-        }
-        if columns[..i].contains(name) {
-            return Err(Error::malformed(path, "line 1", format!("duplicate column name \"{name}\"")));
-        }
-    }
+    check_columns(path, "line 1", &columns)?;
     let width = columns.len();
     let mut values = Vec::new();
     let mut record = csv::StringRecord::new();
@@ -62,6 +55,49 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Vec<Demonstration>> {
     if values.is_empty() {
         return Err(Error::unusable(path, "header only: expected at least one row of data after the header"));
     }
+    demonstrations(path, columns, values, width)
+}
+
+/// A table of `columns` and row-major `values` that did not come from a CSV (an array handed to
+/// `hsg.segment` from Python, named `name`), checked as a CSV's would be: one demonstration, or
+/// one per value of its `episode` column. Errors name the row (from 0) and the column.
+pub fn from_table(name: &Path, columns: Vec<String>, values: Vec<f64>) -> Result<Vec<Demonstration>> {
+    check_columns(name, "columns", &columns)?;
+    let width = columns.len();
+    if values.is_empty() || !values.len().is_multiple_of(width) {
+        return Err(Error::unusable(
+            name,
+            format!("expected rows of {width} values (one per column), got {} values", values.len()),
+        ));
+    }
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        return Err(Error::malformed(
+            name,
+            format!("row {}, column \"{}\"", i / width, columns[i % width]),
+            format!("expected a finite number, found {}", values[i]),
+        ));
+    }
+    demonstrations(name, columns, values, width)
+}
+
+/// Column names are not empty and not repeated; `place` says where they were given.
+fn check_columns(path: &Path, place: &str, columns: &[String]) -> Result<()> {
+    if columns.is_empty() {
+        return Err(Error::malformed(path, place, "no columns"));
+    }
+    for (i, name) in columns.iter().enumerate() {
+        if name.is_empty() {
+            return Err(Error::malformed(path, place, format!("column {} has an empty name", i + 1)));
+        }
+        if columns[..i].contains(name) {
+            return Err(Error::malformed(path, place, format!("duplicate column name \"{name}\"")));
+        }
+    }
+    Ok(())
+}
+
+/// The demonstrations of a checked table: one, or one per `episode`.
+fn demonstrations(path: &Path, columns: Vec<String>, values: Vec<f64>, width: usize) -> Result<Vec<Demonstration>> {
     let source = DemoSource { file: path.to_path_buf(), episode: None };
     let Some(ep) = columns.iter().position(|c| c == "episode") else {
         return Ok(vec![Demonstration::new(source, columns, values)]);

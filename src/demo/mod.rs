@@ -10,7 +10,7 @@ pub mod waypoints;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-pub use csv_io::{read_demonstrations, write_csv};
+pub use csv_io::{from_table, read_demonstrations, write_csv};
 
 use crate::error::Result;
 
