@@ -547,3 +547,32 @@ fn report_draws_the_map_of_the_first_run_with_an_abstract_mdp_and_says_what_it_w
     assert!(dir.path().join("both/subgoals.png").exists(), "{said}");
     assert!(said.contains("subgoals.png"), "{said}");
 }
+
+/// `[init] from` a run whose options differ: exit 2 and one line naming the config, the key
+/// and the difference.
+#[test]
+fn training_from_a_run_with_other_options_exits_2_naming_the_difference() {
+    let dir = tempfile::tempdir().unwrap();
+    let amdp = dir.path().join("amdp.json");
+    common::room_amdp().write(&amdp).unwrap();
+    let set = |k: &str, v: &Path| format!("{k}={:?}", v.display().to_string());
+    let source = dir.path().join("source");
+    hsg()
+        .args(["train", "--config", "configs/room-fixed.toml", "-q", "--set", "steps=500"])
+        .args(["--set", &set("amdp", &amdp), "--set", &set("run_dir", &source)])
+        .assert()
+        .success();
+    let mut other: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&amdp).unwrap()).unwrap();
+    other["options"][2]["target"][0] = serde_json::json!(70.0);
+    let moved = dir.path().join("other.json");
+    std::fs::write(&moved, other.to_string()).unwrap();
+    let out = hsg()
+        .args(["train", "--config", "configs/room.toml", "-q", "--set", "steps=500"])
+        .args(["--set", &set("amdp", &moved), "--set", &set("run_dir", &dir.path().join("new"))])
+        .args(["--set", &set("init.from", &source)])
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("init.from: ") && stderr.contains("option x+y/2 targets"), "{stderr}");
+}

@@ -744,3 +744,91 @@ fn a_flat_runs_eval_trajectories_name_no_option() {
     let option = demo.column_index("option").expect("an option column");
     assert!(!demo.is_empty() && (0..demo.len()).all(|t| demo.row(t)[option] == -1.0));
 }
+
+/// A room run of `steps` in dir/name on the shipped abstract MDP (`amdp` overrides it), its
+/// config's extra lines `extra` (top-level keys first, then tables).
+fn init_run(dir: &Path, name: &str, meta: &str, steps: u64, extra: &str) -> Result<std::path::PathBuf, hsg::Error> {
+    let amdp = room_amdp(dir);
+    let text = format!(
+        "env = \"room\"\namdp = {amdp:?}\nmeta = {meta:?}\nsteps = {steps}\nseed = 5\nrun_dir = {:?}\n\
+         option_timeout = 200\ncheckpoint_every = 0\n{extra}\n[dqn]\nlearning_starts = 300\nepsilon_steps = 3000\n",
+        dir.join(name)
+    );
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    train(&TrainConfig::read(&path)?, false, &Quiet)?;
+    Ok(dir.join(name))
+}
+
+fn weights_files(run: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<_> = std::fs::read_dir(run.join("options"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "safetensors"))
+        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn a_run_started_from_a_finished_one_plays_its_networks_and_frozen_options_never_learn() {
+    let dir = tempfile::tempdir().unwrap();
+    let source = init_run(dir.path(), "source", "fixed", 6_000, "").unwrap();
+    let from = format!("[init]\nfrom = {source:?}");
+    let eval = |run: &Path| {
+        hsg::train::evaluate(run, 5, 9, hsg::train::Exploration::Epsilon(0.05), hsg::train::Networks::Final).unwrap()
+    };
+    // Frozen: the options act for 6,000 steps and their files are the source's, byte for byte;
+    // the Q-table learned (a meta.json with values).
+    let frozen = init_run(dir.path(), "frozen", "q_learning", 6_000, &format!("{from}\noptions = \"frozen\"")).unwrap();
+    assert_eq!(weights_files(&frozen), weights_files(&source), "frozen options changed");
+    let table = std::fs::read_to_string(frozen.join("meta.json")).unwrap();
+    assert!(table.contains("\"updates\"") && table.len() > 100, "the meta-controller learned: {table}");
+    // Fine-tuned: they learn on (so the comparison above can fail).
+    let tuned = init_run(dir.path(), "tuned", "q_learning", 6_000, &from).unwrap();
+    assert_ne!(weights_files(&tuned), weights_files(&source), "fine-tuned options learn");
+    // A loaded option explores from epsilon_end (0.1), not from 1 as the source's rarely called
+    // options still did at 5,000 steps.
+    let epsilons = |run: &Path| -> Vec<f32> {
+        let events = read_events(&run.join(EVENT_FILE)).unwrap();
+        let first = events.iter().find(|e| e.values.iter().any(|(t, _)| t.ends_with("/epsilon"))).unwrap();
+        first.values.iter().filter(|(t, _)| t.ends_with("/epsilon")).map(|v| v.1).collect()
+    };
+    assert!(epsilons(&tuned).iter().all(|&e| (e - 0.1).abs() < 1e-6), "{:?}", epsilons(&tuned));
+    assert!(epsilons(&source).iter().any(|&e| e > 0.5), "{:?}", epsilons(&source));
+    // A frozen fixed run plays the source's networks: the same eval, call for call.
+    let replayed = init_run(dir.path(), "replayed", "fixed", 1_000, &format!("{from}\noptions = \"frozen\"")).unwrap();
+    let (a, b) = (eval(&source), eval(&replayed));
+    assert!(a.option_ends.values().map(|ends| ends.values().sum::<usize>()).sum::<usize>() > 10, "calls to compare");
+    assert_eq!((a.mean_return, a.mean_length, &a.option_ends), (b.mean_return, b.mean_length, &b.option_ends));
+}
+
+#[test]
+fn a_run_whose_options_differ_is_refused_naming_the_difference() {
+    let dir = tempfile::tempdir().unwrap();
+    let source = init_run(dir.path(), "source", "fixed", 1_000, "").unwrap();
+    // Another abstract MDP: the shipped one with one option's target moved.
+    let mut amdp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(room_amdp(dir.path())).unwrap()).unwrap();
+    amdp["options"][2]["target"][0] = serde_json::json!(70.0);
+    let moved = dir.path().join("moved.json");
+    std::fs::write(&moved, amdp.to_string()).unwrap();
+    let text = format!(
+        "env = \"room\"\namdp = {moved:?}\nmeta = \"fixed\"\nsteps = 1000\nseed = 5\nrun_dir = {:?}\n[init]\nfrom = {source:?}\n",
+        dir.path().join("other")
+    );
+    std::fs::write(dir.path().join("other.toml"), text).unwrap();
+    let e = train(&TrainConfig::read(&dir.path().join("other.toml")).unwrap(), false, &Quiet).unwrap_err();
+    let message = e.to_string();
+    assert!(e.is_bad_input() && message.contains("init.from") && message.contains("x+y/2 targets"), "{message}");
+    // A flat run cannot start from a hierarchy's options.
+    let e = init_run(dir.path(), "flat", "flat", 1_000, &format!("[init]\nfrom = {source:?}")).unwrap_err();
+    assert!(e.to_string().contains("flat run's network"), "{e}");
+    // Nor from a folder that is not a run.
+    let e = init_run(dir.path(), "nowhere", "fixed", 1_000, "[init]\nfrom = \"no-such-run\"").unwrap_err();
+    assert!(e.to_string().contains("no-such-run is not a run of hsg train"), "{e}");
+    // init's other keys need `from`.
+    let e = init_run(dir.path(), "alone", "fixed", 1_000, "[init]\noptions = \"frozen\"").unwrap_err();
+    assert!(e.to_string().contains("init.from"), "{e}");
+}

@@ -92,15 +92,17 @@ pub fn build(
             let (mut low, mut high) = (space.low.clone(), space.high.clone());
             low.extend(vec![0.0; goals]);
             high.extend(vec![1.0; goals]);
-            let controller = Dqn::with_inputs(config.dqn.clone(), &inputs, &low, &high, names.len(), &mut init);
+            let controller =
+                Dqn::with_inputs(config.init.dqn_params(&config.dqn), &inputs, &low, &high, names.len(), &mut init);
             Ok(GoalController::for_each_goal(controller, goals, config.hdqn.goal_epsilon_floor)
                 .into_iter()
                 .map(|g| Box::new(g) as Box<dyn OptionLearner>)
                 .collect())
         }
         ActionSpace::Discrete(names) => {
-            let mut learners: Vec<Dqn> =
-                (0..count).map(|_| Dqn::new(config.dqn.clone(), &space, names.len(), &mut init)).collect();
+            let mut learners: Vec<Dqn> = (0..count)
+                .map(|_| Dqn::new(config.init.dqn_params(&config.dqn), &space, names.len(), &mut init))
+                .collect();
             if let Some(amdp) = amdp {
                 let amdp = Arc::new(amdp.clone());
                 for (o, dqn) in learners.iter_mut().enumerate() {

@@ -7,7 +7,8 @@
 //! training and `eval.rs` share: call-and-return on `num_envs` simulators in lock step),
 //! `shaping.rs` (the maze's shaping rewards: toward the goal, the tilt's cost), [`records`]
 //! (metrics.csv, options.csv), [`checkpoint`] (what [`resume`] continues from, bit for bit),
-//! [`lock`] (one process writes a run folder at a time),
+//! [`lock`] (one process writes a run folder at a time), [`init`] (starting from a finished
+//! run's networks),
 //! [`best`] (each option's best network), [`life`] (lost lives), [`demos`] (the
 //! demonstrations as experience), [`tensorboard`] (the curves, live) and [`sweep`] (many runs
 //! as one job list).
@@ -17,6 +18,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod demos;
 mod eval;
+pub mod init;
 pub mod learners;
 pub mod life;
 pub mod lock;
@@ -37,6 +39,7 @@ pub use route::{route_text, RouteStep};
 
 use std::path::{Path, PathBuf};
 
+use crate::agent::learner::OptionLearner;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 use checkpoint::RunState;
@@ -144,6 +147,12 @@ pub fn resume(run_dir: &Path, progress: &dyn TrainProgress) -> Result<TrainRepor
 fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) -> Result<TrainReport> {
     let mut runner = Runner::new(config.env.open(&config.simulator_settings(), None, config.num_envs)?);
     let learners::Agents { mut hierarchy, names, mut learners } = learners::agents(config, runner.first_env(), true)?;
+    if from.is_none() {
+        init::load(config, hierarchy.as_mut(), &names, &mut learners)?;
+    }
+    if config.init.options == init::Reuse::Frozen {
+        learners = learners.into_iter().map(|l| Box::new(init::Frozen(l)) as Box<dyn OptionLearner>).collect();
+    }
     // Before config.toml is written: a Ctrl-C from then on stops the run with a checkpoint.
     progress.start(config.budget());
     let mut state = match from {

@@ -131,6 +131,9 @@ pub struct TrainConfig {
     /// The real game's settings.
     #[serde(default)]
     pub ale: AleConfig,
+    /// Where the networks start: a finished run's, fine-tuned or frozen ([`super::init`]).
+    #[serde(default)]
+    pub init: super::init::InitConfig,
 }
 
 fn default_num_envs() -> usize {
@@ -299,6 +302,7 @@ impl TrainConfig {
             .meta_params
             .check()
             .map_err(|(key, message)| Error::malformed(path, format!("meta_params.{key}"), message))?;
+        config.init.check().map_err(|(key, message)| Error::malformed(path, format!("init.{key}"), message))?;
         if !(0.0..=1.0).contains(&config.policy_reuse.start) {
             return Err(Error::malformed(path, "policy_reuse.start", "must lie in [0, 1]"));
         }
@@ -448,6 +452,7 @@ fn resolved(config: &TrainConfig) -> Result<String> {
     config.run_dir = absolute(&config.run_dir)?;
     config.amdp = config.amdp.as_deref().map(absolute).transpose()?;
     config.demos = config.demos.as_deref().map(absolute).transpose()?;
+    config.init.from = config.init.from.as_deref().map(absolute).transpose()?;
     let mut table = toml::Table::try_from(&config).map_err(|e| failed(&e))?;
     for key in foreign_sections(config.simulator()).0 {
         table.remove(*key);
