@@ -435,6 +435,13 @@ pub struct EvalArgs {
     /// Where to write the summary (`-`: stdout) [default: RUN/eval.json].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+    /// Play the run in another simulator than it trained in: options trained in the built-in
+    /// room in the real game (`ale:montezuma_revenge`, feature `ale`), zero shot, or the game's in
+    /// the room. The networks read their inputs by name; a network that sees a feature the
+    /// target lacks (the room's door flags, the game's skull_y and room) is refused, so such
+    /// options are trained with `[dqn] ignore_features` set to those
+    #[arg(long, value_name = "ENV")]
+    pub env: Option<Simulator>,
     /// Also write each episode to DIR/episode_NNN.csv, as `hsg replay` writes a demo, plus the
     /// `option` (its index in amdp.json; -1: flat) that took each action: `hsg render --env
     /// antmaze DIR/*.csv` draws the agent's paths, `hsg replay --seed <seed + NNN>` replays one.

@@ -61,3 +61,52 @@ fn the_game_demos_last_options_are_reached_when_the_door_opens_and_not_before() 
     let subgoals = common::subgoals_of("demos/ale-room", &["x", "y", "has_key"]);
     common::last_options_reached_when_the_door_opens(&mut game, hsg::env::Simulator::Ale, "demos/ale-room", &subgoals);
 }
+
+/// `[ale] task`, as the room's: replaying the shipped game demos, the door the task does not
+/// count pays nothing and ends nothing (the game goes on), the one it counts pays 300 and ends
+/// the episode, and `key_only` ends at the key.
+#[test]
+fn a_task_in_the_game_changes_only_what_pays_and_what_ends_the_episode() {
+    use hsg::env::ale::AleConfig;
+    use hsg::env::room::RoomTask;
+    use hsg::env::{recorded_actions, Env};
+    if !common::rom_or_skip() {
+        return;
+    }
+    let mut sides = std::collections::BTreeSet::new();
+    let mut files: Vec<_> = std::fs::read_dir("demos/ale-room").unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    for file in &files {
+        let path = file.display();
+        let demo = &hsg::demo::read_demonstrations(file).unwrap()[0];
+        let x = demo.column_index("x").unwrap();
+        let left = demo.row(demo.len() - 1)[x] < 76.0;
+        sides.insert(left);
+        let play = |task: RoomTask| {
+            let config = AleConfig { task, ..AleConfig::default() };
+            let mut game = hsg::env::ale::open_games(&config, None, 1).unwrap().remove(0);
+            game.reset(0);
+            let actions = recorded_actions(demo, &game.action_space()).unwrap();
+            let (mut total, mut end) = (0.0, None);
+            for (t, a) in actions.iter().enumerate() {
+                let s = game.step(a).unwrap();
+                total += s.reward;
+                if s.done() {
+                    end = Some((t, game.is_success(&s)));
+                    break;
+                }
+            }
+            (total, end)
+        };
+        let (paid, end) = play(RoomTask::EitherDoor);
+        let (t_door, success) = end.expect("the demo opens a door");
+        assert!(paid == 400.0 && success, "{path}");
+        let (same, other) =
+            if left { (RoomTask::LeftDoor, RoomTask::RightDoor) } else { (RoomTask::RightDoor, RoomTask::LeftDoor) };
+        assert_eq!(play(same), (400.0, Some((t_door, true))), "{path}");
+        assert_eq!(play(other), (100.0, None), "{path}: the other door pays nothing and the game goes on");
+        let (key, key_end) = play(RoomTask::KeyOnly);
+        assert!(key == 100.0 && key_end.is_some_and(|(t, s)| s && t < t_door), "{path}");
+    }
+    assert_eq!(sides.len(), 2, "game demos through both doors");
+}

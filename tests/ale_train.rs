@@ -72,3 +72,44 @@ fn a_short_real_game_run_trains_and_a_stopped_run_resumes_to_the_same_bytes() {
         assert!(a == b, "{file} differs after the resume");
     }
 }
+
+/// Sim to real: a run trained in the built-in room, its options blind to the features the game
+/// lacks, plays the game zero shot (`hsg eval RUN --env ale:montezuma_revenge`), every option
+/// called; the game's simulator, not the room's, is what eval stepped.
+#[test]
+fn options_trained_in_the_room_play_the_real_game() {
+    if !common::rom_or_skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let amdp = dir.path().join("amdp.json");
+    common::room_amdp().write(&amdp).unwrap();
+    let set = [
+        format!("amdp={:?}", amdp.display().to_string()),
+        format!("run_dir={:?}", dir.path().join("room").display().to_string()),
+        "steps=3000".to_owned(),
+        "dqn.learning_starts=500".to_owned(),
+        r#"dqn.ignore_features=["left_door_open", "right_door_open"]"#.to_owned(),
+    ];
+    let config = TrainConfig::read_with_overrides(Path::new("configs/room-fixed.toml"), &set).unwrap();
+    train(&config, false, &Quiet).unwrap();
+    let play = |env| {
+        hsg::train::EvalRequest {
+            run_dir: &config.run_dir,
+            episodes: 2,
+            seed: 3,
+            exploration: hsg::train::Exploration::Epsilon(0.05),
+            meta_epsilon: 0.0,
+            networks: hsg::train::Networks::Final,
+            trajectories: None,
+            env,
+        }
+        .evaluate()
+        .unwrap()
+    };
+    let (room, game) = (play(None), play(Some(hsg::env::Simulator::Ale)));
+    assert_eq!(game.episodes, 2);
+    assert!(game.option_ends.values().any(|ends| ends.values().sum::<usize>() > 0), "the options acted in the game");
+    // The two simulators differ (the game's skull, its timing), so do the episodes.
+    assert_ne!((room.mean_length, &room.option_ends), (game.mean_length, &game.option_ends));
+}

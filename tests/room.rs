@@ -310,3 +310,54 @@ fn the_shipped_room_demos_are_what_the_expert_plays() {
         assert!(std::fs::read(&written).unwrap() == std::fs::read(&shipped).unwrap(), "{} differs", shipped.display());
     }
 }
+
+/// `[room] task`: the same dynamics, another reward and end. The expert's demo opens the left or
+/// the right door; under the other door's task that door pays nothing and ends nothing, and
+/// `key_only` ends at the key.
+#[test]
+fn a_task_changes_only_what_pays_and_what_ends_the_episode() {
+    use hsg::env::room::RoomTask;
+    let demos = expert::demonstrations(10, 0).unwrap();
+    let mut sides = std::collections::BTreeSet::new();
+    for demo in &demos {
+        let space = Room::new(RoomConfig::default()).action_space();
+        let actions = hsg::env::recorded_actions(demo, &space).unwrap();
+        let x = demo.column_index("x").unwrap();
+        let left = demo.row(demo.len() - 1)[x] < 76.0;
+        sides.insert(left);
+        let play = |task: RoomTask| {
+            let mut r = Room::new(RoomConfig { task, ..RoomConfig::default() });
+            r.reset(0);
+            let (mut total, mut trace, mut end) = (0.0, Vec::new(), None);
+            for (t, a) in actions.iter().enumerate() {
+                let s = r.step(a).unwrap();
+                total += s.reward;
+                trace.push(r.observation().to_vec());
+                if s.done() {
+                    end = Some((t, r.is_success(&s)));
+                    break;
+                }
+            }
+            (total, trace, end)
+        };
+        let (either, path, end) = play(RoomTask::EitherDoor);
+        assert_eq!(either, 400.0);
+        let (t_door, success) = end.unwrap();
+        assert!(success);
+        let (same, other) =
+            if left { (RoomTask::LeftDoor, RoomTask::RightDoor) } else { (RoomTask::RightDoor, RoomTask::LeftDoor) };
+        assert_eq!(play(same), (400.0, path.clone(), Some((t_door, true))));
+        // The other door's task: the door still opens (the same trajectory), pays nothing, and
+        // the episode goes on past it.
+        let (paid, other_path, other_end) = play(other);
+        assert_eq!(paid, 100.0);
+        assert_eq!(other_path[..path.len()], path[..]);
+        assert!(other_end.is_none_or(|(t, _)| t > t_door));
+        // key_only: 100 and the end at the key.
+        let (key, key_path, key_end) = play(RoomTask::KeyOnly);
+        assert_eq!(key, 100.0);
+        let (t_key, key_success) = key_end.unwrap();
+        assert!(key_success && t_key < t_door && key_path[..] == path[..=t_key]);
+    }
+    assert_eq!(sides.len(), 2, "demos through both doors");
+}

@@ -832,3 +832,32 @@ fn a_run_whose_options_differ_is_refused_naming_the_difference() {
     let e = init_run(dir.path(), "alone", "fixed", 1_000, "[init]\noptions = \"frozen\"").unwrap_err();
     assert!(e.to_string().contains("init.from"), "{e}");
 }
+
+/// `hsg eval RUN --env` another simulator: a network that sees a feature the target lacks is
+/// refused before anything plays, naming the feature and the training setting that avoids it.
+#[test]
+fn a_room_run_whose_networks_see_the_door_flags_is_refused_in_the_real_game() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = init_run(dir.path(), "room", "fixed", 500, "").unwrap();
+    let e = hsg::train::EvalRequest { env: Some(Simulator::Ale), ..request(&run) }.evaluate().unwrap_err();
+    let message = e.to_string();
+    assert!(
+        e.is_bad_input() && message.contains("\"left_door_open\"") && message.contains("ignore_features"),
+        "{message}"
+    );
+    let e = hsg::train::EvalRequest { env: Some(Simulator::AntMaze), ..request(&run) }.evaluate().unwrap_err();
+    assert!(e.to_string().contains("cannot play antmaze"), "{e}");
+}
+
+fn request(run: &Path) -> hsg::train::EvalRequest<'_> {
+    hsg::train::EvalRequest {
+        run_dir: run,
+        episodes: 1,
+        seed: 0,
+        exploration: hsg::train::Exploration::Epsilon(0.05),
+        meta_epsilon: 0.0,
+        networks: hsg::train::Networks::Final,
+        trajectories: None,
+        env: None,
+    }
+}

@@ -50,15 +50,17 @@ pub fn eval(args: EvalArgs) -> Result<Outcome> {
     let networks = if args.best { train::Networks::Best } else { train::Networks::Final };
     // eval.json goes into the run: no training of it may be writing there meanwhile.
     let _lock = (args.output.is_none() && args.run.is_dir()).then(|| train::RunLock::acquire(&args.run)).transpose()?;
-    let evaluation = train::evaluate_into(
-        &args.run,
-        args.episodes as usize,
-        args.seed,
+    let evaluation = train::EvalRequest {
+        run_dir: &args.run,
+        episodes: args.episodes as usize,
+        seed: args.seed,
         exploration,
-        args.meta_epsilon,
+        meta_epsilon: args.meta_epsilon,
         networks,
-        args.trajectories.as_deref(),
-    )?;
+        trajectories: args.trajectories.as_deref(),
+        env: args.env,
+    }
+    .evaluate()?;
     let path = args.output.clone().unwrap_or_else(|| args.run.join("eval.json"));
     crate::io::write_json(&path, &evaluation)?;
     if args.json && !crate::io::is_stdio(&path) {

@@ -145,11 +145,15 @@ pub struct AleConfig {
     pub end_on_door: bool,
     /// Truncate after this many agent steps.
     pub max_steps: usize,
+    /// What is paid for and ends the episode, as the room's `task` (which door opened is told
+    /// by the agent's x from RAM on the step the game pays 300: left of the room's middle, the
+    /// left door).
+    pub task: crate::env::room::RoomTask,
 }
 
 impl Default for AleConfig {
     fn default() -> Self {
-        AleConfig { end_on_door: true, max_steps: 5_000 }
+        AleConfig { end_on_door: true, max_steps: 5_000, task: crate::env::room::RoomTask::EitherDoor }
     }
 }
 
@@ -235,6 +239,31 @@ impl Ale {
             skull_x: o[SKULL_X] + SKULL_OFFSET,
             skull_dir: o[SKULL_DIR],
         }
+    }
+
+    /// The game's step as the task pays it (after `observe`): a door the task does not count
+    /// pays nothing and ends nothing; `key_only` ends at the key.
+    fn task_step(&self, mut step: Step) -> Step {
+        use crate::env::room::RoomTask;
+        let task = self.config.task;
+        if step.reward >= 300.0 {
+            let door = usize::from(self.observation[0] >= 76.0);
+            let counts = match task {
+                RoomTask::EitherDoor => true,
+                RoomTask::LeftDoor => door == 0,
+                RoomTask::RightDoor => door == 1,
+                RoomTask::KeyOnly => false,
+            };
+            if counts {
+                step.terminated |= self.config.end_on_door;
+            } else {
+                step.reward -= 300.0;
+            }
+        }
+        if task == RoomTask::KeyOnly && step.reward >= 100.0 {
+            step.terminated = true;
+        }
+        step
     }
 
     fn observe(&mut self) {
@@ -379,13 +408,11 @@ impl Env for Ale {
                 break;
             }
         }
-        if self.config.end_on_door && step.reward >= 300.0 {
-            step.terminated = true;
-        }
         self.steps += 1;
+        self.observe();
+        step = self.task_step(step);
         step.truncated = !step.terminated && self.steps >= self.config.max_steps;
         self.done = step.done();
-        self.observe();
         Ok(step)
     }
 
@@ -407,12 +434,16 @@ impl Env for Ale {
 
     fn goal_regions(&self) -> Vec<GoalRegion> {
         // The doors too (the game's agent opens the right one walking from x 128).
-        crate::env::room::door_regions()
+        crate::env::room::Room::new(crate::env::room::RoomConfig { task: self.config.task, ..Default::default() })
+            .goal_regions()
     }
 
     fn is_success(&self, step: &Step) -> bool {
-        // A door pays 300, as in the room.
-        step.reward >= 300.0
+        // A door the task pays for pays 300, as in the room; the key 100.
+        match self.config.task {
+            crate::env::room::RoomTask::KeyOnly => step.reward >= 100.0,
+            _ => step.reward >= 300.0,
+        }
     }
 }
 

@@ -13,7 +13,7 @@ use super::learners;
 use super::records::OptionEnd;
 use super::rollout::{Agent, Mode, Runner, Tally};
 use super::route::RouteStep;
-use super::TrainConfig;
+use super::{Simulator, TrainConfig};
 use crate::agent::learner::EvalPolicy;
 use crate::error::{Error, Result};
 use crate::io::read_json;
@@ -93,23 +93,92 @@ pub fn evaluate_into(
     networks: Networks,
     trajectories: Option<&Path>,
 ) -> Result<Evaluation> {
-    let config = TrainConfig::read_run(&run_dir.join("config.toml"))?;
-    let play = Play { run_dir, episodes, seed, exploration, meta_epsilon, networks, trajectories };
-    play.on(&config)
+    EvalRequest { run_dir, episodes, seed, exploration, meta_epsilon, networks, trajectories, env: None }.evaluate()
 }
 
-/// What [`evaluate`] was asked for.
-struct Play<'a> {
-    run_dir: &'a Path,
-    episodes: usize,
-    seed: u64,
-    exploration: Exploration,
-    meta_epsilon: f64,
-    networks: Networks,
-    trajectories: Option<&'a Path>,
+/// Everything `hsg eval` can ask for; [`EvalRequest::evaluate`] plays it.
+pub struct EvalRequest<'a> {
+    /// The run.
+    pub run_dir: &'a Path,
+    /// Episodes to play.
+    pub episodes: usize,
+    /// The first episode's seed (episode i plays seed + i).
+    pub seed: u64,
+    /// How the options explore.
+    pub exploration: Exploration,
+    /// A learning meta-controller's chance of a random allowed option.
+    pub meta_epsilon: f64,
+    /// The final or the best networks.
+    pub networks: Networks,
+    /// Where to write each episode as a CSV, if anywhere.
+    pub trajectories: Option<&'a Path>,
+    /// Another simulator to play the run in than the one it trained in: options trained in the
+    /// built-in room played in the real game (`hsg eval RUN --env ale:montezuma_revenge`).
+    pub env: Option<Simulator>,
 }
 
-impl Play<'_> {
+impl EvalRequest<'_> {
+    /// Plays the episodes and summarises them.
+    pub fn evaluate(&self) -> Result<Evaluation> {
+        let mut config = TrainConfig::read_run(&self.run_dir.join("config.toml"))?;
+        if let Some(env) = self.env {
+            retarget(&mut config, env, self.run_dir)?;
+        }
+        self.on(&config)
+    }
+}
+
+/// The run's config for playing in `env` instead of the simulator it trained in, the room's and
+/// the game's DQN options standing in for each other: the target's settings with the run's
+/// task, and the target's features that the networks do not see ignored (they read their
+/// inputs by name; the shared features have the same bounds in both). Refused when the networks
+/// see a feature the target lacks, naming it and what to train with instead.
+fn retarget(config: &mut TrainConfig, env: Simulator, run_dir: &Path) -> Result<()> {
+    if env == config.env {
+        return Ok(());
+    }
+    let room_or_game = |s: Simulator| matches!(s, Simulator::Room | Simulator::Ale);
+    if !room_or_game(env) || !room_or_game(config.env) {
+        return Err(Error::Usage(format!("--env: a run trained in {} cannot play {env}", config.env)));
+    }
+    let options = run_dir.join("options");
+    let first = std::fs::read_dir(&options)
+        .map_err(|source| Error::Read { path: options.clone(), source })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "safetensors"))
+        .min()
+        .ok_or_else(|| Error::unusable(&options, "no networks (options/*.safetensors)"))?;
+    let file = crate::agent::tensors::TensorFile::read(&first)?;
+    let inputs: Vec<&str> = file.metadata.get("inputs").map_or(Vec::new(), |i| i.split(',').collect());
+    let target: &[&str] = match env {
+        Simulator::Ale => &crate::env::ale::FEATURES,
+        _ => &crate::env::room::FEATURES,
+    };
+    if let Some(missing) = inputs.iter().find(|i| !target.contains(i)) {
+        let lacks: Vec<&str> = crate::env::room::FEATURES
+            .iter()
+            .chain(&crate::env::ale::FEATURES)
+            .copied()
+            .filter(|f| !(crate::env::room::FEATURES.contains(f) && crate::env::ale::FEATURES.contains(f)))
+            .collect();
+        return Err(Error::unusable(
+            run_dir,
+            format!(
+                "its networks see \"{missing}\", which {env} does not have; options that play both are trained \
+                 with [dqn] ignore_features = {lacks:?}"
+            ),
+        ));
+    }
+    config.dqn.ignore_features = target.iter().filter(|f| !inputs.contains(f)).map(|f| f.to_string()).collect();
+    match env {
+        Simulator::Ale => config.ale.task = config.room.task,
+        _ => config.room.task = config.ale.task,
+    }
+    config.env = env;
+    Ok(())
+}
+
+impl EvalRequest<'_> {
     fn on(&self, config: &TrainConfig) -> Result<Evaluation> {
         let mut runner = Runner::new(config.env.open(&config.simulator_settings(), None, config.num_envs)?);
         let learners::Agents { mut hierarchy, names, mut learners } =

@@ -32,7 +32,7 @@ pub mod tensorboard;
 pub use crate::env::Simulator;
 pub use checkpoint::checkpoint_dir;
 pub use config::{MetaKind, TrainConfig};
-pub use eval::{evaluate, evaluate_into, Evaluation, Exploration, Networks};
+pub use eval::{evaluate, evaluate_into, EvalRequest, Evaluation, Exploration, Networks};
 pub use lock::RunLock;
 pub use records::{read_metrics, read_option_calls, EpisodeRecord, OptionCallRow, OptionEnd, OptionRecord};
 pub use route::{route_text, RouteStep};

@@ -24,6 +24,10 @@
 //!   floor; touching one with the key opens it (and uses the key up).
 //! - **Lives**: 5 spare lives. Death freezes the agent for 13 steps, then it respawns at the
 //!   start with one life fewer; dying with no spare life ends the episode (`terminated`).
+//! - **Task** (`task`): what is paid for and ends the episode, the dynamics the same in all:
+//!   `either_door` (the paper's: the key 100, either door 300), `left_door` or `right_door` (the
+//!   other door still opens and uses the key up, but pays nothing and ends nothing), `key_only`
+//!   (the key 100, and the episode ends there).
 //! - The episode also ends when a door opens (`end_on_door`, default on, as in the seed paper),
 //!   at the first lost life with `end_on_life_loss` (the usual DQN training wrapper), and is
 //!   `truncated` after `max_steps` steps.
@@ -144,6 +148,36 @@ pub struct RoomConfig {
     pub noop_max: usize,
     /// End the episode at the first lost life (the usual DQN training wrapper; off by default).
     pub end_on_life_loss: bool,
+    /// What is paid for and ends the episode.
+    pub task: RoomTask,
+}
+
+/// What the room pays for and when its episode ends (`[room] task`); the dynamics are the same
+/// for every task (a door opens with the key whether it pays or not).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RoomTask {
+    /// The paper's: the key pays 100, either door 300 (and ends the episode with `end_on_door`).
+    #[default]
+    EitherDoor,
+    /// Only the left door (x 17-20) pays 300 and ends the episode.
+    LeftDoor,
+    /// Only the right door (x 133-136) pays 300 and ends the episode.
+    RightDoor,
+    /// The key pays 100 and ends the episode; the doors pay nothing.
+    KeyOnly,
+}
+
+impl RoomTask {
+    /// Whether opening door `d` (0 left, 1 right) pays and ends the episode.
+    fn door_counts(self, d: usize) -> bool {
+        match self {
+            RoomTask::EitherDoor => true,
+            RoomTask::LeftDoor => d == 0,
+            RoomTask::RightDoor => d == 1,
+            RoomTask::KeyOnly => false,
+        }
+    }
 }
 
 impl Default for RoomConfig {
@@ -154,6 +188,7 @@ impl Default for RoomConfig {
             actions: ActionSet::Full,
             noop_max: 0,
             end_on_life_loss: false,
+            task: RoomTask::EitherDoor,
         }
     }
 }
@@ -320,6 +355,7 @@ impl Room {
                 s.key_taken = true;
                 s.has_key = true;
                 step.reward += KEY_REWARD;
+                step.terminated |= self.config.task == RoomTask::KeyOnly;
             }
             let on_floor_level = s.y >= BOTTOM_FLOOR && s.y < BOTTOM_FLOOR + SKULL_HEIGHT;
             if on_floor_level && (s.x - s.skull_x).abs() < SKULL_HALF_WIDTH {
@@ -475,8 +511,10 @@ impl Room {
             if s.has_key {
                 s.has_key = false;
                 s.doors_open[d] = true;
-                reward += DOOR_REWARD;
-                step.terminated |= config.end_on_door;
+                if config.task.door_counts(d) {
+                    reward += DOOR_REWARD;
+                    step.terminated |= config.end_on_door;
+                }
             } else {
                 // Push the agent back out on the side it came from.
                 let centre = 0.5 * (door.x0 + door.x1);
@@ -597,11 +635,15 @@ impl Env for Room {
     }
 
     fn goal_regions(&self) -> Vec<GoalRegion> {
-        door_regions()
+        let task = self.config.task;
+        door_regions().into_iter().enumerate().filter(|(d, _)| task.door_counts(*d)).map(|(_, r)| r).collect()
     }
 
     fn is_success(&self, step: &Step) -> bool {
-        // A door pays 300; the key 100.
-        step.reward >= 300.0
+        // A door the task pays for pays 300; the key 100.
+        match self.config.task {
+            RoomTask::KeyOnly => step.reward >= KEY_REWARD,
+            _ => step.reward >= DOOR_REWARD,
+        }
     }
 }
