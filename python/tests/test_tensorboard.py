@@ -10,10 +10,15 @@ event_accumulator = pytest.importorskip("tensorboard.backend.event_processing.ev
 
 
 def test_a_short_runs_event_file_holds_the_scalars_metrics_csv_holds(hsg_binary, root, tmp_path):
-    run = tmp_path / "run"
+    run, amdp = tmp_path / "run", tmp_path / "amdp.json"
+    # The room's abstract MDP as `make room-amdp` builds it (a fresh clone has no out/).
+    demos = sorted(str(p) for p in (root / "demos" / "room").glob("demo_*.csv"))
+    subgoals = tmp_path / "subgoals.json"
+    subprocess.run([hsg_binary, "segment", *demos, "--features", "x,y,has_key", "-o", str(subgoals), "-q"], check=True)
+    subprocess.run([hsg_binary, "build", str(subgoals), "--env", "room", "-o", str(amdp), "-q"], check=True)
     subprocess.run(
         [
-            hsg_binary, "train", "--config", "configs/room-fixed.toml",
+            hsg_binary, "train", "--config", "configs/room-fixed.toml", "--set", f'amdp="{amdp}"',
             "--set", "steps=12000", "--set", f'run_dir="{run}"', "--set", "dqn.learning_starts=1000", "-q",
         ],
         check=True,
