@@ -3,8 +3,9 @@
 //! with the run's primitive step as the global step.
 //!
 //! The format is TensorFlow's, written here in about a hundred lines rather than through a crate
-//! (the crates on crates.io for it, `tensorboard-rs` and its forks, pull in a protobuf code
-//! generator and an image stack, and are unmaintained): a file of TFRecords, each `length (u64
+//! (`tensorboard-rs` 0.5.9 pulls in protobuf 2 and image 0.23, its proto crate last released in
+//! 2022; `tboard` 0.1 runs prost-build at build time, which wants `protoc`, not on a fresh
+//! machine here): a file of TFRecords, each `length (u64
 //! LE) | masked CRC32C of length (u32 LE) | data | masked CRC32C of data (u32 LE)`, whose data is
 //! an `Event` protocol buffer (`wall_time` 1, `step` 2, `file_version` 3, `summary` 5), a
 //! `Summary` holding `Value`s of (`tag` 1, `simple_value` 2). The first record names the
