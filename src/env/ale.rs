@@ -146,8 +146,7 @@ pub struct AleConfig {
     /// Truncate after this many agent steps.
     pub max_steps: usize,
     /// What is paid for and ends the episode, as the room's `task` (which door opened is told
-    /// by the agent's x from RAM on the step the game pays 300: left of the room's middle, the
-    /// left door).
+    /// by the agent's x from RAM on the step the game pays 300: the door nearest to it).
     pub task: crate::env::room::RoomTask,
 }
 
@@ -244,23 +243,16 @@ impl Ale {
     /// The game's step as the task pays it (after `observe`): a door the task does not count
     /// pays nothing and ends nothing; `key_only` ends at the key.
     fn task_step(&self, mut step: Step) -> Step {
-        use crate::env::room::RoomTask;
+        use crate::env::room::{door_at, RoomTask, DOOR_REWARD, KEY_REWARD};
         let task = self.config.task;
-        if step.reward >= 300.0 {
-            let door = usize::from(self.observation[0] >= 76.0);
-            let counts = match task {
-                RoomTask::EitherDoor => true,
-                RoomTask::LeftDoor => door == 0,
-                RoomTask::RightDoor => door == 1,
-                RoomTask::KeyOnly => false,
-            };
-            if counts {
+        if step.reward >= DOOR_REWARD {
+            if task.door_counts(door_at(self.observation[0])) {
                 step.terminated |= self.config.end_on_door;
             } else {
-                step.reward -= 300.0;
+                step.reward -= DOOR_REWARD;
             }
         }
-        if task == RoomTask::KeyOnly && step.reward >= 100.0 {
+        if task == RoomTask::KeyOnly && step.reward >= KEY_REWARD {
             step.terminated = true;
         }
         step
@@ -434,16 +426,12 @@ impl Env for Ale {
 
     fn goal_regions(&self) -> Vec<GoalRegion> {
         // The doors too (the game's agent opens the right one walking from x 128).
-        crate::env::room::Room::new(crate::env::room::RoomConfig { task: self.config.task, ..Default::default() })
-            .goal_regions()
+        self.config.task.goal_regions()
     }
 
     fn is_success(&self, step: &Step) -> bool {
-        // A door the task pays for pays 300, as in the room; the key 100.
-        match self.config.task {
-            crate::env::room::RoomTask::KeyOnly => step.reward >= 100.0,
-            _ => step.reward >= 300.0,
-        }
+        // The game pays as the room does.
+        self.config.task.solved_by(step.reward)
     }
 }
 

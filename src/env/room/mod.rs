@@ -170,7 +170,7 @@ pub enum RoomTask {
 
 impl RoomTask {
     /// Whether opening door `d` (0 left, 1 right) pays and ends the episode.
-    fn door_counts(self, d: usize) -> bool {
+    pub fn door_counts(self, d: usize) -> bool {
         match self {
             RoomTask::EitherDoor => true,
             RoomTask::LeftDoor => d == 0,
@@ -178,6 +178,26 @@ impl RoomTask {
             RoomTask::KeyOnly => false,
         }
     }
+
+    /// The doors this task counts, as goal regions ([`door_regions`]); the room's and the game's.
+    pub fn goal_regions(self) -> Vec<GoalRegion> {
+        door_regions().into_iter().enumerate().filter(|(d, _)| self.door_counts(*d)).map(|(_, r)| r).collect()
+    }
+
+    /// Whether a step paid `reward` for solving the task (a counted door 300, or the key 100 for
+    /// `key_only`); the room's and the game's success.
+    pub fn solved_by(self, reward: f64) -> bool {
+        match self {
+            RoomTask::KeyOnly => reward >= KEY_REWARD,
+            _ => reward >= DOOR_REWARD,
+        }
+    }
+}
+
+/// The door (0 left, 1 right) nearest to `x`: the one an agent opening a door at `x` opened.
+pub fn door_at(x: f64) -> usize {
+    let centre = |d: &geometry::Region| 0.5 * (d.x0 + d.x1);
+    usize::from((x - centre(&DOORS[1])).abs() < (x - centre(&DOORS[0])).abs())
 }
 
 impl Default for RoomConfig {
@@ -635,15 +655,10 @@ impl Env for Room {
     }
 
     fn goal_regions(&self) -> Vec<GoalRegion> {
-        let task = self.config.task;
-        door_regions().into_iter().enumerate().filter(|(d, _)| task.door_counts(*d)).map(|(_, r)| r).collect()
+        self.config.task.goal_regions()
     }
 
     fn is_success(&self, step: &Step) -> bool {
-        // A door the task pays for pays 300; the key 100.
-        match self.config.task {
-            RoomTask::KeyOnly => step.reward >= KEY_REWARD,
-            _ => step.reward >= DOOR_REWARD,
-        }
+        self.config.task.solved_by(step.reward)
     }
 }
