@@ -36,6 +36,13 @@ pub struct MetaParams {
     /// bootstraps from the respawn's state and dying costs the table only time. Baselines' Atari
     /// DQN learns with a lost life as terminal (EpisodicLifeEnv), as the option learners here do.
     pub lost_life_terminal: bool,
+    /// Beyond the paper: the value of a pair (abstract state, option) the table has not learned
+    /// from yet (the paper: 0). Set to the task's return (the room: 400), every option is tried
+    /// from every state it may start in until its value falls to what the calls earn, where
+    /// with 0 a pair that once earned a trace of reward outranks every untried one and the
+    /// greedy choice stops exploring (with `lost_life_terminal`, configs/room.toml, 2 of 5
+    /// seeds never took the key). Training only: eval and the route count an untried pair 0.
+    pub initial_value: f64,
 }
 
 impl MetaParams {
@@ -45,6 +52,9 @@ impl MetaParams {
             if !(0.0..=1.0).contains(&value) {
                 return Err((key, "must lie in [0, 1]".to_owned()));
             }
+        }
+        if !self.initial_value.is_finite() {
+            return Err(("initial_value", "must be a finite number".to_owned()));
         }
         Ok(())
     }
@@ -58,14 +68,17 @@ impl Default for MetaParams {
             gamma: 0.99,
             learn_only_at_subgoals: false,
             lost_life_terminal: false,
+            initial_value: 0.0,
         }
     }
 }
 
-/// Q-values of (abstract state, option); unseen pairs are 0.
+/// Q-values of (abstract state, option); a pair not learned from yet is worth the table's
+/// initial value ([`MetaParams::initial_value`]; 0 unless asked).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct QTable {
     n_options: usize,
+    initial_value: f64,
     values: HashMap<AbstractState, StateValues>,
 }
 
@@ -102,14 +115,30 @@ pub struct OptionOutcome<'a> {
 }
 
 impl QTable {
-    /// An empty table over `n_options` options.
+    /// An empty table over `n_options` options, every pair worth 0 until learned from.
     pub fn new(n_options: usize) -> Self {
-        QTable { n_options, values: HashMap::new() }
+        Self::with_initial_value(n_options, 0.0)
     }
 
-    /// Q(state, option).
+    /// An empty table over `n_options` options, every pair worth `initial_value` until learned from.
+    pub fn with_initial_value(n_options: usize, initial_value: f64) -> Self {
+        QTable { n_options, initial_value, values: HashMap::new() }
+    }
+
+    /// Q(state, option) as training sees it (an untried pair: the initial value).
     pub fn value(&self, state: &AbstractState, option: usize) -> f64 {
-        self.values.get(state).map_or(0.0, |row| row.values[option])
+        self.values.get(state).map_or(self.initial_value, |row| row.values[option])
+    }
+
+    /// Q(state, option) as eval sees it: what the calls taught, an untried pair 0 (an initial
+    /// value is there to make training try it, not a measurement).
+    pub fn learned_value(&self, state: &AbstractState, option: usize) -> f64 {
+        match self.values.get(state) {
+            // With an initial value of 0 (and in meta.json from before update counts) a value
+            // is what it learned.
+            Some(row) if row.updates[option] > 0 || self.initial_value == 0.0 => row.values[option],
+            _ => 0.0,
+        }
     }
 
     /// The SMDP Q-learning update: Q(s, o) += lr (R + gamma^k max_o' Q(s', o') - Q(s, o)), with
@@ -129,11 +158,11 @@ impl QTable {
                 .fold(f64::NEG_INFINITY, f64::max);
             params.gamma.powi(outcome.duration as i32) * best
         };
-        let n = self.n_options;
+        let (n, initial) = (self.n_options, self.initial_value);
         let row = self
             .values
             .entry(outcome.state.clone())
-            .or_insert_with(|| StateValues { values: vec![0.0; n], updates: vec![0; n] });
+            .or_insert_with(|| StateValues { values: vec![initial; n], updates: vec![0; n] });
         let q = &mut row.values[outcome.option];
         let td = outcome.discounted_reward + bootstrap - *q;
         *q += params.learning_rate * td;
@@ -141,22 +170,18 @@ impl QTable {
         td
     }
 
-    /// The best option among `allowed`, ties broken uniformly at random (`None` if none is
-    /// allowed). Why not the lowest index: before the first reward every value is 0, and a fixed
-    /// tie-break makes the greedy 90% of choices repeat one option per state, so the table only
-    /// explores through epsilon (configs/room.toml, seed 5, 2M steps: 34k of 72k option calls went
-    /// to one option, 28k to another, every other about 700; no key in three of five seeds).
+    /// The best option among `allowed` by the values training chooses with, ties broken
+    /// uniformly at random (`None` if none is allowed). Why not the lowest index: before the
+    /// first reward every value is 0, and a fixed tie-break makes the greedy 90% of choices
+    /// repeat one option per state, so the table only explores through epsilon
+    /// (configs/room.toml, seed 5, 2M steps: 34k of 72k option calls went to one option, 28k to
+    /// another, every other about 700; no key in three of five seeds).
     pub fn greedy_random_ties(&self, state: &AbstractState, allowed: &[usize], rng: &mut impl Rng) -> Option<usize> {
-        let best = allowed.iter().map(|&o| self.value(state, o)).fold(f64::NEG_INFINITY, f64::max);
-        let ties: Vec<usize> = allowed.iter().copied().filter(|&o| self.value(state, o) == best).collect();
-        match ties.len() {
-            0 => None,
-            1 => Some(ties[0]),
-            n => Some(ties[rng.gen_range(0..n)]),
-        }
+        best_random_ties(allowed, |o| self.value(state, o), rng)
     }
 
-    /// Epsilon-greedy among `allowed` (greedy ties broken at random).
+    /// Epsilon-greedy among `allowed` (greedy ties broken at random), by the values training
+    /// chooses with.
     pub fn choose(
         &self,
         params: &MetaParams,
@@ -164,13 +189,23 @@ impl QTable {
         allowed: &[usize],
         rng: &mut impl Rng,
     ) -> Option<usize> {
-        if allowed.is_empty() {
-            return None;
+        epsilon_greedy(params.epsilon, allowed, |o| self.value(state, o), rng)
+    }
+
+    /// Epsilon-greedy among `allowed` by the learned values ([`learned_value`](Self::learned_value)):
+    /// eval's choice (`epsilon` 0: greedy).
+    pub fn choose_learned(
+        &self,
+        epsilon: f64,
+        state: &AbstractState,
+        allowed: &[usize],
+        rng: &mut impl Rng,
+    ) -> Option<usize> {
+        if epsilon > 0.0 {
+            epsilon_greedy(epsilon, allowed, |o| self.learned_value(state, o), rng)
+        } else {
+            best_random_ties(allowed, |o| self.learned_value(state, o), rng)
         }
-        if rng.gen::<f64>() < params.epsilon {
-            return Some(allowed[rng.gen_range(0..allowed.len())]);
-        }
-        self.greedy_random_ties(state, allowed, rng)
     }
 
     /// Number of abstract states with a learned value.
@@ -196,13 +231,35 @@ impl QTable {
             let updates = if e.updates.len() == e.values.len() { e.updates } else { vec![0; e.values.len()] };
             (e.state, StateValues { values: e.values, updates })
         });
-        QTable { n_options, values: rows.collect() }
+        QTable { n_options, initial_value: 0.0, values: rows.collect() }
     }
 
     /// How many option calls Q(state, option) learned from.
     pub fn updates(&self, state: &AbstractState, option: usize) -> u64 {
         self.values.get(state).map_or(0, |row| row.updates[option])
     }
+}
+
+/// The option among `allowed` of the highest `value`, ties broken uniformly at random.
+fn best_random_ties(allowed: &[usize], value: impl Fn(usize) -> f64, rng: &mut impl Rng) -> Option<usize> {
+    let best = allowed.iter().map(|&o| value(o)).fold(f64::NEG_INFINITY, f64::max);
+    let ties: Vec<usize> = allowed.iter().copied().filter(|&o| value(o) == best).collect();
+    match ties.len() {
+        0 => None,
+        1 => Some(ties[0]),
+        n => Some(ties[rng.gen_range(0..n)]),
+    }
+}
+
+/// A random option among `allowed` with probability `epsilon`, else the best by `value`.
+fn epsilon_greedy(epsilon: f64, allowed: &[usize], value: impl Fn(usize) -> f64, rng: &mut impl Rng) -> Option<usize> {
+    if allowed.is_empty() {
+        return None;
+    }
+    if rng.gen::<f64>() < epsilon {
+        return Some(allowed[rng.gen_range(0..allowed.len())]);
+    }
+    best_random_ties(allowed, value, rng)
 }
 
 /// One abstract state's Q-values, as meta.json stores them.
@@ -237,25 +294,22 @@ pub struct QLearning {
 impl QLearning {
     /// An empty table over `n_options` options.
     pub fn new(params: MetaParams, n_options: usize) -> Self {
-        QLearning { table: QTable::new(n_options), params }
+        QLearning { table: QTable::with_initial_value(n_options, params.initial_value), params }
     }
 
     /// Its choice as training or eval makes it (policy reuse explores through it too).
     pub(super) fn choose_option(&self, at: &Decision<'_>, rng: &mut ChaCha8Rng) -> Option<usize> {
         match at.phase {
             Phase::Train => self.table.choose(&self.params, at.state, at.allowed, rng),
-            // Eval with exploration: the table's values, chosen as training chose (--meta-epsilon).
-            Phase::Eval { epsilon } if epsilon > 0.0 => {
-                let explore = MetaParams { epsilon, ..self.params.clone() };
-                self.table.choose(&explore, at.state, at.allowed, rng)
-            }
-            Phase::Eval { .. } => self.table.greedy_random_ties(at.state, at.allowed, rng),
+            // Eval: the learned values, with --meta-epsilon's exploration where asked.
+            Phase::Eval { epsilon } => self.table.choose_learned(epsilon, at.state, at.allowed, rng),
         }
     }
 
     fn read(&mut self, path: &Path) -> Result<()> {
         let entries: Vec<QEntry> = crate::io::read_json(path)?;
-        self.table = QTable::from_entries(self.table.n_options, entries);
+        let initial_value = self.table.initial_value;
+        self.table = QTable { initial_value, ..QTable::from_entries(self.table.n_options, entries) };
         Ok(())
     }
 }
@@ -286,7 +340,7 @@ impl MetaController for QLearning {
     }
 
     fn greedy(&self, state: &AbstractState, allowed: &[usize]) -> Option<(usize, Option<f64>)> {
-        let value = |o: usize| self.table.value(state, o);
+        let value = |o: usize| self.table.learned_value(state, o);
         let best = allowed.iter().copied().fold(None, |best: Option<usize>, o| match best {
             Some(b) if value(b) >= value(o) => Some(b),
             _ => Some(o),
@@ -448,5 +502,50 @@ mod tests {
         // A life lost with lives left: the paper's setting bootstraps from the respawn.
         assert!(!terminal(false, true, &paper));
         assert!(terminal(false, true, &lives));
+    }
+
+    /// An initial value makes training try what it has not (a tried option below it loses to an
+    /// untried one, and the first update moves from it), while eval and the route count an
+    /// untried pair 0.
+    #[test]
+    fn an_initial_value_sends_training_to_untried_options_and_eval_to_learned_ones() {
+        let params = MetaParams { epsilon: 0.0, initial_value: 400.0, ..MetaParams::default() };
+        let mut q = QLearning::new(params.clone(), 3);
+        let s = state(&[None]);
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        assert_eq!(q.table.value(&s, 0), 400.0);
+        assert_eq!(q.table.learned_value(&s, 0), 0.0);
+        // Option 1 earns 100 (terminal): 400 + 0.2 (100 - 400) = 340.
+        q.table.update(&params, &outcome(&s, 1, 100.0, 1, &s, true, &[]));
+        assert!((q.table.value(&s, 1) - 340.0).abs() < 1e-9);
+        // A bootstrap from an untried state counts its initial value.
+        let s2 = state(&[Some(0)]);
+        q.table.update(&params, &outcome(&s, 2, 0.0, 1, &s2, false, &[0]));
+        assert!((q.table.value(&s, 2) - (400.0 + 0.2 * (0.99 * 400.0 - 400.0))).abs() < 1e-9);
+        // Training: option 0, untried, outranks both; eval: option 1, the best learned.
+        assert!((0..50).all(|_| q.table.choose(&params, &s, &[0, 1, 2], &mut rng) == Some(0)));
+        let eval = Decision {
+            stream: 0,
+            state: &s,
+            observation: &[],
+            allowed: &[0, 1, 2],
+            step: 0,
+            phase: Phase::Eval { epsilon: 0.0 },
+        };
+        assert!((0..50).all(|_| q.choose_option(&eval, &mut rng) == Some(2)), "399.2 learned beats 340 and untried");
+        assert_eq!(q.greedy(&s, &[0, 1]), Some((1, Some(340.0))));
+        // A restored table keeps its initial value for the pairs still untried.
+        let dir = tempfile::tempdir().unwrap();
+        q.checkpoint(dir.path()).unwrap();
+        let mut back = QLearning::new(params, 3);
+        back.restore(dir.path()).unwrap();
+        assert_eq!(back.table, q.table);
+        assert_eq!(back.table.value(&state(&[Some(1)]), 0), 400.0);
+    }
+
+    #[test]
+    fn an_initial_value_must_be_finite() {
+        let bad = MetaParams { initial_value: f64::NAN, ..MetaParams::default() };
+        assert_eq!(bad.check().unwrap_err().0, "initial_value");
     }
 }
