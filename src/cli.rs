@@ -412,12 +412,12 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
     pub episodes: u64,
     /// Seed of the episodes.
-    #[arg(long, default_value_t = 12345)]
+    #[arg(long, default_value_t = crate::train::EVAL_SEED)]
     pub seed: u64,
     /// Exploration of the options' DQN policies (0.05, as DQN's Atari evaluations use: a greedy
     /// policy can stand still forever where training's exploration moved it on). PPO options
     /// play their mean action.
-    #[arg(long, default_value_t = 0.05, value_parser = unit_interval)]
+    #[arg(long, default_value_t = crate::train::EVAL_EPSILON, value_parser = unit_interval)]
     pub epsilon: f64,
     /// Instead of --epsilon, each option explores as it did at the end of training (DQN: its
     /// epsilon then; PPO: actions sampled from its Gaussian).

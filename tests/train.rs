@@ -173,7 +173,7 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
             };
             let text = format!(
                 "env = \"room\"\namdp = {amdp:?}\nmeta = \"{meta}\"\nsteps = 24_000\nseed = 3\nrun_dir = {:?}\n\
-                 option_timeout = 100\ncheckpoint_every = 0\n{extra}\
+                 option_timeout = 100\ncheckpoint_every = 0\neval_every = 5000\neval_episodes = 2\n{extra}\
                  [dqn]\nlearning_starts = 500\ntarget_update = 1000\nepsilon_steps = 4000\nbuffer_size = 3000\n\
                  demo_fraction = 0.25\nbound_targets = true\ndemo_margin_weight = 1.0\nn_step = 5\n",
                 dir.path().join(name)
@@ -205,6 +205,11 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
         assert_eq!(rest.records, straight.records, "{meta}: the resumed run's episodes differ");
         let read = |run: &Path| std::fs::read_to_string(run.join("metrics.csv")).unwrap();
         assert_eq!(read(&parts.run_dir), read(&whole.run_dir));
+        // The evaluations while training: the same, none twice.
+        let evals = |run: &Path| std::fs::read_to_string(run.join("evals.csv")).unwrap();
+        assert_eq!(evals(&parts.run_dir), evals(&whole.run_dir), "{meta}: the evaluations differ");
+        let marks = whole.budget().div_ceil(5000) as usize; // past each 5,000 and the end
+        assert_eq!(evals(&whole.run_dir).lines().count(), 1 + marks, "{meta}: one evaluation per mark");
         // TensorBoard's curves: the resumed run's file holds the uninterrupted run's events, none
         // twice (losses aside: a restored learner has none until it learns again).
         let events = |run: &Path| {
@@ -559,6 +564,71 @@ fn short_room_run(dir: &Path, meta: &str, max_steps: usize, meta_params: &str) -
     std::fs::write(&path, text).unwrap();
     train(&TrainConfig::read(&path).unwrap(), false, &Quiet).unwrap();
     dir.join("run")
+}
+
+/// `eval_every`: evaluations while training read the networks and change nothing the run
+/// learns (the same files as a run without them, with one simulator), and the last is what
+/// `hsg eval` reports of the finished run (its seed, epsilon and episodes).
+#[test]
+fn evaluations_while_training_change_no_byte_of_the_run_and_the_last_is_hsg_evals() {
+    let dir = tempfile::tempdir().unwrap();
+    let amdp = room_amdp(dir.path());
+    for meta in ["q_learning", "fixed"] {
+        let run = |name: &str, extra: &str| {
+            let text = format!(
+                "env = \"room\"\namdp = {amdp:?}\nmeta = {meta:?}\nsteps = 12_000\nseed = 5\nrun_dir = {:?}\n\
+                 option_timeout = 200\ncheckpoint_every = 0\ndemos = \"demos/room\"\n{extra}\
+                 [dqn]\nlearning_starts = 300\n[meta_params]\ninitial_value = 400\n",
+                dir.path().join(name)
+            );
+            let path = dir.path().join(format!("{name}.toml"));
+            std::fs::write(&path, text).unwrap();
+            train(&TrainConfig::read(&path).unwrap(), false, &Quiet).unwrap();
+            dir.path().join(name)
+        };
+        let (plain, evaluated) = (
+            run(&format!("{meta}-plain"), ""),
+            run(&format!("{meta}-evals"), "eval_every = 5000\neval_episodes = 3\n"),
+        );
+        for file in
+            ["metrics.csv", "options.csv", "meta.json", "options/x+y_0.safetensors", "options/has_key_0.safetensors"]
+        {
+            let read = |run: &Path| std::fs::read(run.join(file)).ok();
+            assert_eq!(read(&plain), read(&evaluated), "{meta}: {file} differs");
+        }
+        assert!(!plain.join("evals.csv").exists());
+        let evals = hsg::train::read_evals(&evaluated.join("evals.csv")).unwrap();
+        let steps: Vec<u64> = evals.iter().map(|e| e.step).collect();
+        assert_eq!(steps.len(), 3, "{meta}: past 5,000, past 10,000 and the end: {steps:?}");
+        assert!(steps[0] >= 5000 && steps[0] < 10_000 && steps[1] >= 10_000 && steps[2] == 12_000, "{steps:?}");
+        assert!(evals.iter().all(|e| e.episodes == 3 && e.mean_length > 0.0));
+        let e = hsg::train::evaluate(
+            &evaluated,
+            3,
+            hsg::train::EVAL_SEED,
+            hsg::train::Exploration::Epsilon(hsg::train::EVAL_EPSILON),
+            hsg::train::Networks::Final,
+        )
+        .unwrap();
+        let last = evals.last().unwrap();
+        assert_eq!(
+            (last.mean_return, last.success_rate, last.mean_length),
+            (e.mean_return, e.success_rate, e.mean_length),
+            "{meta}: the last evaluation is not hsg eval's"
+        );
+    }
+    // Asked for with no episodes: refused, naming the key.
+    let path = dir.path().join("bad.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "env = \"room\"\namdp = {amdp:?}\nmeta = \"fixed\"\nsteps = 1000\nseed = 0\nrun_dir = \"r\"\n\
+             eval_every = 1000\neval_episodes = 0\n"
+        ),
+    )
+    .unwrap();
+    let e = TrainConfig::read(&path).unwrap_err().to_string();
+    assert!(e.contains("eval_episodes") && e.contains("bad.toml"), "{e}");
 }
 
 /// `meta_params.learn_only_at_subgoals`: the Q-table learns from the calls that start at the

@@ -11,7 +11,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::records::{write_metrics, write_option_calls, EpisodeRecord, OptionEnd, OptionRecord};
+use super::records::{write_metrics, write_option_calls, EpisodeRecord, EvalPoint, OptionEnd, OptionRecord};
 use super::rollout::Hierarchy;
 use super::TrainConfig;
 use crate::agent::learner::OptionLearner;
@@ -34,6 +34,9 @@ pub(super) struct RunState {
     pub records: Vec<EpisodeRecord>,
     #[serde(default)]
     pub option_calls: Vec<OptionRecord>,
+    /// The evaluations while training so far (`eval_every`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub evals: Vec<EvalPoint>,
 }
 
 impl RunState {
@@ -45,6 +48,7 @@ impl RunState {
             rng: ChaCha8Rng::seed_from_u64(seed),
             records: Vec::new(),
             option_calls: Vec::new(),
+            evals: Vec::new(),
         }
     }
 }

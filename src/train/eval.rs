@@ -10,11 +10,11 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 use super::learners;
-use super::records::OptionEnd;
-use super::rollout::{Agent, Mode, Runner, Tally};
+use super::records::{EvalPoint, OptionEnd, OptionRecord};
+use super::rollout::{Agent, Finished, Hierarchy, Mode, Runner, Tally};
 use super::route::RouteStep;
 use super::{Simulator, TrainConfig};
-use crate::agent::learner::EvalPolicy;
+use crate::agent::learner::{EvalPolicy, OptionLearner};
 use crate::error::{Error, Result};
 use crate::io::read_json;
 
@@ -210,27 +210,10 @@ impl EvalRequest<'_> {
                 }
             });
         }
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        let (mut step, mut calls) = (0u64, Vec::new());
-        let mut played = Vec::with_capacity(self.episodes);
-        let mut next = 0u64;
-        loop {
-            let mode =
-                Mode::Eval { policies: &policies, trace: self.trajectories.is_some(), meta_epsilon: self.meta_epsilon };
-            let mut agent = Agent { config, hierarchy: hierarchy.as_mut(), learners: &mut learners, mode };
-            runner.start_episodes(&mut agent, self.seed, || {
-                ((next as usize) < self.episodes).then(|| {
-                    next += 1;
-                    next - 1
-                })
-            });
-            if runner.idle() {
-                break;
-            }
-            let mut tally = Tally { step: &mut step, budget: u64::MAX, rng: &mut rng, option_calls: &mut calls };
-            played.extend(runner.advance(&mut agent, &mut tally)?);
-        }
-        played.sort_by_key(|f| f.record.episode);
+        let game =
+            Game { policies: &policies, episodes: self.episodes, seed: self.seed, meta_epsilon: self.meta_epsilon };
+        let (played, calls) =
+            game.play(config, &mut runner, hierarchy.as_mut(), &mut learners, self.trajectories.is_some())?;
         if let Some(dir) = self.trajectories {
             let mut header = crate::env::step_columns(runner.first_env());
             header.push("option".into());
@@ -244,10 +227,8 @@ impl EvalRequest<'_> {
                 crate::demo::write_csv(&dir.join(format!("episode_{:03}.csv", f.record.episode)), &header, rows)?;
             }
         }
+        let summary = Summary::of(&played);
         let n = played.len().max(1) as f64;
-        let returns: Vec<f64> = played.iter().map(|f| f.record.ret).collect();
-        let mean = returns.iter().sum::<f64>() / n;
-        let var = returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
         let mut reached: BTreeMap<String, usize> = BTreeMap::new();
         let mut option_ends: BTreeMap<String, BTreeMap<&'static str, usize>> = BTreeMap::new();
         if let Some(h) = &hierarchy {
@@ -271,13 +252,141 @@ impl EvalRequest<'_> {
         };
         Ok(Evaluation {
             episodes: played.len(),
+            mean_return: summary.mean_return,
+            stderr_return: summary.stderr_return,
+            success_rate: summary.success_rate,
+            mean_length: summary.mean_length,
+            subgoal_reached: reached.into_iter().map(|(id, c)| (id, c as f64 / n)).collect(),
+            option_ends,
+            route,
+        })
+    }
+}
+
+/// Episodes to play with networks as they are, and how: what `hsg eval` and the evaluations
+/// during training share.
+struct Game<'a> {
+    /// Per learner, how it acts.
+    policies: &'a [EvalPolicy],
+    episodes: usize,
+    /// Episode i plays seed + i (the simulator's reset), and the choices draw from one RNG
+    /// seeded with it.
+    seed: u64,
+    /// A learning meta-controller's chance of a random allowed option.
+    meta_epsilon: f64,
+}
+
+impl Game<'_> {
+    /// Plays the episodes on `runner`'s simulators (all idle) without learning; returns them in
+    /// episode order, and every option call. `trace` keeps each episode's steps.
+    fn play(
+        &self,
+        config: &TrainConfig,
+        runner: &mut Runner,
+        mut hierarchy: Option<&mut Hierarchy>,
+        learners: &mut [Box<dyn OptionLearner>],
+        trace: bool,
+    ) -> Result<(Vec<Finished>, Vec<OptionRecord>)> {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let (mut step, mut calls) = (0u64, Vec::new());
+        let mut played = Vec::with_capacity(self.episodes);
+        let mut next = 0u64;
+        loop {
+            let mode = Mode::Eval { policies: self.policies, trace, meta_epsilon: self.meta_epsilon };
+            let mut agent = Agent { config, hierarchy: hierarchy.as_deref_mut(), learners, mode };
+            runner.start_episodes(&mut agent, self.seed, || {
+                ((next as usize) < self.episodes).then(|| {
+                    next += 1;
+                    next - 1
+                })
+            });
+            if runner.idle() {
+                break;
+            }
+            let mut tally = Tally { step: &mut step, budget: u64::MAX, rng: &mut rng, option_calls: &mut calls };
+            played.extend(runner.advance(&mut agent, &mut tally)?);
+        }
+        played.sort_by_key(|f| f.record.episode);
+        Ok((played, calls))
+    }
+}
+
+/// The numbers of a set of played episodes.
+struct Summary {
+    mean_return: f64,
+    stderr_return: f64,
+    success_rate: f64,
+    mean_length: f64,
+}
+
+impl Summary {
+    fn of(played: &[Finished]) -> Self {
+        let n = played.len().max(1) as f64;
+        let returns: Vec<f64> = played.iter().map(|f| f.record.ret).collect();
+        let mean = returns.iter().sum::<f64>() / n;
+        let var = returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+        Summary {
             mean_return: mean,
             stderr_return: (var / n).sqrt(),
             success_rate: played.iter().filter(|f| f.record.success).count() as f64 / n,
             mean_length: played.iter().map(|f| f.record.length as f64).sum::<f64>() / n,
-            subgoal_reached: reached.into_iter().map(|(id, c)| (id, c as f64 / n)).collect(),
-            option_ends,
-            route,
+        }
+    }
+}
+
+/// The seed of `hsg eval`'s episodes unless asked otherwise (and of the evaluations while
+/// training).
+pub const EVAL_SEED: u64 = 12345;
+
+/// The options' epsilon in `hsg eval` unless asked otherwise (and in the evaluations while
+/// training): baselines' Atari evaluation epsilon.
+pub const EVAL_EPSILON: f64 = 0.05;
+
+/// The evaluations while training (`eval_every`): its own simulators, played with the
+/// training's networks of the moment as `hsg eval` plays a finished run's.
+pub(super) struct PeriodicEval {
+    runner: Runner,
+    every: u64,
+    episodes: usize,
+}
+
+impl PeriodicEval {
+    /// `None` unless the config asks for evaluations.
+    pub fn new(config: &TrainConfig) -> Result<Option<Self>> {
+        if config.eval_every == 0 {
+            return Ok(None);
+        }
+        let runner = Runner::new(config.env.open(&config.simulator_settings(), None, config.num_envs)?);
+        Ok(Some(PeriodicEval { runner, every: config.eval_every, episodes: config.eval_episodes }))
+    }
+
+    /// True when the run at `step` has passed a multiple of `eval_every` since the last of
+    /// `done`.
+    pub fn due(&self, step: u64, done: &[EvalPoint]) -> bool {
+        step / self.every > done.last().map_or(0, |e| e.step / self.every)
+    }
+
+    /// Plays the evaluation at `step`: the hierarchy and the learners are only read (a
+    /// meta-controller's place in its simulators aside, which the next episode resets; no
+    /// training episode runs meanwhile).
+    pub fn evaluate(
+        &mut self,
+        config: &TrainConfig,
+        step: u64,
+        hierarchy: Option<&mut Hierarchy>,
+        learners: &mut [Box<dyn OptionLearner>],
+    ) -> Result<EvalPoint> {
+        let policies = vec![EvalPolicy::Epsilon(EVAL_EPSILON); learners.len()];
+        let game = Game { policies: &policies, episodes: self.episodes, seed: EVAL_SEED, meta_epsilon: 0.0 };
+        let (played, _) = game.play(config, &mut self.runner, hierarchy, learners, false)?;
+        let s = Summary::of(&played);
+        Ok(EvalPoint {
+            step,
+            episodes: played.len(),
+            mean_return: s.mean_return,
+            stderr_return: s.stderr_return,
+            success_rate: s.success_rate,
+            mean_length: s.mean_length,
         })
     }
 }

@@ -32,9 +32,11 @@ pub mod tensorboard;
 pub use crate::env::Simulator;
 pub use checkpoint::checkpoint_dir;
 pub use config::{MetaKind, TrainConfig};
-pub use eval::{evaluate, evaluate_into, EvalRequest, Evaluation, Exploration, Networks};
+pub use eval::{evaluate, evaluate_into, EvalRequest, Evaluation, Exploration, Networks, EVAL_EPSILON, EVAL_SEED};
 pub use lock::RunLock;
-pub use records::{read_metrics, read_option_calls, EpisodeRecord, OptionCallRow, OptionEnd, OptionRecord};
+pub use records::{
+    read_evals, read_metrics, read_option_calls, EpisodeRecord, EvalPoint, OptionCallRow, OptionEnd, OptionRecord,
+};
 pub use route::{route_text, RouteStep};
 
 use std::path::{Path, PathBuf};
@@ -73,12 +75,13 @@ pub struct TrainReport {
 }
 
 /// What `hsg train` writes into a run directory (eval's outputs included).
-const RUN_FILES: [&str; 9] = [
+const RUN_FILES: [&str; 10] = [
     "config.toml",
     "metrics.csv",
     "options.csv",
     "meta.json",
     "eval.json",
+    "evals.csv",
     "options",
     "checkpoint",
     "checkpoint.tmp",
@@ -172,8 +175,10 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
     // The learners' scalars are written at the first episode end past each multiple of
     // LEARNER_EVERY; a resumed run continues from its last episode's.
     let mut learners_written = state.records.last().map_or(0, |r| r.step / LEARNER_EVERY);
-    // Set when a checkpoint is due: the running episodes finish, no new ones start.
-    let mut draining = false;
+    let mut periodic = eval::PeriodicEval::new(config)?;
+    // Set when a checkpoint or an evaluation is due: the running episodes finish, no new ones
+    // start.
+    let (mut draining, mut checkpoint_due, mut eval_due) = (false, false, false);
     let mut stopping = false;
     loop {
         let mut agent = Agent { config, hierarchy: hierarchy.as_mut(), learners: &mut learners, mode: Mode::Train };
@@ -190,12 +195,18 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
             if state.step >= config.budget() {
                 break;
             }
-            checkpoint::write(config, hierarchy.as_ref(), (&names, &learners), &state)?;
-            checkpointed_at = state.step;
-            draining = false;
-            if stopping {
-                return Ok(TrainReport { records: state.records, stopped: true, first_step });
+            // The evaluation first: a checkpoint of the same moment holds it.
+            if let (Some(p), true) = (&mut periodic, eval_due) {
+                evaluate_now(config, p, &mut state, hierarchy.as_mut(), &mut learners, events.as_mut())?;
             }
+            if checkpoint_due {
+                checkpoint::write(config, hierarchy.as_ref(), (&names, &learners), &state)?;
+                checkpointed_at = state.step;
+                if stopping {
+                    return Ok(TrainReport { records: state.records, stopped: true, first_step });
+                }
+            }
+            (draining, checkpoint_due, eval_due) = (false, false, false);
             continue;
         }
         let mut tally = Tally {
@@ -226,7 +237,15 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         if state.step < config.budget() {
             stopping |= progress.stop_requested();
             let due = config.checkpoint_every > 0 && state.step - checkpointed_at >= config.checkpoint_every;
-            draining |= stopping || due;
+            checkpoint_due |= stopping || due;
+            eval_due |= periodic.as_ref().is_some_and(|p| p.due(state.step, &state.evals));
+            draining |= checkpoint_due || eval_due;
+        }
+    }
+    // The last evaluation: the networks the run ends with.
+    if let Some(p) = &mut periodic {
+        if state.evals.last().is_none_or(|e| e.step < state.step) {
+            evaluate_now(config, p, &mut state, hierarchy.as_mut(), &mut learners, events.as_mut())?;
         }
     }
     write_metrics(config, &state.records)?;
@@ -251,6 +270,25 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         std::fs::remove_dir_all(&checkpoint).map_err(|source| Error::Write { path: checkpoint, source })?;
     }
     Ok(TrainReport { records: state.records, stopped: false, first_step })
+}
+
+/// Plays an evaluation while training at the run's step, keeps it in the run's state and writes
+/// evals.csv (and its TensorBoard scalars).
+fn evaluate_now(
+    config: &TrainConfig,
+    periodic: &mut eval::PeriodicEval,
+    state: &mut RunState,
+    hierarchy: Option<&mut rollout::Hierarchy>,
+    learners: &mut [Box<dyn OptionLearner>],
+    events: Option<&mut EventWriter>,
+) -> Result<()> {
+    let point = periodic.evaluate(config, state.step, hierarchy, learners)?;
+    if let Some(events) = events {
+        events.scalars(point.step, &tensorboard::eval_scalars(&point))?;
+        events.flush()?;
+    }
+    state.evals.push(point);
+    records::write_evals(config, &state.evals)
 }
 
 /// A reward clipped to its sign: -1, 0 or 1 (baselines' ClipRewardEnv, `np.sign`).

@@ -31,6 +31,28 @@ pub struct EpisodeRecord {
     pub subgoals_reached: u64,
 }
 
+/// One evaluation while training (`eval_every`): a row of evals.csv (and of the checkpoint's
+/// state.json).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvalPoint {
+    /// Primitive steps of training when it was played.
+    pub step: u64,
+    /// Episodes played.
+    pub episodes: usize,
+    /// Mean extrinsic return.
+    #[serde(serialize_with = "number")]
+    pub mean_return: f64,
+    /// Standard error of the mean return.
+    #[serde(serialize_with = "number")]
+    pub stderr_return: f64,
+    /// Fraction of the episodes that solved the task.
+    #[serde(serialize_with = "number")]
+    pub success_rate: f64,
+    /// Mean episode length.
+    #[serde(serialize_with = "number")]
+    pub mean_length: f64,
+}
+
 /// How one call of an option ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -146,6 +168,19 @@ const METRICS_HEADER: &str = "step,episode,return,length,success,options_run,sub
 /// metrics.csv: one row per episode.
 pub(super) fn write_metrics(config: &TrainConfig, records: &[EpisodeRecord]) -> Result<()> {
     write_rows(&config.run_dir.join("metrics.csv"), METRICS_HEADER, records.iter())
+}
+
+/// The header of evals.csv.
+const EVALS_HEADER: &str = "step,episodes,mean_return,stderr_return,success_rate,mean_length";
+
+/// Writes evals.csv: every evaluation so far, in order.
+pub(super) fn write_evals(config: &TrainConfig, evals: &[EvalPoint]) -> Result<()> {
+    write_rows(&config.run_dir.join("evals.csv"), EVALS_HEADER, evals.iter())
+}
+
+/// Reads a run's evals.csv (as training writes it); a bad row is named by its line.
+pub fn read_evals(path: &Path) -> Result<Vec<EvalPoint>> {
+    read_rows(path, &[EVALS_HEADER])
 }
 
 /// Reads a run's metrics.csv (as training writes it); a bad row is named by its line.

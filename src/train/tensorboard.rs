@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use super::best::BestNetworks;
-use super::records::EpisodeRecord;
+use super::records::{EpisodeRecord, EvalPoint};
 use crate::agent::learner::OptionLearner;
 use crate::error::{Error, Result};
 
@@ -119,6 +119,15 @@ pub fn episode_scalars(record: &EpisodeRecord) -> Vec<(String, f64)> {
     .into_iter()
     .map(|(name, value)| (format!("episode/{name}"), value))
     .collect()
+}
+
+/// An evaluation's scalars (`eval_every`): `eval/mean_return`, `eval/success_rate`,
+/// `eval/mean_length`.
+pub fn eval_scalars(point: &EvalPoint) -> Vec<(String, f64)> {
+    [("mean_return", point.mean_return), ("success_rate", point.success_rate), ("mean_length", point.mean_length)]
+        .into_iter()
+        .map(|(name, value)| (format!("eval/{name}"), value))
+        .collect()
 }
 
 /// The learners' scalars, tagged by their weights files' names: with a hierarchy,

@@ -100,6 +100,16 @@ pub struct TrainConfig {
     /// 0 writes one only when the run is stopped.
     #[serde(default = "default_checkpoint_every")]
     pub checkpoint_every: u64,
+    /// Steps between evaluations while training (0: none): at the first episode end past each
+    /// multiple, and at the run's end, `eval_episodes` episodes played as `hsg eval` plays them
+    /// (its seed, option epsilon and greedy meta-controller) with the networks of that moment,
+    /// a row each in RUN/evals.csv. With one simulator the run learns the same with or without
+    /// them; with several, each waits for the running episodes to end, as a checkpoint does.
+    #[serde(default)]
+    pub eval_every: u64,
+    /// Episodes of each evaluation while training (`eval_every`).
+    #[serde(default = "default_eval_episodes")]
+    pub eval_episodes: usize,
     /// Write TensorBoard event files into the run folder while training
     /// (`RUN/events.out.tfevents.hsg`: `tensorboard --logdir runs/` shows the run live).
     #[serde(default = "default_tensorboard")]
@@ -138,6 +148,10 @@ pub struct TrainConfig {
 
 fn default_num_envs() -> usize {
     1
+}
+
+fn default_eval_episodes() -> usize {
+    100
 }
 
 fn default_checkpoint_every() -> u64 {
@@ -266,6 +280,9 @@ impl TrainConfig {
         }
         if !(1..=1024).contains(&config.num_envs) {
             return Err(Error::malformed(path, "num_envs", "must lie in 1..=1024"));
+        }
+        if config.eval_every > 0 && config.eval_episodes == 0 {
+            return Err(Error::malformed(path, "eval_episodes", "must be at least 1 when eval_every is set"));
         }
         if !config.flat_shaping.is_finite() || config.flat_shaping < 0.0 {
             return Err(Error::malformed(path, "flat_shaping", "must be a number >= 0"));
