@@ -114,11 +114,13 @@ pub enum Command {
     Render(RenderArgs),
     /// Summarise finished runs: a table per run and per config (runs named CONFIG-seedS).
     ///
-    /// Reads each RUN's metrics.csv and eval.json (and the demos its config names, for their
-    /// return); writes DIR/table.md and DIR/table.csv (steps, episodes, the first successful
-    /// episode's step, the success rate in training, the eval return, and per config its mean,
-    /// spread and range over the seeds) and DIR/curves.png, curves.svg (training return against
-    /// steps, a line per config with a band over its seeds, the demos' return dashed).
+    /// Reads each RUN's metrics.csv and eval.json (and evals.csv, and the demos its config
+    /// names, for their return); writes DIR/table.md and DIR/table.csv (steps, episodes, the
+    /// first successful episode's step, the success rate in training, the eval return, the step
+    /// of the first evaluation while training at 99% success, and per config its mean, spread
+    /// and range over the seeds) and DIR/curves.png, curves.svg (training return against steps,
+    /// a line per config with a band over its seeds, the demos' return dashed), and
+    /// eval-curves.png, .svg the same of evals.csv for the runs that evaluated while training.
     Report(ReportArgs),
     /// Print the `hsg train` commands of a sweep over configs and seeds, one per line.
     ///

@@ -477,6 +477,14 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
         "step,episode,option,end,length,acting_only\n60,0,x+y/0,reached,60,0\n100,0,x+y/1,timed_out,40,0\n250,1,x+y/1,reached,9,0\n",
     )
     .unwrap();
+    // The first run evaluated itself while training (eval_every): solved first at its third
+    // evaluation (99 of 100), after one at 98.
+    std::fs::write(
+        dir.path().join("room-seed0/evals.csv"),
+        "step,episodes,mean_return,stderr_return,success_rate,mean_length\n105,100,0,0,0,900\n\
+         210,100,392,4,0.98,300\n300,100,396,4,0.99,280\n320,100,400,0,1,270\n",
+    )
+    .unwrap();
     // The first run's config names its abstract MDP and demos: the subgoal map is drawn from them.
     let amdp = dir.path().join("amdp.json");
     common::room_amdp().write(&amdp).unwrap();
@@ -491,8 +499,11 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
     assert!(options.contains("\nx+y/0\n") && options.contains("\nx+y/1\n"), "the legend names both options");
     assert!(dir.path().join("out/options-room.png").exists());
     let md = std::fs::read_to_string(dir.path().join("out/table.md")).unwrap();
-    assert!(md.contains("| room-seed0 | 320 | 4 | 250 | 0.500 | 400.0 | 1.00 |"), "{md}");
-    assert!(md.contains("| room-seed1 | 200 | 2 | never | 0.000 | 100.0 | 0.00 |"), "{md}");
+    assert!(md.contains("| room-seed0 | 320 | 4 | 250 | 0.500 | 400.0 | 1.00 | 300 |"), "{md}");
+    assert!(md.contains("| room-seed1 | 200 | 2 | never | 0.000 | 100.0 | 0.00 | - |"), "{md}");
+    // The evaluations' curve, for the config with evals.csv.
+    let evals = std::fs::read_to_string(dir.path().join("out/eval-curves.svg")).unwrap();
+    assert!(evals.contains("\nroom\n") && evals.contains("eval mean return"), "{}", &evals[..300]);
     // Mean 250, sample sd of (400, 100) = 212.1, min 100, max 400, one run with a success, and
     // half the eval episodes a success.
     assert!(md.contains("| room | 2 | 250.0 | 212.1 | 100.0 | 400.0 | 1 | 0.50 |"), "{md}");
@@ -509,8 +520,8 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
     let csv = std::fs::read_to_string(dir.path().join("out/table.csv")).unwrap();
     assert_eq!(
         csv,
-        "run,config,seed,steps,episodes,first_success,success_rate,eval_return,eval_success\n\
-         room-seed0,room,0,320,4,250,0.5,400,1\nroom-seed1,room,1,200,2,,0,100,0\n"
+        "run,config,seed,steps,episodes,first_success,success_rate,eval_return,eval_success,first_solved_eval\n\
+         room-seed0,room,0,320,4,250,0.5,400,1,300\nroom-seed1,room,1,200,2,,0,100,0,\n"
     );
 }
 
@@ -540,6 +551,7 @@ fn report_draws_the_map_of_the_first_run_with_an_abstract_mdp_and_says_what_it_w
     let said = String::from_utf8(flat.get_output().stderr.clone()).unwrap();
     assert!(!dir.path().join("flat/subgoals.png").exists());
     assert!(said.contains("curves.png/svg") && !said.contains("subgoals.png") && !said.contains("options-"), "{said}");
+    assert!(!said.contains("eval-curves") && !dir.path().join("flat/eval-curves.png").exists(), "no evals.csv: {said}");
     // The flat run first, the hierarchical one second: the map is the second's.
     let both =
         hsg().current_dir(dir.path()).args(["report", "room-dqn-seed0", "room-seed0", "-o", "both"]).assert().success();

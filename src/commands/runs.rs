@@ -98,6 +98,10 @@ pub fn report(args: ReportArgs) -> Result<Outcome> {
     let demos = runs.iter().find_map(|r| curves::demos_return(&r.run));
     curves::draw(&drawn, demos, &args.output)?;
     let option_figures = curves::draw_option_success(&groups, &args.output)?;
+    let evaluated = curves::eval_curves(&groups)?;
+    if !evaluated.is_empty() {
+        curves::draw_evals(&evaluated, demos, &args.output)?;
+    }
     // The map of the first run that has an abstract MDP: a flat baseline listed first has none.
     let mut drew_map = false;
     for run in &runs {
@@ -111,6 +115,9 @@ pub fn report(args: ReportArgs) -> Result<Outcome> {
         routes += usize::from(map::draw_route_map(&run.run, &args.output)?);
     }
     let mut written = String::from("table.md, table.csv, curves.png/svg");
+    if !evaluated.is_empty() {
+        written += ", eval-curves.png/svg";
+    }
     if option_figures > 0 {
         written += &format!(", options-CONFIG.png/svg for {option_figures} configs");
     }

@@ -62,6 +62,40 @@ fn over_runs(per_run: &[Vec<f64>], width: f64) -> Vec<(f64, f64, f64, f64)> {
         .collect()
 }
 
+/// The (step, mean return) of every evaluation in `run`'s evals.csv (none without one).
+fn evaluations(run: &Path) -> Result<RunEpisodes> {
+    let path = run.join("evals.csv");
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    Ok(crate::train::read_evals(&path)?.iter().map(|e| (e.step as f64, e.mean_return)).collect())
+}
+
+/// The eval-return curves of the configs of `groups` whose runs evaluated while training
+/// (`eval_every`), binned as [`curves`] bins episodes; empty when none did.
+pub fn eval_curves(groups: &[(String, Vec<PathBuf>)]) -> Result<Vec<Curve>> {
+    let mut evaluated = Vec::new();
+    for (config, runs) in groups {
+        let per_run: Vec<RunEpisodes> = runs.iter().map(|r| evaluations(r)).collect::<Result<_>>()?;
+        let per_run: Vec<RunEpisodes> = per_run.into_iter().filter(|e| !e.is_empty()).collect();
+        if !per_run.is_empty() {
+            evaluated.push((config.clone(), per_run));
+        }
+    }
+    Ok(curves_of(evaluated))
+}
+
+/// Draws eval-return curves ([`eval_curves`]) into `dir/eval-curves.png` and `.svg`.
+pub fn draw_evals(curves: &[Curve], demos: Option<f64>, dir: &Path) -> Result<()> {
+    let figure = Figure {
+        title: "Eval return while training (eval_every; mean over seeds; band: lowest to highest seed)",
+        y_desc: "eval mean return",
+        reference: demos,
+        y_range: None,
+    };
+    draw_figure(curves, &figure, dir, "eval-curves")
+}
+
 /// One run's episodes as (step at its end, return).
 type RunEpisodes = Vec<(f64, f64)>;
 

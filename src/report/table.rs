@@ -28,7 +28,15 @@ pub struct RunSummary {
     /// eval.json's success rate (the maze's return is 0 or 1, so this is what tells its runs
     /// apart), if it has one.
     pub eval_success: Option<f64>,
+    /// The step of the first evaluation while training (evals.csv, `eval_every`) that solved
+    /// the task in at least [`SOLVED`] of its episodes: the run's steps to a solution, measured
+    /// the same way for every run; `None` without evals.csv or before.
+    pub first_solved_eval: Option<u64>,
 }
+
+/// The success rate of an evaluation that counts as solving the task: 99 episodes in 100 (a
+/// return of 400 in the room but for one episode).
+pub const SOLVED: f64 = 0.99;
 
 /// Reads `run`'s metrics.csv (and eval.json when there is one).
 pub fn read_run(run: &Path) -> Result<RunSummary> {
@@ -55,6 +63,13 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
     } else {
         (None, None)
     };
+    let evals_path = run.join("evals.csv");
+    let first_solved_eval = if evals_path.exists() {
+        let evals = crate::train::read_evals(&evals_path)?;
+        evals.iter().find(|e| e.success_rate >= SOLVED).map(|e| e.step)
+    } else {
+        None
+    };
     let name = run.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     let (config, seed) = match name.rsplit_once("-seed") {
         Some((config, seed)) if seed.parse::<u64>().is_ok() => (config.to_owned(), seed.parse().ok()),
@@ -70,6 +85,7 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
         success_rate: if episodes == 0 { 0.0 } else { successes as f64 / episodes as f64 },
         eval_return,
         eval_success,
+        first_solved_eval,
     })
 }
 
@@ -77,12 +93,12 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
 /// markdown.
 pub fn markdown(runs: &[RunSummary]) -> String {
     let mut s = String::from(
-        "| run | steps | episodes | first success (step) | success in training | eval return | eval success |\n|:--|--:|--:|--:|--:|--:|--:|\n",
+        "| run | steps | episodes | first success (step) | success in training | eval return | eval success | first eval at 99% (step) |\n|:--|--:|--:|--:|--:|--:|--:|--:|\n",
     );
     let rate = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |e| format!("{e:.2}"));
     for r in runs {
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {:.3} | {} | {} |\n",
+            "| {} | {} | {} | {} | {:.3} | {} | {} | {} |\n",
             r.run.display(),
             r.steps,
             r.episodes,
@@ -90,6 +106,7 @@ pub fn markdown(runs: &[RunSummary]) -> String {
             r.success_rate,
             r.eval_return.map_or_else(|| "-".to_owned(), |e| format!("{e:.1}")),
             rate(r.eval_success),
+            first_solved(r),
         ));
     }
     s.push_str("\n| config | runs | eval return, mean | sd | min | max | runs with a success in training | eval success, mean |\n|:--|--:|--:|--:|--:|--:|--:|--:|\n");
@@ -114,12 +131,24 @@ pub fn markdown(runs: &[RunSummary]) -> String {
     s
 }
 
+/// A run's first solved evaluation as the table shows it: its step, "never" (evaluated while
+/// training, never solved) or "-" (not evaluated while training).
+fn first_solved(r: &RunSummary) -> String {
+    match (r.first_solved_eval, r.run.join("evals.csv").exists()) {
+        (Some(step), _) => step.to_string(),
+        (None, true) => "never".to_owned(),
+        (None, false) => "-".to_owned(),
+    }
+}
+
 /// The per-run table as CSV.
 pub fn csv(runs: &[RunSummary]) -> String {
-    let mut s = String::from("run,config,seed,steps,episodes,first_success,success_rate,eval_return,eval_success\n");
+    let mut s = String::from(
+        "run,config,seed,steps,episodes,first_success,success_rate,eval_return,eval_success,first_solved_eval\n",
+    );
     for r in runs {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{}\n",
             r.run.display(),
             r.config,
             r.seed.map_or_else(String::new, |x| x.to_string()),
@@ -129,6 +158,7 @@ pub fn csv(runs: &[RunSummary]) -> String {
             r.success_rate,
             r.eval_return.map_or_else(String::new, |x| x.to_string()),
             r.eval_success.map_or_else(String::new, |x| x.to_string()),
+            r.first_solved_eval.map_or_else(String::new, |x| x.to_string()),
         ));
     }
     s
