@@ -41,7 +41,9 @@ pub struct MetaParams {
     /// from every state it may start in until its value falls to what the calls earn, where
     /// with 0 a pair that once earned a trace of reward outranks every untried one and the
     /// greedy choice stops exploring (with `lost_life_terminal`, configs/room.toml, 2 of 5
-    /// seeds never took the key). Training only: eval and the route count an untried pair 0.
+    /// seeds never took the key). Training chooses by these values; eval and the route by a
+    /// second table learned from the same calls from 0 ([`QTable::learned_value`]), since a
+    /// pair tried a few times keeps most of its initial value (400 x 0.8^n after n failures).
     pub initial_value: f64,
 }
 
@@ -73,8 +75,9 @@ impl Default for MetaParams {
     }
 }
 
-/// Q-values of (abstract state, option); a pair not learned from yet is worth the table's
-/// initial value ([`MetaParams::initial_value`]; 0 unless asked).
+/// Q-values of (abstract state, option): the ones training chooses by, from the table's initial
+/// value ([`MetaParams::initial_value`]; 0 unless asked), and the learned ones eval chooses by,
+/// from 0, both updated from every call (the same numbers when the initial value is 0).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct QTable {
     n_options: usize,
@@ -85,8 +88,10 @@ pub struct QTable {
 /// One abstract state's row of the table.
 #[derive(Debug, Clone, PartialEq)]
 struct StateValues {
-    /// Q(state, option), per option.
+    /// Q(state, option), per option, from the initial value: what training chooses by.
     values: Vec<f64>,
+    /// Q(state, option), per option, from 0: what eval chooses by.
+    learned: Vec<f64>,
     /// How many option calls each value learned from: a value taught by a few calls is a guess.
     updates: Vec<u64>,
 }
@@ -130,15 +135,11 @@ impl QTable {
         self.values.get(state).map_or(self.initial_value, |row| row.values[option])
     }
 
-    /// Q(state, option) as eval sees it: what the calls taught, an untried pair 0 (an initial
-    /// value is there to make training try it, not a measurement).
+    /// Q(state, option) as eval sees it: learned from the same calls from 0, bootstrapping from
+    /// its own values (an initial value is there to make training try a pair, not a
+    /// measurement); [`value`](Self::value) itself when the initial value is 0.
     pub fn learned_value(&self, state: &AbstractState, option: usize) -> f64 {
-        match self.values.get(state) {
-            // With an initial value of 0 (and in meta.json from before update counts) a value
-            // is what it learned.
-            Some(row) if row.updates[option] > 0 || self.initial_value == 0.0 => row.values[option],
-            _ => 0.0,
-        }
+        self.values.get(state).map_or(0.0, |row| row.learned[option])
     }
 
     /// The SMDP Q-learning update: Q(s, o) += lr (R + gamma^k max_o' Q(s', o') - Q(s, o)), with
@@ -148,25 +149,26 @@ impl QTable {
         if params.learn_only_at_subgoals && !outcome.started_at_subgoal {
             return 0.0;
         }
-        let bootstrap = if outcome.terminal || outcome.next_allowed.is_empty() {
-            0.0
-        } else {
-            let best = outcome
-                .next_allowed
-                .iter()
-                .map(|&o| self.value(outcome.next_state, o))
-                .fold(f64::NEG_INFINITY, f64::max);
+        let bootstrap = |value: &dyn Fn(usize) -> f64| {
+            if outcome.terminal || outcome.next_allowed.is_empty() {
+                return 0.0;
+            }
+            let best = outcome.next_allowed.iter().map(|&o| value(o)).fold(f64::NEG_INFINITY, f64::max);
             params.gamma.powi(outcome.duration as i32) * best
         };
+        let next = outcome.next_state;
+        let (chosen, learned) = (bootstrap(&|o| self.value(next, o)), bootstrap(&|o| self.learned_value(next, o)));
         let (n, initial) = (self.n_options, self.initial_value);
-        let row = self
-            .values
-            .entry(outcome.state.clone())
-            .or_insert_with(|| StateValues { values: vec![initial; n], updates: vec![0; n] });
-        let q = &mut row.values[outcome.option];
-        let td = outcome.discounted_reward + bootstrap - *q;
-        *q += params.learning_rate * td;
-        row.updates[outcome.option] += 1;
+        let row = self.values.entry(outcome.state.clone()).or_insert_with(|| StateValues {
+            values: vec![initial; n],
+            learned: vec![0.0; n],
+            updates: vec![0; n],
+        });
+        let o = outcome.option;
+        let td = outcome.discounted_reward + chosen - row.values[o];
+        row.values[o] += params.learning_rate * td;
+        row.learned[o] += params.learning_rate * (outcome.discounted_reward + learned - row.learned[o]);
+        row.updates[o] += 1;
         td
     }
 
@@ -218,20 +220,28 @@ impl QTable {
         let mut entries: Vec<QEntry> = self
             .values
             .iter()
-            .map(|(s, row)| QEntry { state: s.clone(), values: row.values.clone(), updates: row.updates.clone() })
+            .map(|(s, row)| QEntry {
+                state: s.clone(),
+                values: row.values.clone(),
+                updates: row.updates.clone(),
+                // Kept only where it differs from the values (an initial value other than 0).
+                learned: if self.initial_value == 0.0 { Vec::new() } else { row.learned.clone() },
+            })
             .collect();
         entries.sort_by(|a, b| a.state.0.cmp(&b.state.0));
         entries
     }
 
-    /// The table back from [`to_entries`](Self::to_entries). Entries without update counts
-    /// (meta.json before they were kept) count none.
-    pub fn from_entries(n_options: usize, entries: Vec<QEntry>) -> Self {
+    /// The table back from [`to_entries`](Self::to_entries), of a table whose untried pairs
+    /// are worth `initial_value`. Entries without update counts (meta.json before they were
+    /// kept) count none; without learned values (an initial value of 0) they are the values.
+    pub fn from_entries(n_options: usize, initial_value: f64, entries: Vec<QEntry>) -> Self {
         let rows = entries.into_iter().map(|e| {
             let updates = if e.updates.len() == e.values.len() { e.updates } else { vec![0; e.values.len()] };
-            (e.state, StateValues { values: e.values, updates })
+            let learned = if e.learned.len() == e.values.len() { e.learned } else { e.values.clone() };
+            (e.state, StateValues { values: e.values, learned, updates })
         });
-        QTable { n_options, initial_value: 0.0, values: rows.collect() }
+        QTable { n_options, initial_value, values: rows.collect() }
     }
 
     /// How many option calls Q(state, option) learned from.
@@ -273,6 +283,10 @@ pub struct QEntry {
     /// Per option, how many option calls its value learned from.
     #[serde(default)]
     pub updates: Vec<u64>,
+    /// Per option, the value learned from 0 that eval chooses by, where the table has an
+    /// initial value other than 0 (else the values are that, and this is empty).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub learned: Vec<f64>,
 }
 
 /// The file of the table, in a run's folder (and its checkpoint's).
@@ -308,8 +322,7 @@ impl QLearning {
 
     fn read(&mut self, path: &Path) -> Result<()> {
         let entries: Vec<QEntry> = crate::io::read_json(path)?;
-        let initial_value = self.table.initial_value;
-        self.table = QTable { initial_value, ..QTable::from_entries(self.table.n_options, entries) };
+        self.table = QTable::from_entries(self.table.n_options, self.table.initial_value, entries);
         Ok(())
     }
 }
@@ -505,8 +518,8 @@ mod tests {
     }
 
     /// An initial value makes training try what it has not (a tried option below it loses to an
-    /// untried one, and the first update moves from it), while eval and the route count an
-    /// untried pair 0.
+    /// untried one, and the first update moves from it), while eval and the route choose by the
+    /// values learned from 0 from the same calls.
     #[test]
     fn an_initial_value_sends_training_to_untried_options_and_eval_to_learned_ones() {
         let params = MetaParams { epsilon: 0.0, initial_value: 400.0, ..MetaParams::default() };
@@ -515,14 +528,16 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         assert_eq!(q.table.value(&s, 0), 400.0);
         assert_eq!(q.table.learned_value(&s, 0), 0.0);
-        // Option 1 earns 100 (terminal): 400 + 0.2 (100 - 400) = 340.
+        // Option 1 earns 100 (terminal): 400 + 0.2 (100 - 400) = 340 to choose by, 20 learned.
         q.table.update(&params, &outcome(&s, 1, 100.0, 1, &s, true, &[]));
         assert!((q.table.value(&s, 1) - 340.0).abs() < 1e-9);
-        // A bootstrap from an untried state counts its initial value.
+        assert!((q.table.learned_value(&s, 1) - 20.0).abs() < 1e-9);
+        // A bootstrap from an untried state: its initial value to choose by, 0 learned.
         let s2 = state(&[Some(0)]);
         q.table.update(&params, &outcome(&s, 2, 0.0, 1, &s2, false, &[0]));
         assert!((q.table.value(&s, 2) - (400.0 + 0.2 * (0.99 * 400.0 - 400.0))).abs() < 1e-9);
-        // Training: option 0, untried, outranks both; eval: option 1, the best learned.
+        assert_eq!(q.table.learned_value(&s, 2), 0.0);
+        // Training: option 0, untried, outranks both; eval: option 1, the only one that earned.
         assert!((0..50).all(|_| q.table.choose(&params, &s, &[0, 1, 2], &mut rng) == Some(0)));
         let eval = Decision {
             stream: 0,
@@ -532,15 +547,21 @@ mod tests {
             step: 0,
             phase: Phase::Eval { epsilon: 0.0 },
         };
-        assert!((0..50).all(|_| q.choose_option(&eval, &mut rng) == Some(2)), "399.2 learned beats 340 and untried");
-        assert_eq!(q.greedy(&s, &[0, 1]), Some((1, Some(340.0))));
-        // A restored table keeps its initial value for the pairs still untried.
+        assert!((0..50).all(|_| q.choose_option(&eval, &mut rng) == Some(1)));
+        assert_eq!(q.greedy(&s, &[0, 1, 2]), Some((1, Some(20.0))));
+        // A restored table keeps both, and its initial value for the pairs still untried.
         let dir = tempfile::tempdir().unwrap();
         q.checkpoint(dir.path()).unwrap();
         let mut back = QLearning::new(params, 3);
         back.restore(dir.path()).unwrap();
         assert_eq!(back.table, q.table);
         assert_eq!(back.table.value(&state(&[Some(1)]), 0), 400.0);
+        // Without an initial value the two are one: meta.json keeps no learned values.
+        let mut paper = QTable::new(3);
+        paper.update(&MetaParams::default(), &outcome(&s, 1, 100.0, 1, &s, true, &[]));
+        assert_eq!((paper.value(&s, 1), paper.learned_value(&s, 1)), (20.0, 20.0));
+        assert!(paper.to_entries().iter().all(|e| e.learned.is_empty()));
+        assert_eq!(QTable::from_entries(3, 0.0, paper.to_entries()), paper);
     }
 
     #[test]
