@@ -87,13 +87,21 @@ pub fn eval_curves(groups: &[(String, Vec<PathBuf>)]) -> Result<Vec<Curve>> {
 
 /// Draws eval-return curves ([`eval_curves`]) into `dir/eval-curves.png` and `.svg`.
 pub fn draw_evals(curves: &[Curve], demos: Option<f64>, dir: &Path) -> Result<()> {
-    let figure = Figure {
-        title: "Eval return while training (eval_every; mean over seeds; band: lowest to highest seed)",
-        y_desc: "eval mean return",
-        reference: demos,
-        y_range: None,
-    };
-    draw_figure(curves, &figure, dir, "eval-curves")
+    let title = "Eval return while training (eval_every; mean over seeds; band: lowest to highest seed)";
+    draw_returns(curves, demos, dir, "eval-curves", (title, "eval mean return"))
+}
+
+/// Draws return curves with the demos' return dashed as `dir/NAME.png` and `.svg`, with its
+/// (title, y axis).
+fn draw_returns(
+    curves: &[Curve],
+    demos: Option<f64>,
+    dir: &Path,
+    name: &str,
+    (title, y_desc): (&str, &str),
+) -> Result<()> {
+    let figure = Figure { title, y_desc, reference: demos, y_range: None };
+    draw_figure(curves, &figure, dir, name)
 }
 
 /// One run's episodes as (step at its end, return).
@@ -158,13 +166,8 @@ struct Figure<'a> {
 
 /// Draws `curves` (and the demos' return) into `dir/curves.png` and `dir/curves.svg`.
 pub fn draw(curves: &[Curve], demos: Option<f64>, dir: &Path) -> Result<()> {
-    let figure = Figure {
-        title: "Training return (mean over seeds; band: lowest to highest seed)",
-        y_desc: "return per episode",
-        reference: demos,
-        y_range: None,
-    };
-    draw_figure(curves, &figure, dir, "curves")
+    let title = "Training return (mean over seeds; band: lowest to highest seed)";
+    draw_returns(curves, demos, dir, "curves", (title, "return per episode"))
 }
 
 /// Draws `figure` of `curves` as `dir/NAME.png` and `dir/NAME.svg`.
