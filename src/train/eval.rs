@@ -1,6 +1,6 @@
 //! `hsg eval`: greedy (small-epsilon) episodes of a trained run, played by the same episode
 //! runner as training ([`super::rollout`]) without learning, summarised in eval.json; and the
-//! same episodes played while training (`eval_every`, [`PeriodicEval`]), a row each in
+//! same episodes played while training (`eval_every`, `PeriodicEval`), a row each in
 //! evals.csv.
 
 use std::path::Path;
