@@ -471,11 +471,21 @@ impl Dqn {
         Ok(Weights { network: self.read_network(path)?, ..self.weights() })
     }
 
-    /// The network in a weights file, checked against this learner's network's shapes.
+    /// The network in a weights file, checked against this learner's network's shapes and, where
+    /// the file names them, its inputs (a network of the same width that reads other features
+    /// would load and act on the wrong numbers).
     fn read_network(&self, path: &Path) -> Result<Mlp> {
+        let file = TensorFile::read(path)?;
+        let here = self.seen.iter().map(|&i| self.names[i].as_str()).collect::<Vec<_>>().join(",");
+        if let Some(there) = file.metadata.get("inputs").filter(|there| **there != here) {
+            return Err(Error::unusable(
+                path,
+                format!("the network reads the inputs {there}, this learner's are {here} (the run's ignore_features?)"),
+            ));
+        }
         let mut network = self.online.clone();
         network
-            .read_from(&TensorFile::read(path)?, "")
+            .read_from(&file, "")
             .map_err(|e| Error::unusable(path, format!("{e} (the run's hidden and ignore_features?)")))?;
         Ok(network)
     }
@@ -584,6 +594,28 @@ mod tests {
         }
         assert_eq!(differs, 0);
         assert!(seen_differs > 0, "a network that sees lives acts on it (so the check above can fail)");
+    }
+
+    /// Regression (issue 34's review): a weights file was checked only for its shapes, so a
+    /// network of the same width that reads other features loaded and acted on the wrong numbers.
+    #[test]
+    fn a_network_that_reads_other_inputs_is_refused_naming_both() {
+        let space = Room::new(RoomConfig::default()).observation_space();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let without = |feature: &str| DqnParams { ignore_features: vec![feature.into()], ..DqnParams::default() };
+        let saver = Dqn::new(without("lives"), &space, 18, &mut rng);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("w.safetensors");
+        saver.weights().write(&path).unwrap();
+        // The same width, another input: refused, naming both lists.
+        let mut other = Dqn::new(without("dying"), &space, 18, &mut rng);
+        let e = other.load(&path).unwrap_err().to_string();
+        assert!(e.contains("w.safetensors") && e.contains(",dying,") && e.contains(",lives,"), "{e}");
+        // The same inputs: loaded, and it acts as the saver.
+        let mut same = Dqn::new(without("lives"), &space, 18, &mut rng);
+        same.load(&path).unwrap();
+        let obs: Vec<f64> = space.low.iter().zip(&space.high).map(|(l, h)| (l + h) / 2.0).collect();
+        assert_eq!(same.greedy(&obs), saver.greedy(&obs));
     }
 
     /// The loss written out in f64 (Huber on the TD errors with double or plain targets and
