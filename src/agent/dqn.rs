@@ -436,6 +436,11 @@ impl Dqn {
         self.last_loss
     }
 
+    /// The features the network reads, in order, comma-separated (its weights file's `inputs`).
+    fn input_names(&self) -> String {
+        self.seen.iter().map(|&i| self.names[i].as_str()).collect::<Vec<_>>().join(",")
+    }
+
     /// A copy of the online network, with what a user of its weights file needs to know.
     pub fn weights(&self) -> Weights {
         let sizes: Vec<String> = self.online.sizes().iter().map(ToString::to_string).collect();
@@ -443,7 +448,7 @@ impl Dqn {
         let high: Vec<f64> = self.low.iter().zip(&self.span).map(|(l, s)| l + s).collect();
         let metadata = [
             ("format", "hsg DQN option network: an MLP from scaled features to Q-values".to_owned()),
-            ("inputs", self.seen.iter().map(|&i| self.names[i].as_str()).collect::<Vec<_>>().join(",")),
+            ("inputs", self.input_names()),
             ("input_low", seen(&self.low)),
             ("input_high", seen(&high)),
             ("input_scaling", "2 * (x - input_low) / (input_high - input_low) - 1".to_owned()),
@@ -476,7 +481,7 @@ impl Dqn {
     /// would load and act on the wrong numbers).
     fn read_network(&self, path: &Path) -> Result<Mlp> {
         let file = TensorFile::read(path)?;
-        let here = self.seen.iter().map(|&i| self.names[i].as_str()).collect::<Vec<_>>().join(",");
+        let here = self.input_names();
         if let Some(there) = file.metadata.get("inputs").filter(|there| **there != here) {
             return Err(Error::unusable(
                 path,

@@ -32,6 +32,8 @@ pub struct RunSummary {
     /// the task in at least [`SOLVED`] of its episodes: the run's steps to a solution, measured
     /// the same way for every run; `None` without evals.csv or before.
     pub first_solved_eval: Option<u64>,
+    /// The run evaluated itself while training (it has an evals.csv).
+    pub evaluated_while_training: bool,
 }
 
 /// The success rate of an evaluation that counts as solving the task: 99 episodes in 100 (a
@@ -64,7 +66,8 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
         (None, None)
     };
     let evals_path = run.join("evals.csv");
-    let first_solved_eval = if evals_path.exists() {
+    let evaluated_while_training = evals_path.exists();
+    let first_solved_eval = if evaluated_while_training {
         let evals = crate::train::read_evals(&evals_path)?;
         evals.iter().find(|e| e.success_rate >= SOLVED).map(|e| e.step)
     } else {
@@ -86,6 +89,7 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
         eval_return,
         eval_success,
         first_solved_eval,
+        evaluated_while_training,
     })
 }
 
@@ -134,7 +138,7 @@ pub fn markdown(runs: &[RunSummary]) -> String {
 /// A run's first solved evaluation as the table shows it: its step, "never" (evaluated while
 /// training, never solved) or "-" (not evaluated while training).
 fn first_solved(r: &RunSummary) -> String {
-    match (r.first_solved_eval, r.run.join("evals.csv").exists()) {
+    match (r.first_solved_eval, r.evaluated_while_training) {
         (Some(step), _) => step.to_string(),
         (None, true) => "never".to_owned(),
         (None, false) => "-".to_owned(),
