@@ -138,6 +138,10 @@ fn a_run_resumes_and_evaluates_from_another_folder_as_from_its_own() {
         out.stdout
     };
     assert_eq!(eval(&work, Path::new("run")), eval(Path::new("/"), &here));
+    // No evaluations while training, so no best-eval snapshot: bad input, said in one line.
+    let out = hsg().args(["eval", "--best-eval", "-o", "-"]).arg(&here).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("no best-eval/ snapshot") && stderr(&out).contains("eval_every"), "{}", stderr(&out));
 }
 
 fn copy_dir(from: &Path, to: &Path) {

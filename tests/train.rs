@@ -253,6 +253,15 @@ fn a_stopped_and_resumed_run_gives_the_same_metrics_and_weights_as_an_uninterrup
         }
         let w = |run: &Path| tensors(&run.join("options").join(format!("{weights}.safetensors")));
         assert_eq!(w(&parts.run_dir), w(&whole.run_dir), "{meta}: the networks differ");
+        // The snapshot of the best evaluation: the same moment, the same bytes.
+        let snapshot = |run: &Path| {
+            let dir = hsg::train::best_eval_dir(run);
+            let options = tensors(&dir.join("options").join(format!("{weights}.safetensors")));
+            let meta = std::fs::read(dir.join("meta.json")).ok();
+            (std::fs::read_to_string(dir.join("evaluation.json")).unwrap(), options, meta)
+        };
+        assert!(snapshot(&whole.run_dir) == snapshot(&parts.run_dir), "{meta}: the best-eval snapshots differ");
+        assert!(!parts.run_dir.join("best-eval.tmp").exists());
         assert!(!checkpoint_dir(&parts.run_dir).exists(), "a finished run keeps no checkpoint");
         let e = resume(&parts.run_dir, &Quiet).unwrap_err().to_string();
         assert!(e.contains("the run has finished"), "{e}");
@@ -567,10 +576,12 @@ fn short_room_run(dir: &Path, meta: &str, max_steps: usize, meta_params: &str) -
 }
 
 /// `eval_every`: evaluations while training read the networks and change nothing the run
-/// learns (the same files as a run without them, with one simulator), and the last is what
-/// `hsg eval` reports of the finished run (its seed, epsilon and episodes).
+/// learns (the same files as a run without them, with one simulator); the last is what
+/// `hsg eval` reports of the finished run on the same episodes (the validation seed, epsilon
+/// and episodes), and the best one's snapshot (best-eval/, `hsg eval --best-eval`) plays
+/// those episodes as that evaluation did.
 #[test]
-fn evaluations_while_training_change_no_byte_of_the_run_and_the_last_is_hsg_evals() {
+fn evaluations_while_training_change_no_byte_of_the_run_and_the_best_is_kept() {
     let dir = tempfile::tempdir().unwrap();
     let amdp = room_amdp(dir.path());
     for meta in ["q_learning", "fixed"] {
@@ -602,20 +613,38 @@ fn evaluations_while_training_change_no_byte_of_the_run_and_the_last_is_hsg_eval
         assert_eq!(steps.len(), 3, "{meta}: past 5,000, past 10,000 and the end: {steps:?}");
         assert!(steps[0] >= 5000 && steps[0] < 10_000 && steps[1] >= 10_000 && steps[2] == 12_000, "{steps:?}");
         assert!(evals.iter().all(|e| e.episodes == 3 && e.mean_length > 0.0));
-        let e = hsg::train::evaluate(
-            &evaluated,
-            3,
-            hsg::train::EVAL_SEED,
-            hsg::train::Exploration::Epsilon(hsg::train::EVAL_EPSILON),
-            hsg::train::Networks::Final,
-        )
-        .unwrap();
+        let play = |networks| {
+            let exploration = hsg::train::Exploration::Epsilon(hsg::train::EVAL_EPSILON);
+            hsg::train::evaluate(&evaluated, 3, hsg::train::VALIDATION_SEED, exploration, networks).unwrap()
+        };
+        let summary = |e: &hsg::train::Evaluation| (e.mean_return, e.success_rate, e.mean_length);
         let last = evals.last().unwrap();
+        let e = play(hsg::train::Networks::Final);
+        assert_eq!((last.mean_return, last.success_rate, last.mean_length), summary(&e), "{meta}: the last evaluation");
+        // The snapshot: the latest of the highest mean returns, and those networks and that table.
+        let top = evals.iter().map(|e| e.mean_return).fold(f64::MIN, f64::max);
+        let chosen = evals.iter().rev().find(|e| e.mean_return == top).unwrap();
+        let kept: hsg::train::EvalPoint =
+            serde_json::from_str(&std::fs::read_to_string(evaluated.join("best-eval/evaluation.json")).unwrap())
+                .unwrap();
+        assert_eq!((kept.step, kept.mean_return), (chosen.step, chosen.mean_return), "{meta}: not the best evaluation");
+        let snapshot = play(hsg::train::Networks::BestEval);
         assert_eq!(
-            (last.mean_return, last.success_rate, last.mean_length),
-            (e.mean_return, e.success_rate, e.mean_length),
-            "{meta}: the last evaluation is not hsg eval's"
+            (chosen.mean_return, chosen.success_rate, chosen.mean_length),
+            summary(&snapshot),
+            "{meta}: the snapshot plays otherwise than its evaluation did"
         );
+        // Without evaluations there is no snapshot, and eval says so.
+        let e = hsg::train::evaluate(
+            &plain,
+            1,
+            hsg::train::EVAL_SEED,
+            hsg::train::Exploration::Epsilon(0.05),
+            hsg::train::Networks::BestEval,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("best-eval") && e.contains("eval_every"), "{e}");
     }
     // Asked for with no episodes: refused, naming the key.
     let path = dir.path().join("bad.toml");

@@ -47,7 +47,11 @@ pub fn train(args: TrainArgs, progress: &dyn TrainProgress) -> Result<Outcome> {
 pub fn eval(args: EvalArgs) -> Result<Outcome> {
     let exploration =
         if args.as_trained { train::Exploration::AsTrained } else { train::Exploration::Epsilon(args.epsilon) };
-    let networks = if args.best { train::Networks::Best } else { train::Networks::Final };
+    let networks = match (args.best, args.best_eval) {
+        (true, _) => train::Networks::Best,
+        (_, true) => train::Networks::BestEval,
+        _ => train::Networks::Final,
+    };
     // eval.json goes into the run: no training of it may be writing there meanwhile.
     let _lock = (args.output.is_none() && args.run.is_dir()).then(|| train::RunLock::acquire(&args.run)).transpose()?;
     let evaluation = train::EvalRequest {

@@ -65,6 +65,9 @@ pub enum Networks {
     /// Each option's best network by its recent success rate in training
     /// (options/best/ID.safetensors, see [`super::best`]); the final one where it has none.
     Best,
+    /// The whole agent at the run's best evaluation while training, its meta-controller
+    /// included (RUN/best-eval/, see [`super::best_eval`]).
+    BestEval,
 }
 
 /// Plays `episodes` episodes of the run in `run_dir` with `networks`, exploring as
@@ -110,7 +113,7 @@ pub struct EvalRequest<'a> {
     pub exploration: Exploration,
     /// A learning meta-controller's chance of a random allowed option.
     pub meta_epsilon: f64,
-    /// The final or the best networks.
+    /// The final networks, each option's best, or the snapshot of the best evaluation.
     pub networks: Networks,
     /// Where to write each episode as a CSV, if anywhere.
     pub trajectories: Option<&'a Path>,
@@ -185,10 +188,24 @@ impl EvalRequest<'_> {
         let mut runner = Runner::new(config.env.open(&config.simulator_settings(), None, config.num_envs)?);
         let learners::Agents { mut hierarchy, names, mut learners } =
             learners::agents(config, runner.first_env(), false)?;
+        // The snapshot's folder holds what a finished run's holds: the meta-controller's files
+        // and options/.
+        let snapshot = super::best_eval_dir(self.run_dir);
+        let from = match self.networks {
+            Networks::BestEval if !snapshot.join("options").is_dir() => {
+                return Err(Error::unusable(
+                    self.run_dir,
+                    "--best-eval: no best-eval/ snapshot (the run was trained without eval_every)",
+                ))
+            }
+            Networks::BestEval => snapshot.as_path(),
+            _ => self.run_dir,
+        };
         if let Some(h) = &mut hierarchy {
-            h.meta.load(self.run_dir)?;
+            h.meta.load(from)?;
         }
         let options = self.run_dir.join("options");
+        let networks = from.join("options");
         let steps_path = options.join("steps.json");
         let own_steps: Option<BTreeMap<String, u64>> = match self.exploration {
             Exploration::Epsilon(_) => None,
@@ -199,7 +216,7 @@ impl EvalRequest<'_> {
             let best = options.join("best").join(format!("{name}.safetensors"));
             let path = match self.networks {
                 Networks::Best if best.exists() => best,
-                _ => options.join(format!("{name}.safetensors")),
+                _ => networks.join(format!("{name}.safetensors")),
             };
             learner.load(&path)?;
             policies.push(match (self.exploration, &own_steps) {
@@ -340,12 +357,17 @@ impl Summary {
 /// training).
 pub const EVAL_SEED: u64 = 12345;
 
+/// The seed of the evaluations while training: episodes of their own, so that a snapshot chosen
+/// by them ([`super::best_eval`]) is measured by `hsg eval` on others ([`EVAL_SEED`]'s).
+pub const VALIDATION_SEED: u64 = 1_012_345;
+
 /// The options' epsilon in `hsg eval` unless asked otherwise (and in the evaluations while
 /// training): baselines' Atari evaluation epsilon.
 pub const EVAL_EPSILON: f64 = 0.05;
 
 /// The evaluations while training (`eval_every`): its own simulators, played with the
-/// training's networks of the moment as `hsg eval` plays a finished run's.
+/// training's networks of the moment as `hsg eval` plays a finished run's, on the episodes of
+/// [`VALIDATION_SEED`].
 pub(super) struct PeriodicEval {
     runner: Runner,
     every: u64,
@@ -379,7 +401,7 @@ impl PeriodicEval {
         learners: &mut [Box<dyn OptionLearner>],
     ) -> Result<EvalPoint> {
         let policies = vec![EvalPolicy::Epsilon(EVAL_EPSILON); learners.len()];
-        let game = Game { policies: &policies, episodes: self.episodes, seed: EVAL_SEED, meta_epsilon: 0.0 };
+        let game = Game { policies: &policies, episodes: self.episodes, seed: VALIDATION_SEED, meta_epsilon: 0.0 };
         let (played, _) = game.play(config, &mut self.runner, hierarchy, learners, false)?;
         let s = Summary::of(&played);
         Ok(EvalPoint {

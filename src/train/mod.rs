@@ -9,11 +9,13 @@
 //! (metrics.csv, options.csv), [`checkpoint`] (what [`resume`] continues from, bit for bit),
 //! [`lock`] (one process writes a run folder at a time), [`init`] (starting from a finished
 //! run's networks),
-//! [`best`] (each option's best network), [`life`] (lost lives), [`demos`] (the
+//! [`best`] (each option's best network), [`best_eval`] (the agent at its best evaluation while
+//! training), [`life`] (lost lives), [`demos`] (the
 //! demonstrations as experience), [`tensorboard`] (the curves, live) and [`sweep`] (many runs
 //! as one job list).
 
 pub mod best;
+pub mod best_eval;
 pub mod checkpoint;
 pub mod config;
 pub mod demos;
@@ -30,9 +32,12 @@ pub mod sweep;
 pub mod tensorboard;
 
 pub use crate::env::Simulator;
+pub use best_eval::best_eval_dir;
 pub use checkpoint::checkpoint_dir;
 pub use config::{MetaKind, TrainConfig};
-pub use eval::{evaluate, evaluate_into, EvalRequest, Evaluation, Exploration, Networks, EVAL_EPSILON, EVAL_SEED};
+pub use eval::{
+    evaluate, evaluate_into, EvalRequest, Evaluation, Exploration, Networks, EVAL_EPSILON, EVAL_SEED, VALIDATION_SEED,
+};
 pub use lock::RunLock;
 pub use records::{
     read_evals, read_metrics, read_option_calls, EpisodeRecord, EvalPoint, OptionCallRow, OptionEnd, OptionRecord,
@@ -75,7 +80,7 @@ pub struct TrainReport {
 }
 
 /// What `hsg train` writes into a run directory (eval's outputs included).
-const RUN_FILES: [&str; 10] = [
+const RUN_FILES: [&str; 12] = [
     "config.toml",
     "metrics.csv",
     "options.csv",
@@ -85,6 +90,8 @@ const RUN_FILES: [&str; 10] = [
     "options",
     "checkpoint",
     "checkpoint.tmp",
+    "best-eval",
+    "best-eval.tmp",
     tensorboard::EVENT_FILE,
 ];
 
@@ -197,7 +204,7 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
             }
             // The evaluation first: a checkpoint of the same moment holds it.
             if let (Some(p), true) = (&mut periodic, eval_due) {
-                evaluate_now(config, p, &mut state, hierarchy.as_mut(), &mut learners, events.as_mut())?;
+                evaluate_now(config, p, &mut state, hierarchy.as_mut(), (&names, &mut learners), events.as_mut())?;
             }
             if checkpoint_due {
                 checkpoint::write(config, hierarchy.as_ref(), (&names, &learners), &state)?;
@@ -245,7 +252,7 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
     // The last evaluation: the networks the run ends with.
     if let Some(p) = &mut periodic {
         if state.evals.last().is_none_or(|e| e.step < state.step) {
-            evaluate_now(config, p, &mut state, hierarchy.as_mut(), &mut learners, events.as_mut())?;
+            evaluate_now(config, p, &mut state, hierarchy.as_mut(), (&names, &mut learners), events.as_mut())?;
         }
     }
     write_metrics(config, &state.records)?;
@@ -273,16 +280,20 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
 }
 
 /// Plays an evaluation while training at the run's step, keeps it in the run's state and writes
-/// evals.csv (and its TensorBoard scalars).
+/// evals.csv (and its TensorBoard scalars); the best so far is kept as RUN/best-eval/
+/// ([`best_eval`]).
 fn evaluate_now(
     config: &TrainConfig,
     periodic: &mut eval::PeriodicEval,
     state: &mut RunState,
-    hierarchy: Option<&mut rollout::Hierarchy>,
-    learners: &mut [Box<dyn OptionLearner>],
+    mut hierarchy: Option<&mut rollout::Hierarchy>,
+    (names, learners): (&[String], &mut [Box<dyn OptionLearner>]),
     events: Option<&mut EventWriter>,
 ) -> Result<()> {
-    let point = periodic.evaluate(config, state.step, hierarchy, learners)?;
+    let point = periodic.evaluate(config, state.step, hierarchy.as_deref_mut(), learners)?;
+    if best_eval::is_best(&state.evals, &point) {
+        best_eval::write(&config.run_dir, hierarchy.as_deref(), (names, learners), &point)?;
+    }
     if let Some(events) = events {
         events.scalars(point.step, &tensorboard::eval_scalars(&point))?;
         events.flush()?;
