@@ -102,9 +102,11 @@ pub struct TrainConfig {
     pub checkpoint_every: u64,
     /// Steps between evaluations while training (0: none): at the first episode end past each
     /// multiple, and at the run's end, `eval_episodes` episodes played as `hsg eval` plays them
-    /// (its seed, option epsilon and greedy meta-controller) with the networks of that moment,
-    /// a row each in RUN/evals.csv. With one simulator the run learns the same with or without
-    /// them; with several, each waits for the running episodes to end, as a checkpoint does.
+    /// (its option epsilon and greedy meta-controller; episodes of their own,
+    /// [`crate::train::VALIDATION_SEED`]) with the networks of that moment, a row each in
+    /// RUN/evals.csv; the best one's agent is kept in RUN/best-eval/ (`hsg eval --best-eval`).
+    /// With one simulator the run learns the same with or without them; with several, each
+    /// waits for the running episodes to end, as a checkpoint does.
     #[serde(default)]
     pub eval_every: u64,
     /// Episodes of each evaluation while training (`eval_every`).
