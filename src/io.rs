@@ -89,6 +89,31 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
+/// Replaces the folder `dir` with one that `fill` writes, built beside it as `DIR.tmp` and
+/// swapped in, so that a crash or a failed write (a full disk) mid-way keeps the old folder
+/// whole and leaves no temporary one.
+pub fn replace_dir(dir: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| Error::Write { path, source }
+    };
+    let mut name = dir.file_name().unwrap_or_default().to_owned();
+    name.push(".tmp");
+    let fresh = dir.with_file_name(name);
+    if fresh.exists() {
+        std::fs::remove_dir_all(&fresh).map_err(io(&fresh))?;
+    }
+    let written = std::fs::create_dir_all(&fresh).map_err(io(&fresh)).and_then(|()| fill(&fresh));
+    if let Err(e) = written {
+        let _ = std::fs::remove_dir_all(&fresh);
+        return Err(e);
+    }
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(io(dir))?;
+    }
+    std::fs::rename(&fresh, dir).map_err(io(dir))
+}
+
 /// Opens a fresh temporary file in `dir` named after `target`.
 fn tempfile_in(dir: &Path, target: &Path) -> std::io::Result<(std::path::PathBuf, std::fs::File)> {
     let stem = target.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();

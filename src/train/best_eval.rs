@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use super::records::EvalPoint;
 use super::rollout::Hierarchy;
 use crate::agent::learner::OptionLearner;
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// The snapshot's folder in a run.
 pub fn best_eval_dir(run_dir: &Path) -> PathBuf {
@@ -36,33 +36,16 @@ pub(super) fn write(
     (names, learners): (&[String], &[Box<dyn OptionLearner>]),
     point: &EvalPoint,
 ) -> Result<()> {
-    let dir = best_eval_dir(run_dir);
-    let fresh = run_dir.join("best-eval.tmp");
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| Error::Write { path, source }
-    };
-    if fresh.exists() {
-        std::fs::remove_dir_all(&fresh).map_err(io(&fresh))?;
-    }
-    let written = (|| {
-        std::fs::create_dir_all(fresh.join("options")).map_err(io(&fresh))?;
+    crate::io::replace_dir(&best_eval_dir(run_dir), |fresh| {
+        let options = fresh.join("options");
         for (learner, name) in learners.iter().zip(names) {
-            learner.weights().write(&fresh.join("options").join(format!("{name}.safetensors")))?;
+            learner.weights().write(&options.join(format!("{name}.safetensors")))?;
         }
         if let Some(h) = hierarchy {
-            h.meta.save(&fresh)?;
+            h.meta.save(fresh)?;
         }
         crate::io::write_json(&fresh.join("evaluation.json"), point)
-    })();
-    if let Err(e) = written {
-        let _ = std::fs::remove_dir_all(&fresh);
-        return Err(e);
-    }
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
-    }
-    std::fs::rename(&fresh, &dir).map_err(io(&dir))
+    })
 }
 
 #[cfg(test)]

@@ -64,33 +64,19 @@ pub(super) fn write(
     (names, learners): (&[String], &[Box<dyn OptionLearner>]),
     state: &RunState,
 ) -> Result<()> {
-    let dir = checkpoint_dir(&config.run_dir);
-    let fresh = config.run_dir.join("checkpoint.tmp");
-    if fresh.exists() {
-        std::fs::remove_dir_all(&fresh).map_err(io(&fresh))?;
-    }
-    let written = (|| {
-        std::fs::create_dir_all(fresh.join("learners")).map_err(io(&fresh))?;
+    crate::io::replace_dir(&checkpoint_dir(&config.run_dir), |fresh| {
+        std::fs::create_dir_all(fresh.join("learners")).map_err(io(fresh))?;
         for (learner, name) in learners.iter().zip(names) {
             learner.checkpoint(&fresh.join("learners").join(format!("{name}.safetensors")))?;
         }
         if let Some(h) = hierarchy {
-            h.meta.checkpoint(&fresh)?;
+            h.meta.checkpoint(fresh)?;
             write_best(h, names, &fresh.join("learners"), ".best")?;
         }
         crate::io::write_json(&fresh.join("state.json"), state)?;
         // The config the checkpoint belongs to: resume refuses a config.toml edited since.
         write_atomic(&fresh.join("config.toml"), config.resolved()?.as_bytes())
-    })();
-    if let Err(e) = written {
-        // A failed write (a full disk) leaves the last checkpoint as it was, and nothing else.
-        let _ = std::fs::remove_dir_all(&fresh);
-        return Err(e);
-    }
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
-    }
-    std::fs::rename(&fresh, &dir).map_err(io(&dir))?;
+    })?;
     if let Some(h) = hierarchy {
         write_option_calls(config, &h.amdp, &state.option_calls)?;
     }
