@@ -436,11 +436,13 @@ pub struct EvalArgs {
     pub best: bool,
     /// The agent at the run's best evaluation while training (`eval_every`; the highest mean
     /// return, the later on a tie), meta-controller and options together (RUN/best-eval/),
-    /// instead of the networks the run ended with. Those evaluations play other episodes than
-    /// eval's (`--seed`'s), so this measures the snapshot on episodes it was not chosen by.
+    /// instead of the networks the run ended with; the summary goes to RUN/best-eval/eval.json
+    /// unless -o. Those evaluations play other episodes than eval's (`--seed`'s), so this
+    /// measures the snapshot on episodes it was not chosen by.
     #[arg(long, conflicts_with_all = ["best", "as_trained"])]
     pub best_eval: bool,
-    /// Where to write the summary (`-`: stdout) [default: RUN/eval.json].
+    /// Where to write the summary (`-`: stdout) [default: RUN/eval.json; RUN/best-eval/eval.json
+    /// with --best-eval].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Play the run in another simulator than it trained in: options trained in the built-in

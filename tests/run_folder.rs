@@ -191,3 +191,34 @@ fn a_write_that_fails_exits_1_and_leaves_no_temporary_files() {
     assert!(stderr(&out).contains("cannot write") && stderr(&out).contains("File too large"), "{}", stderr(&out));
     assert_eq!(temporaries(&run), Vec::<PathBuf>::new());
 }
+
+/// `hsg eval --best-eval` plays the snapshot of the run's best evaluation while training and
+/// writes beside it (RUN/best-eval/eval.json), leaving the final networks' RUN/eval.json as it is.
+#[test]
+fn the_best_eval_snapshot_is_evaluated_into_its_own_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let amdp = dir.path().join("amdp.json");
+    common::room_amdp().write(&amdp).unwrap();
+    let run = dir.path().join("run");
+    let set = |k: &str, v: &Path| format!("{k}={:?}", v.display().to_string());
+    let out = hsg()
+        .args(["train", "--config", "configs/room-fixed.toml", "-q", "--set", "steps=3000"])
+        .args(["--set", &set("amdp", &amdp), "--set", &set("run_dir", &run)])
+        .args(["--set", "eval_every=1000", "--set", "eval_episodes=2", "--set", "room.max_steps=300"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        run.join("best-eval/options/x+y_0.safetensors").is_file() && run.join("best-eval/evaluation.json").is_file()
+    );
+    let eval = |extra: &[&str]| {
+        let out = hsg().args(["eval", "--episodes", "2", "-q"]).args(extra).arg(&run).output().unwrap();
+        assert!(out.status.success(), "{}", stderr(&out));
+    };
+    eval(&["--best-eval"]);
+    assert!(run.join("best-eval/eval.json").is_file() && !run.join("eval.json").exists());
+    let snapshot_eval = std::fs::read(run.join("best-eval/eval.json")).unwrap();
+    eval(&[]);
+    assert!(run.join("eval.json").is_file());
+    assert_eq!(std::fs::read(run.join("best-eval/eval.json")).unwrap(), snapshot_eval);
+}

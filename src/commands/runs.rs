@@ -65,7 +65,9 @@ pub fn eval(args: EvalArgs) -> Result<Outcome> {
         env: args.env,
     }
     .evaluate()?;
-    let path = args.output.clone().unwrap_or_else(|| args.run.join("eval.json"));
+    // The snapshot's eval goes beside it, so that the final networks' eval.json stays.
+    let default = if args.best_eval { train::best_eval_dir(&args.run) } else { args.run.clone() };
+    let path = args.output.clone().unwrap_or_else(|| default.join("eval.json"));
     crate::io::write_json(&path, &evaluation)?;
     if args.json && !crate::io::is_stdio(&path) {
         return Ok(Outcome { stdout: Some(crate::io::to_json(&evaluation)), ..Outcome::default() });
