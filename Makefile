@@ -54,6 +54,7 @@ build-torch: $(LIBTORCH_DIR)/.complete
 run: room-amdp run-antmaze python
 	$(HSG) train --config configs/room-fixed.toml --force
 	$(HSG) eval runs/room-fixed --episodes 100
+	$(HSG) eval runs/room-fixed --episodes 100 --best-eval
 	@echo "room: subgoals in $(OUT)/room/subgoals.json, picture in $(OUT)/room/room.png, abstract MDP in $(OUT)/room/amdp.json, run in runs/room-fixed/"
 
 # segment, render and build on the shipped room demos: the amdp.json configs/room*.toml train on.
