@@ -117,7 +117,8 @@ pub enum Command {
     /// Reads each RUN's metrics.csv and eval.json (and evals.csv, and the demos its config
     /// names, for their return); writes DIR/table.md and DIR/table.csv (steps, episodes, the
     /// first successful episode's step, the success rate in training, the eval return, the step
-    /// of the first evaluation while training at 99% success, and per config its mean, spread
+    /// of the first evaluation while training at 99% success, the best-eval snapshot's return
+    /// (RUN/best-eval/eval.json, `hsg eval --best-eval`), and per config its mean, spread
     /// and range over the seeds) and DIR/curves.png, curves.svg (training return against steps,
     /// a line per config with a band over its seeds, the demos' return dashed), and
     /// eval-curves.png, .svg the same of evals.csv for the runs that evaluated while training.

@@ -472,6 +472,10 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
         )
         .unwrap();
     }
+    // The second run's agent at its best evaluation while training, evaluated (hsg eval --best-eval).
+    std::fs::create_dir_all(dir.path().join("room-seed1/best-eval")).unwrap();
+    std::fs::write(dir.path().join("room-seed1/best-eval/eval.json"), "{\"mean_return\": 385, \"episodes\": 100}")
+        .unwrap();
     std::fs::write(
         dir.path().join("room-seed0/options.csv"),
         "step,episode,option,end,length,acting_only\n60,0,x+y/0,reached,60,0\n100,0,x+y/1,timed_out,40,0\n250,1,x+y/1,reached,9,0\n",
@@ -499,8 +503,8 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
     assert!(options.contains("\nx+y/0\n") && options.contains("\nx+y/1\n"), "the legend names both options");
     assert!(dir.path().join("out/options-room.png").exists());
     let md = std::fs::read_to_string(dir.path().join("out/table.md")).unwrap();
-    assert!(md.contains("| room-seed0 | 320 | 4 | 250 | 0.500 | 400.0 | 1.00 | 300 |"), "{md}");
-    assert!(md.contains("| room-seed1 | 200 | 2 | never | 0.000 | 100.0 | 0.00 | - |"), "{md}");
+    assert!(md.contains("| room-seed0 | 320 | 4 | 250 | 0.500 | 400.0 | 1.00 | 300 | - |"), "{md}");
+    assert!(md.contains("| room-seed1 | 200 | 2 | never | 0.000 | 100.0 | 0.00 | - | 385.0 |"), "{md}");
     // The evaluations' curve, for the config with evals.csv.
     let evals = std::fs::read_to_string(dir.path().join("out/eval-curves.svg")).unwrap();
     assert!(evals.contains("\nroom\n") && evals.contains("eval mean return"), "{}", &evals[..300]);
@@ -520,8 +524,8 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
     let csv = std::fs::read_to_string(dir.path().join("out/table.csv")).unwrap();
     assert_eq!(
         csv,
-        "run,config,seed,steps,episodes,first_success,success_rate,eval_return,eval_success,first_solved_eval\n\
-         room-seed0,room,0,320,4,250,0.5,400,1,300\nroom-seed1,room,1,200,2,,0,100,0,\n"
+        "run,config,seed,steps,episodes,first_success,success_rate,eval_return,eval_success,first_solved_eval,best_eval_return\n\
+         room-seed0,room,0,320,4,250,0.5,400,1,300,\nroom-seed1,room,1,200,2,,0,100,0,,385\n"
     );
 }
 

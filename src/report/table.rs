@@ -1,6 +1,7 @@
 //! `hsg report`'s table: per run and per config (runs named `CONFIG-seedS`), the first training
 //! episode that succeeded, the success rate in training, and the eval return, read from the
-//! runs' metrics.csv and eval.json only (no simulator, no networks).
+//! runs' metrics.csv, eval.json, evals.csv and best-eval/eval.json only (no simulator, no
+//! networks).
 
 use std::path::{Path, PathBuf};
 
@@ -34,6 +35,9 @@ pub struct RunSummary {
     pub first_solved_eval: Option<u64>,
     /// The run evaluated itself while training (it has an evals.csv).
     pub evaluated_while_training: bool,
+    /// The mean return of the agent at its best evaluation while training
+    /// (RUN/best-eval/eval.json, `hsg eval --best-eval`), if that was evaluated.
+    pub best_eval_return: Option<f64>,
 }
 
 /// The success rate of an evaluation that counts as solving the task: 99 episodes in 100 (a
@@ -55,16 +59,17 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
     let episodes = records.len() as u64;
     let successes = records.iter().filter(|r| r.success).count() as u64;
     let first_success = records.iter().find(|r| r.success).map(|r| r.step);
-    let eval_path = run.join("eval.json");
-    let (eval_return, eval_success) = if eval_path.exists() {
-        let eval: serde_json::Value = crate::io::read_json(&eval_path)?;
-        let mean = eval["mean_return"]
-            .as_f64()
-            .ok_or_else(|| Error::malformed(&eval_path, "mean_return", "expected a number"))?;
-        (Some(mean), eval["success_rate"].as_f64())
-    } else {
-        (None, None)
+    let eval_of = |path: &Path| -> Result<(Option<f64>, Option<f64>)> {
+        if !path.exists() {
+            return Ok((None, None));
+        }
+        let eval: serde_json::Value = crate::io::read_json(path)?;
+        let mean =
+            eval["mean_return"].as_f64().ok_or_else(|| Error::malformed(path, "mean_return", "expected a number"))?;
+        Ok((Some(mean), eval["success_rate"].as_f64()))
     };
+    let (eval_return, eval_success) = eval_of(&run.join("eval.json"))?;
+    let (best_eval_return, _) = eval_of(&crate::train::best_eval_dir(run).join("eval.json"))?;
     let evals_path = run.join("evals.csv");
     let evaluated_while_training = evals_path.exists();
     let first_solved_eval = if evaluated_while_training {
@@ -90,6 +95,7 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
         eval_success,
         first_solved_eval,
         evaluated_while_training,
+        best_eval_return,
     })
 }
 
@@ -97,12 +103,12 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
 /// markdown.
 pub fn markdown(runs: &[RunSummary]) -> String {
     let mut s = String::from(
-        "| run | steps | episodes | first success (step) | success in training | eval return | eval success | first eval at 99% (step) |\n|:--|--:|--:|--:|--:|--:|--:|--:|\n",
+        "| run | steps | episodes | first success (step) | success in training | eval return | eval success | first eval at 99% (step) | best-eval return |\n|:--|--:|--:|--:|--:|--:|--:|--:|--:|\n",
     );
     let rate = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |e| format!("{e:.2}"));
     for r in runs {
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {:.3} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {:.3} | {} | {} | {} | {} |\n",
             r.run.display(),
             r.steps,
             r.episodes,
@@ -111,6 +117,7 @@ pub fn markdown(runs: &[RunSummary]) -> String {
             r.eval_return.map_or_else(|| "-".to_owned(), |e| format!("{e:.1}")),
             rate(r.eval_success),
             first_solved(r),
+            r.best_eval_return.map_or_else(|| "-".to_owned(), |e| format!("{e:.1}")),
         ));
     }
     s.push_str("\n| config | runs | eval return, mean | sd | min | max | runs with a success in training | eval success, mean |\n|:--|--:|--:|--:|--:|--:|--:|--:|\n");
@@ -148,11 +155,11 @@ fn first_solved(r: &RunSummary) -> String {
 /// The per-run table as CSV.
 pub fn csv(runs: &[RunSummary]) -> String {
     let mut s = String::from(
-        "run,config,seed,steps,episodes,first_success,success_rate,eval_return,eval_success,first_solved_eval\n",
+        "run,config,seed,steps,episodes,first_success,success_rate,eval_return,eval_success,first_solved_eval,best_eval_return\n",
     );
     for r in runs {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{}\n",
             r.run.display(),
             r.config,
             r.seed.map_or_else(String::new, |x| x.to_string()),
@@ -163,6 +170,7 @@ pub fn csv(runs: &[RunSummary]) -> String {
             r.eval_return.map_or_else(String::new, |x| x.to_string()),
             r.eval_success.map_or_else(String::new, |x| x.to_string()),
             r.first_solved_eval.map_or_else(String::new, |x| x.to_string()),
+            r.best_eval_return.map_or_else(String::new, |x| x.to_string()),
         ));
     }
     s
