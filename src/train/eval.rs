@@ -353,8 +353,7 @@ impl Summary {
     }
 }
 
-/// The seed of `hsg eval`'s episodes unless asked otherwise (and of the evaluations while
-/// training).
+/// The seed of `hsg eval`'s episodes unless asked otherwise.
 pub const EVAL_SEED: u64 = 12345;
 
 /// The seed of the evaluations while training: episodes of their own, so that a snapshot chosen
