@@ -634,6 +634,17 @@ fn evaluations_while_training_change_no_byte_of_the_run_and_the_best_is_kept() {
             summary(&snapshot),
             "{meta}: the snapshot plays otherwise than its evaluation did"
         );
+        // The snapshot's learners have no step counts of their own to explore by.
+        let e = hsg::train::evaluate(
+            &evaluated,
+            1,
+            hsg::train::EVAL_SEED,
+            hsg::train::Exploration::AsTrained,
+            hsg::train::Networks::BestEval,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("--as-trained") && e.contains("best-eval"), "{e}");
         // Without evaluations there is no snapshot, and eval says so.
         let e = hsg::train::evaluate(
             &plain,

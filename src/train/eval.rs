@@ -192,6 +192,12 @@ impl EvalRequest<'_> {
         // and options/.
         let snapshot = super::best_eval_dir(self.run_dir);
         let from = match self.networks {
+            // Each learner's own steps (its exploration then) are the final networks'.
+            Networks::BestEval if self.exploration == Exploration::AsTrained => {
+                return Err(Error::Usage(
+                    "--as-trained explores as the final networks did; it cannot play the best-eval snapshot".into(),
+                ))
+            }
             Networks::BestEval if !snapshot.join("options").is_dir() => {
                 return Err(Error::unusable(
                     self.run_dir,
