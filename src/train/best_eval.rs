@@ -37,13 +37,7 @@ pub(super) fn write(
     point: &EvalPoint,
 ) -> Result<()> {
     crate::io::replace_dir(&best_eval_dir(run_dir), |fresh| {
-        let options = fresh.join("options");
-        for (learner, name) in learners.iter().zip(names) {
-            learner.weights().write(&options.join(format!("{name}.safetensors")))?;
-        }
-        if let Some(h) = hierarchy {
-            h.meta.save(fresh)?;
-        }
+        super::write_agent(fresh, hierarchy, (names, learners))?;
         crate::io::write_json(&fresh.join("evaluation.json"), point)
     })
 }

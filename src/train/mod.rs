@@ -256,13 +256,10 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         }
     }
     write_metrics(config, &state.records)?;
+    write_agent(&config.run_dir, hierarchy.as_ref(), (&names, &learners))?;
     let options = config.run_dir.join("options");
-    for (learner, name) in learners.iter().zip(&names) {
-        learner.weights().write(&options.join(format!("{name}.safetensors")))?;
-    }
     if let Some(h) = &hierarchy {
         write_option_calls(config, &h.amdp, &state.option_calls)?;
-        h.meta.save(&config.run_dir)?;
     }
     // Each option's best network ([`best`]), for `hsg eval --best`.
     if let Some(h) = &hierarchy {
@@ -277,6 +274,24 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
         std::fs::remove_dir_all(&checkpoint).map_err(|source| Error::Write { path: checkpoint, source })?;
     }
     Ok(TrainReport { records: state.records, stopped: false, first_step })
+}
+
+/// Writes what `hsg eval` plays into `dir`: each option's network as options/NAME.safetensors
+/// and the meta-controller's files (a table's meta.json); a finished run's folder and its
+/// best-eval/ snapshot ([`best_eval`]) hold the same layout.
+fn write_agent(
+    dir: &Path,
+    hierarchy: Option<&rollout::Hierarchy>,
+    (names, learners): (&[String], &[Box<dyn OptionLearner>]),
+) -> Result<()> {
+    let options = dir.join("options");
+    for (learner, name) in learners.iter().zip(names) {
+        learner.weights().write(&options.join(format!("{name}.safetensors")))?;
+    }
+    match hierarchy {
+        Some(h) => h.meta.save(dir),
+        None => Ok(()),
+    }
 }
 
 /// Plays an evaluation while training at the run's step, keeps it in the run's state and writes
