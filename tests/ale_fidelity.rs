@@ -11,7 +11,7 @@ use hsg::env::room::{Room, RoomConfig, RoomState};
 use hsg::env::{discrete_actions, replay, Action, Env};
 
 /// Scripts that each exercise one mechanic: (Atari action, repeat).
-const SCRIPTS: [(&str, &[(usize, usize)]); 10] = [
+const SCRIPTS: [(&str, &[(usize, usize)]); 14] = [
     ("ladder, then the belt to its fatal end", &[(5, 12), (0, 25)]),
     ("walk off the start platform, right", &[(3, 15), (0, 10)]),
     ("walk off the start platform, left", &[(4, 15), (0, 10)]),
@@ -22,6 +22,10 @@ const SCRIPTS: [(&str, &[(usize, usize)]); 10] = [
     ("rope, right ledge", &[(5, 8), (3, 6), (11, 1), (0, 8), (2, 3), (11, 1), (0, 8), (3, 3), (5, 13), (0, 2)]),
     ("rope, down its end to a fatal fall", &[(5, 8), (3, 6), (11, 1), (0, 8), (5, 10), (0, 2)]),
     ("stand still while the skull rolls", &[(0, 200)]),
+    ("hold FIRE through the landings", &[(1, 40)]),
+    ("jump on the belt, walk left in the landing's step", &[(5, 9), (1, 1), (0, 4), (4, 1), (0, 4)]),
+    ("die, then FIRE in the respawn's step", &[(4, 15), (0, 6), (1, 1), (0, 8)]),
+    ("die, then DOWN in the respawn's step", &[(4, 15), (0, 6), (5, 6)]),
 ];
 
 /// The real game, from the ROM `make rom` fetched.
@@ -261,13 +265,15 @@ fn share_within(a: &Demonstration, b: &Demonstration, steps: usize, tolerance: f
 /// fixed ones above did not cover caught the rope 5 units lower than the game for 10 of its first
 /// 60 steps (issue 30); each of these must stay within 4 units on at least 90% of them.
 ///
-/// Ignored until the room follows them: 124 of the 200 stray (session 21). The first difference
-/// in the one looked at (case 197): the game's agent lands from a jump into a pause of about 3 steps
-/// (airborne in RAM at floor height, carried by the conveyor, its input ignored), where the
-/// room's jumps again at once if FIRE is held. Run it with `cargo test --release --features ale
-/// --test ale_fidelity -- --ignored` (the PATH and HSG_ROM of `make test-ale`).
+/// Ignored until the room follows them: 60 of the 200 stray (session 25; 124 before FIRE had to
+/// be pressed, landings, walk-offs and the respawn's step moved by frames). What is left, from
+/// the cases looked at: FIRE held through a death jumps at the respawn in some of the game's
+/// deaths and not in others; the game's agent walks off the start platform's right end at x 89
+/// and keeps moving right as it falls; the rope, caught from a fall, holds it 2 lower. Run it
+/// with `cargo test --release --features ale --test ale_fidelity -- --ignored` (the PATH and
+/// HSG_ROM of `make test-ale`).
 #[test]
-#[ignore = "the room does not follow random scripts yet (issue 30): 124 of 200 stray"]
+#[ignore = "the room does not follow random scripts yet (issue 30): 60 of 200 stray"]
 fn random_scripts_around_the_rope_follow_the_real_game() {
     use rand::{Rng, SeedableRng};
     let mut ale = game();

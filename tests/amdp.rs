@@ -275,7 +275,7 @@ fn a_subgoal_just_over_a_floor_is_moved_onto_it_and_one_over_a_gap_stays() {
     let middle = subgoals.factors[0]
         .subgoals
         .iter_mut()
-        .find(|s| s.center[1] == BOTTOM_FLOOR && (60.0..90.0).contains(&s.center[0]))
+        .find(|s| (BOTTOM_FLOOR..BOTTOM_FLOOR + 17.0).contains(&s.center[1]) && (60.0..90.0).contains(&s.center[0]))
         .expect("the room's bottom-floor subgoal by the skull");
     middle.center = vec![70.3, 154.5];
     let middle = middle.id.clone();
@@ -288,8 +288,12 @@ fn a_subgoal_just_over_a_floor_is_moved_onto_it_and_one_over_a_gap_stays() {
     let target = |amdp: &AbstractMdp, id: &str| amdp.option(id).unwrap().target.clone();
     assert_eq!(target(&snapped, &middle), vec![70.3, BOTTOM_FLOOR]);
     assert_eq!(target(&kept, &middle), vec![70.3, 154.5]);
-    // The rope's subgoal, over the gap, is TSC's centre either way.
-    let rope = kept.options.iter().find(|o| o.factor == 0 && o.target[1] > 200.0 && o.target[0] > 110.0).unwrap();
+    // The rope's subgoal, over the gap between the conveyor and the right ledge, is TSC's centre
+    // either way.
+    let over_gap = |o: &&hsg::amdp::SubgoalOption| {
+        o.factor == 0 && o.target[1] > MIDDLE_FLOOR && (99.0..121.0).contains(&o.target[0])
+    };
+    let rope = kept.options.iter().find(over_gap).expect("the rope's subgoal");
     assert_eq!(target(&snapped, &rope.id), rope.target);
     // Every other target is on a platform, a ladder or the rope, or TSC's centre.
     for o in snapped.options.iter().filter(|o| o.factor == 0) {

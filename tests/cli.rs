@@ -221,14 +221,15 @@ fn segment_finds_the_room_route_subgoals_and_render_draws_them() {
         .iter()
         .map(|g| (g["center"][0].as_f64().unwrap(), g["center"][1].as_f64().unwrap()))
         .collect();
-    // The route's turning points: the key jump above the left ledge, the rope, the skull jump
-    // on the bottom floor (the skull rolls 57-107), and the ladders' ends.
+    // The route's turning points: the key jump above the left ledge, the rope (or the jump from
+    // it to the right ledge, x 121), the skull jump over the bottom floor (the skull rolls 57-107;
+    // a jump rises 17), and the ladders' ends.
     let any = |what: &str, hit: &dyn Fn(f64, f64) -> bool| {
         assert!(centres.iter().any(|&(x, y)| hit(x, y)), "no subgoal at the {what}: {centres:?}")
     };
     any("key", &|x, y| (x - 13.0).abs() < 8.0 && (188.0..=215.0).contains(&y));
-    any("rope", &|x, y| (x - 109.0).abs() < 10.0 && (170.0..=225.0).contains(&y));
-    any("skull jump", &|x, y| (50.0..=110.0).contains(&x) && (y - 148.0).abs() < 6.0);
+    any("rope", &|x, y| (100.0..=121.0).contains(&x) && (170.0..=225.0).contains(&y));
+    any("skull jump", &|x, y| (50.0..=110.0).contains(&x) && (148.0..=165.0).contains(&y));
     let ladder_ends = [(77.0, 235.0), (77.0, 192.0), (21.0, 192.0), (21.0, 148.0), (133.0, 192.0), (133.0, 148.0)];
     let found =
         ladder_ends.iter().filter(|&&(x, y)| centres.iter().any(|&(cx, cy)| (cx - x).hypot(cy - y) < 8.0)).count();

@@ -1,7 +1,7 @@
 //! The `room` simulator: geometry, rules, fidelity to the real game (RAM coordinates), the
 //! expert, random play, determinism.
 
-use hsg::env::room::actions::{DOWN, LEFT, NOOP, RIGHT, RIGHTFIRE, UP};
+use hsg::env::room::actions::{DOWN, FIRE, LEFT, NOOP, RIGHT, RIGHTFIRE, UP};
 use hsg::env::room::geometry::*;
 use hsg::env::room::{expert, Mode, Room, RoomConfig, RoomState, DEATH_STEPS, FATAL_FALL};
 use hsg::env::{Action, Env};
@@ -360,4 +360,65 @@ fn a_task_changes_only_what_pays_and_what_ends_the_episode() {
         assert!(key_success && t_key < t_door && key_path[..] == path[..=t_key]);
     }
     assert_eq!(sides.len(), 2, "demos through both doors");
+}
+
+/// (x, y) after each of `actions` from the start.
+fn path(actions: &[usize]) -> Vec<(f64, f64)> {
+    let mut r = room();
+    actions
+        .iter()
+        .map(|&a| {
+            r.step_atari(a);
+            (r.state().x, r.state().y)
+        })
+        .collect()
+}
+
+/// Regression (issue 30, session 25; numbers from the real game): FIRE held on after a jump
+/// lands does not jump again (the room jumped every 6 steps, 17 units from the game); released
+/// and pressed again, it does; RIGHTFIRE held walks right.
+#[test]
+fn a_jump_needs_fire_pressed_not_held() {
+    let held = path(&[FIRE; 20]);
+    assert!(held[6..].iter().all(|&p| p == (77.0, 235.0)), "{held:?}");
+    let again = path(&[vec![FIRE; 7], vec![NOOP], vec![FIRE]].concat());
+    assert_eq!(again[8], (77.0, 244.0), "released, then pressed: a jump");
+    let walk = path(&[vec![FIRE; 6], vec![RIGHTFIRE; 3]].concat());
+    assert_eq!(walk[6..].iter().map(|p| p.0).collect::<Vec<_>>(), [81.0, 85.0, 89.0]);
+}
+
+/// Regression (issue 30, session 25): the feet reach the floor in the first frame of the
+/// landing's step and the agent walks its other three (the room stood still for the step); on
+/// the conveyor the belt also carries it its whole step (the game: RIGHT 1 on, LEFT 5 back).
+#[test]
+fn the_step_a_jump_lands_in_walks_its_last_three_frames() {
+    let jump = [FIRE, NOOP, NOOP, NOOP, NOOP];
+    assert_eq!(path(&[&jump[..], &[RIGHT]].concat())[5], (80.0, 235.0));
+    assert_eq!(path(&[&jump[..], &[LEFT]].concat())[5], (74.0, 235.0));
+    let on_belt = |a| path(&[vec![DOWN; 9], jump.to_vec(), vec![a]].concat())[14];
+    assert_eq!([on_belt(RIGHT), on_belt(LEFT), on_belt(NOOP)], [(74.0, 192.0), (68.0, 192.0), (71.0, 192.0)]);
+}
+
+/// Regression (issue 30, session 25): the respawn takes two frames of its step and the action
+/// the other two (the game: RIGHT 2 on, DOWN 10 down the ladder, FIRE a jump two frames in);
+/// the room ignored the action.
+#[test]
+fn the_respawn_step_moves_two_frames() {
+    let after = |a: usize| {
+        let mut r = room();
+        press_until(&mut r, LEFT, 30, dead);
+        press_until(&mut r, NOOP, 30, |s| s.mode == Mode::Dying(1));
+        r.step_atari(a);
+        (r.state().x, r.state().y)
+    };
+    assert_eq!([after(RIGHT), after(DOWN), after(FIRE)], [(79.0, 235.0), (77.0, 225.0), (77.0, 238.0)]);
+}
+
+/// Regression (issue 30, session 25): the step the agent walks off a platform drops it 4 (two
+/// frames of the fall), then 8 a step; the room dropped 8 at once.
+#[test]
+fn walking_off_an_edge_drops_four_then_eight() {
+    let p = path(&[LEFT; 6]);
+    let off = p.iter().position(|&(_, y)| y < 235.0).unwrap();
+    assert_eq!((p[off].1, p[off + 1].1), (231.0, 223.0), "{p:?}");
 }

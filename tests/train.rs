@@ -611,7 +611,10 @@ fn evaluations_while_training_change_no_byte_of_the_run_and_the_best_is_kept() {
         let evals = hsg::train::read_evals(&evaluated.join("evals.csv")).unwrap();
         let steps: Vec<u64> = evals.iter().map(|e| e.step).collect();
         assert_eq!(steps.len(), 3, "{meta}: past 5,000, past 10,000 and the end: {steps:?}");
-        assert!(steps[0] >= 5000 && steps[0] < 10_000 && steps[1] >= 10_000 && steps[2] == 12_000, "{steps:?}");
+        // The last at the run's end: the budget, or past it by the death animation of a life lost
+        // just before it (the animation's steps count, and are not cut short).
+        let end = 12_000..=12_000 + u64::from(hsg::env::room::DEATH_STEPS);
+        assert!(steps[0] >= 5000 && steps[0] < 10_000 && steps[1] >= 10_000 && end.contains(&steps[2]), "{steps:?}");
         assert!(evals.iter().all(|e| e.episodes == 3 && e.mean_length > 0.0));
         let play = |networks| {
             let exploration = hsg::train::Exploration::Epsilon(hsg::train::EVAL_EPSILON);

@@ -78,7 +78,7 @@ pub const START: (f64, f64) = (77.0, TOP_FLOOR);
 pub const PLATFORMS: [Platform; 7] = [
     Platform { name: "top left floor", x0: 0.0, x1: 52.0, y: TOP_FLOOR, drift: 0.0 },
     Platform { name: "start platform", x0: 63.0, x1: 89.0, y: TOP_FLOOR, drift: 0.0 },
-    Platform { name: "top right floor", x0: 101.0, x1: 152.0, y: TOP_FLOOR, drift: 0.0 },
+    Platform { name: "top right floor", x0: 100.0, x1: 152.0, y: TOP_FLOOR, drift: 0.0 },
     Platform { name: "left ledge", x0: 0.0, x1: 32.0, y: MIDDLE_FLOOR, drift: 0.0 },
     Platform { name: "conveyor", x0: 56.0, x1: 98.0, y: MIDDLE_FLOOR, drift: -2.0 },
     Platform { name: "right ledge", x0: 121.0, x1: 152.0, y: MIDDLE_FLOOR, drift: 0.0 },

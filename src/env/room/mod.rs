@@ -4,10 +4,13 @@
 //! Rules, per agent step (one step is 4 frames of the real game, ALE's usual action repeat),
 //! each measured against the real game by replaying the same actions (tests/ale_fidelity.rs):
 //! - **Walking** moves 4 per step; the conveyor carries a standing agent 2 per step to the left.
-//!   Walking off a platform stops the agent at its edge and drops it straight down.
-//! - **Jumping** (FIRE, or RIGHTFIRE/LEFTFIRE for a directional jump): the feet move
-//!   +9, +7, +1, -4, -10 over the arc, 3, 4, 4, 4, 4 sideways; after the arc the agent falls
-//!   freely, 9 then 8 per step (1 then 2 sideways).
+//!   Walking off a platform stops the agent at its edge and drops it 4 in that step (two frames
+//!   of a free fall), then 8 a step.
+//! - **Jumping** (pressing FIRE, or RIGHTFIRE/LEFTFIRE for a directional jump; FIRE held on
+//!   from the step before is no press, and the action is then the same without it): the feet
+//!   move +9, +7, +1, -4, -10 over the arc, 3, 4, 4, 4, 4 sideways; after the arc the agent falls
+//!   freely, 9 then 8 per step (1 then 2 sideways). Flights go frame by frame (4 a step): the
+//!   frame the feet reach a platform moves no further, and the step's later frames walk.
 //! - **Falls kill**: landing after a free fall of more than [`FATAL_FALL`] (20). A jump on flat
 //!   ground falls 3 after its arc; walking off the start platform falls 43 (fatal, as in the
 //!   real game); so do the conveyor's left end (44) and letting go of the rope's end (25).
@@ -23,7 +26,8 @@
 //! - **Key** (+100): touched by jumping from the left ledge. **Doors** (+300): walls on the top
 //!   floor; touching one with the key opens it (and uses the key up).
 //! - **Lives**: 5 spare lives. Death freezes the agent for 13 steps, then it respawns at the
-//!   start with one life fewer; dying with no spare life ends the episode (`terminated`).
+//!   start with one life fewer, the respawn's step moving it two frames' worth (as the game);
+//!   dying with no spare life ends the episode (`terminated`).
 //! - **Task** (`task`): what is paid for and ends the episode, the dynamics the same in all:
 //!   `either_door` (the paper's: the key 100, either door 300), `left_door` or `right_door` (the
 //!   other door still opens and uses the key up, but pays nothing and ends nothing), `key_only`
@@ -56,6 +60,8 @@ pub const CLIMB: f64 = 4.0;
 pub const MOUNT_DOWN: f64 = 12.0;
 /// The first step onto a ladder going up moves this far.
 pub const MOUNT_UP: f64 = 9.0;
+/// How far the feet drop in the step the agent walks off a platform (then 8 a step).
+pub const WALK_OFF_DROP: f64 = 4.0;
 /// A climb down that ends this close to the bottom steps off the ladder.
 pub const LADDER_END_SNAP: f64 = 3.0;
 /// Climbing speed on the rope.
@@ -74,7 +80,7 @@ pub const JUMP_FRAME_VX: [[f64; 4]; 5] = [[0.0, 1.0, 1.0, 1.0], [1.0; 4], [1.0; 
 /// Height change per frame of a free fall: its first step, then every later one (measured).
 pub const FALL_FRAME_DY: [[f64; 4]; 2] = [[-3.0, -2.0, -2.0, -2.0], [-2.0; 4]];
 /// Sideways motion per frame of a directional jump once falling freely.
-pub const FALL_FRAME_VX: [[f64; 4]; 2] = [[0.25; 4], [0.5; 4]];
+pub const FALL_FRAME_VX: [[f64; 4]; 2] = [[0.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]];
 /// Height change per step of a jump's arc: +9, +7, +1, -4, -10.
 pub const JUMP_DY: [f64; 5] = per_step(JUMP_FRAME_DY);
 /// Sideways speed per step of a directional jump's arc: 3, then 4.
@@ -95,19 +101,29 @@ const fn per_step<const N: usize>(frames: [[f64; 4]; N]) -> [f64; N] {
     steps
 }
 
-/// Step `i` of a flight frame by frame: (height change, sideways motion) per frame.
-fn flight_frames(i: usize) -> (&'static [f64; 4], &'static [f64; 4]) {
-    match (JUMP_FRAME_DY.get(i), JUMP_FRAME_VX.get(i)) {
-        (Some(dy), Some(vx)) => (dy, vx),
-        _ => {
-            let fall = (i - JUMP_DY.len()).min(1);
-            (&FALL_FRAME_DY[fall], &FALL_FRAME_VX[fall])
-        }
+/// Frames in a step (ALE's action repeat).
+pub const FRAMES_PER_STEP: usize = 4;
+/// Frames of a jump's arc; a flight's later frames fall freely.
+const ARC_FRAMES: usize = JUMP_DY.len() * FRAMES_PER_STEP;
+/// The frame of a flight a fall without a jump (off an edge, off the rope) starts at: 8 a step.
+const FALL_FRAME: usize = ARC_FRAMES + FRAMES_PER_STEP;
+
+/// Frame `f` of a flight (frames since the take-off): (height change, sideways motion).
+fn flight_frame(f: usize) -> (f64, f64) {
+    let k = f % FRAMES_PER_STEP;
+    if f < ARC_FRAMES {
+        let step = f / FRAMES_PER_STEP;
+        (JUMP_FRAME_DY[step][k], JUMP_FRAME_VX[step][k])
+    } else {
+        let fall = ((f - ARC_FRAMES) / FRAMES_PER_STEP).min(1);
+        (FALL_FRAME_DY[fall][k], FALL_FRAME_VX[fall][k])
     }
 }
 
 /// The deepest free fall (from where the arc ended, or the edge walked off) the agent survives.
 pub const FATAL_FALL: f64 = 20.0;
+/// Frames of the respawn's step that the action moves (the respawn takes the others).
+pub const RESPAWN_ACTIVE_FRAMES: usize = 2;
 /// Steps of the death animation before the respawn.
 pub const DEATH_STEPS: u32 = 13;
 /// Steps after jumping off the rope during which it cannot be caught again.
@@ -229,8 +245,9 @@ pub enum Mode {
     Climbing(usize),
     /// Hanging on the rope.
     Rope,
-    /// In the air, at this step of the flight: below [`JUMP_DY`]'s length in a jump's arc,
-    /// from there on falling freely.
+    /// In the air, this many frames into the flight (4 a step; a jump that starts in the
+    /// respawn's step is 2 frames in after it): in a jump's arc for [`JUMP_DY`]'s length in
+    /// steps, from there on falling freely.
     Airborne(usize),
     /// In the death animation, this many steps from the respawn.
     Dying(u32),
@@ -253,6 +270,8 @@ pub struct RoomState {
     pub facing: f64,
     /// Steps until the rope can be caught again.
     pub rope_cooldown: u32,
+    /// The last step's action held FIRE: the game jumps when FIRE is pressed, not while it is held.
+    pub fire_held: bool,
     /// Skull x (agent coordinates).
     pub skull_x: f64,
     /// Skull direction, 1 right, -1 left.
@@ -282,6 +301,7 @@ impl RoomState {
             fall_start: START.1,
             facing: 1.0,
             rope_cooldown: 0,
+            fire_held: false,
             skull_x: SKULL_START,
             skull_dir: -1.0,
             has_key: false,
@@ -346,27 +366,35 @@ impl Room {
                 s.skull_x += s.skull_dir;
             }
         }
-        let c = controls(a);
-        if c.horizontal != 0 {
+        let mut c = controls(a);
+        // In the air the game's agent keeps facing the way it jumped.
+        if c.horizontal != 0 && !matches!(s.mode, Mode::Airborne(_)) {
             s.facing = f64::from(c.horizontal);
         }
+        // FIRE held on from the last step neither jumps nor lets go of the rope: the game acts on
+        // the press (RIGHTFIRE held after a landing walks right), so a jump needs FIRE released.
+        (c.fire, s.fire_held) = (c.fire && !s.fire_held, c.fire);
         let mut died = false;
         match s.mode {
             Mode::Dying(left) => {
                 if left <= 1 {
                     // Respawn: everything but the inventory, the doors and the lives starts over
                     // (the skull too, as in the real game).
-                    let kept = (s.has_key, s.key_taken, s.doors_open, s.lives, s.steps);
+                    let kept = (s.has_key, s.key_taken, s.doors_open, s.lives, s.steps, s.fire_held);
                     *s = RoomState::initial();
-                    (s.has_key, s.key_taken, s.doors_open, s.lives, s.steps) = kept;
+                    (s.has_key, s.key_taken, s.doors_open, s.lives, s.steps, s.fire_held) = kept;
+                    // The respawn takes the step's first two frames; the action moves the last
+                    // two (measured: RIGHT 2, DOWN onto the ladder 10, FIRE a jump 2 frames on,
+                    // FIRE held through the death animation too).
+                    Self::stand(s, Controls { fire: controls(a).fire, ..c }, RESPAWN_ACTIVE_FRAMES);
                 } else {
                     s.mode = Mode::Dying(left - 1);
                 }
             }
-            Mode::Standing => Self::stand(s, c),
+            Mode::Standing => Self::stand(s, c, FRAMES_PER_STEP),
             Mode::Climbing(l) => Self::climb(s, c, &LADDERS[l]),
             Mode::Rope => Self::hang(s, c),
-            Mode::Airborne(i) => died = Self::fly(s, i),
+            Mode::Airborne(frame) => died = Self::fly(s, frame, FRAMES_PER_STEP, c.horizontal),
         }
         s.rope_cooldown = s.rope_cooldown.saturating_sub(1);
         if !matches!(s.mode, Mode::Dying(_)) {
@@ -398,32 +426,48 @@ impl Room {
         step
     }
 
-    fn stand(s: &mut RoomState, c: Controls) {
+    /// Standing, for `frames` of the step's frames (all but in the respawn's step).
+    fn stand(s: &mut RoomState, c: Controls, frames: usize) {
+        let share = frames as f64 / FRAMES_PER_STEP as f64;
         let drift = platform_at(s.x, s.y).map_or(0.0, |p| p.drift);
         if c.fire {
-            s.x += drift / 2.0; // leaving the belt mid-step (measured)
+            // Leaving the belt mid-step (measured); at its end the belt carries the agent off
+            // before the jump (the game's agent at 56 falls, whatever it presses).
+            let x = s.x + drift / 2.0;
+            if platform_at(x, s.y).is_none() {
+                return Self::walk_off(s, x);
+            }
+            s.x = x;
             Self::take_off(s, f64::from(c.horizontal));
-            Self::fly(s, 0);
+            Self::fly(s, 0, frames, 0);
             return;
         }
         if c.vertical != 0 {
             if let Some(l) = ladder_at(s.x, s.y, c.vertical > 0) {
                 s.x = l.x;
                 s.mode = Mode::Climbing(LADDERS.iter().position(|m| m == l).unwrap_or(0));
-                let mount = if c.vertical > 0 { MOUNT_UP } else { MOUNT_DOWN };
+                // The mount's frames past the first move 1 each (a whole step: 12 down, 9 up).
+                let mount = if c.vertical > 0 { MOUNT_UP } else { MOUNT_DOWN } - (FRAMES_PER_STEP - frames) as f64;
                 return Self::move_on_ladder(s, f64::from(c.vertical) * mount, l);
             }
         }
         let Some(p) = platform_at(s.x, s.y) else { return Self::start_falling(s) };
-        let x = (s.x + f64::from(c.horizontal) * WALK + drift).clamp(0.0, 152.0);
+        let x = (s.x + (f64::from(c.horizontal) * WALK + drift) * share).clamp(0.0, 152.0);
         if x < p.x0 || x > p.x1 {
-            // Off the edge: the agent stops at it and drops straight down.
-            s.x = x.clamp(p.x0, p.x1);
-            Self::start_falling(s);
-            Self::fly(s, JUMP_DY.len() + 1);
+            // Off the edge: the agent stops at it and drops (carried by the belt, half a step on).
+            let past = if c.horizontal != 0 { x.clamp(p.x0, p.x1) } else { s.x + drift / 2.0 };
+            Self::walk_off(s, past);
         } else {
             s.x = x;
         }
+    }
+
+    /// The step the agent leaves a platform at `x` without jumping: the game's feet drop 4 in it
+    /// (two frames of a free fall), then 8 a step.
+    fn walk_off(s: &mut RoomState, x: f64) {
+        s.x = x;
+        Self::start_falling(s);
+        s.y -= WALK_OFF_DROP;
     }
 
     fn take_off(s: &mut RoomState, dir: f64) {
@@ -435,7 +479,7 @@ impl Room {
     fn start_falling(s: &mut RoomState) {
         s.flight_dir = 0.0;
         s.fall_start = s.y;
-        s.mode = Mode::Airborne(JUMP_DY.len() + 1);
+        s.mode = Mode::Airborne(FALL_FRAME);
     }
 
     fn climb(s: &mut RoomState, c: Controls, l: &Ladder) {
@@ -459,66 +503,59 @@ impl Room {
         if c.fire && c.horizontal != 0 {
             s.rope_cooldown = ROPE_COOLDOWN;
             Self::take_off(s, f64::from(c.horizontal));
-            Self::fly(s, 0);
+            Self::fly(s, 0, FRAMES_PER_STEP, 0);
         } else if c.vertical < 0 && s.y <= ROPE_BOTTOM {
             s.rope_cooldown = ROPE_COOLDOWN;
             Self::start_falling(s);
-            Self::fly(s, JUMP_DY.len() + 1);
+            Self::fly(s, FALL_FRAME, FRAMES_PER_STEP, 0);
         } else {
             // A catch can hold the agent above the top a climb reaches; climbing up stays there.
             s.y = (s.y + f64::from(c.vertical) * ROPE_CLIMB).clamp(ROPE_BOTTOM, ROPE_TOP.max(s.y));
         }
     }
 
-    /// Step `i` of a flight; true when the landing killed.
-    fn fly(s: &mut RoomState, i: usize) -> bool {
-        let (dys, vxs) = flight_frames(i);
-        let (dy, vx): (f64, f64) = (dys.iter().sum(), vxs.iter().sum());
-        if let Some(y) = Self::rope_catch(s, i) {
-            (s.x, s.y, s.mode) = (ROPE_X, y, Mode::Rope);
-            return false;
-        }
-        if i == JUMP_DY.len() {
-            s.fall_start = s.y; // the arc is over: free fall from here
-        }
-        let (old_y, new_x, new_y) = (s.y, (s.x + s.flight_dir * vx).clamp(0.0, 152.0), s.y + dy);
-        if dy < 0.0 {
-            let landing = PLATFORMS
-                .iter()
-                .filter(|p| p.y < old_y && p.y >= new_y && new_x >= p.x0 && new_x <= p.x1)
-                .max_by(|a, b| a.y.total_cmp(&b.y));
-            if let Some(p) = landing {
-                (s.x, s.y, s.mode) = (new_x, p.y, Mode::Standing);
-                return i >= JUMP_DY.len() && s.fall_start - p.y > FATAL_FALL;
-            }
-        }
-        (s.x, s.y, s.mode) = (new_x, new_y, Mode::Airborne(i + 1));
-        false
-    }
-
-    /// The height at which step `i` of a flight catches the rope, if it does. The game tests
-    /// every frame: a frame that starts within reach ([`ROPE_REACH`], or [`ROPE_REACH_FALLING`]
-    /// after the arc) holds the agent at the height that frame ends at. Testing only at step ends
-    /// held the agent up to 11 too low (a take-off from x 94 on the conveyor: 198, the game 207).
-    fn rope_catch(s: &RoomState, i: usize) -> Option<f64> {
-        if s.rope_cooldown > 0 {
-            return None;
-        }
-        let within = |x: f64, step: usize| {
-            let (lo, hi) = if step < JUMP_DY.len() { ROPE_REACH } else { ROPE_REACH_FALLING };
+    /// `frames` frames of a flight from its frame `first`; true when the landing killed.
+    ///
+    /// The rope is caught as the game does, frame by frame: a frame that starts within reach
+    /// ([`ROPE_REACH`], or [`ROPE_REACH_FALLING`] after the arc) holds the agent at the height
+    /// that frame ends at (testing only at step ends held the agent up to 11 too low). The frame
+    /// the feet reach a platform moves no further; the step's later frames are the game's
+    /// standing ones: `walk` (the action's direction, FIRE or not) 1 per frame, and the belt's
+    /// whole step (measured: a landing from 195 on the conveyor with RIGHT ends 1 right, with
+    /// LEFT 5 left, with neither 2 left). A landing counts where the belt leaves the agent on
+    /// it (the game's agent lands at the conveyor's x 100, not at 56).
+    fn fly(s: &mut RoomState, first: usize, frames: usize, walk: i8) -> bool {
+        let within = |x: f64, frame: usize| {
+            let (lo, hi) = if frame < ARC_FRAMES { ROPE_REACH } else { ROPE_REACH_FALLING };
             (lo..=hi).contains(&x)
         };
         let (mut x, mut y) = (s.x, s.y);
-        let mut reaching = i > 0 && within(x, i - 1);
-        let (dys, vxs) = flight_frames(i);
-        for (dy, vx) in dys.iter().zip(vxs) {
-            (x, y) = (x + s.flight_dir * vx, y + dy);
-            if reaching && (ROPE_CATCH_HEIGHTS.0..=ROPE_CATCH_HEIGHTS.1).contains(&y) {
-                return Some(y);
+        for f in first..first + frames {
+            if f == ARC_FRAMES {
+                s.fall_start = y; // the arc is over: free fall from here
             }
-            reaching = within(x, i);
+            let reaching = s.rope_cooldown == 0 && f > 0 && within(x, f - 1);
+            let (dy, vx) = flight_frame(f);
+            let new_y = y + dy;
+            if reaching && (ROPE_CATCH_HEIGHTS.0..=ROPE_CATCH_HEIGHTS.1).contains(&new_y) {
+                (s.x, s.y, s.mode) = (ROPE_X, new_y, Mode::Rope);
+                return false;
+            }
+            let landing = PLATFORMS
+                .iter()
+                .filter(|p| dy < 0.0 && p.y < y && p.y >= new_y && (p.x0..=p.x1).contains(&(x + p.drift)))
+                .max_by(|a, b| a.y.total_cmp(&b.y));
+            if let Some(p) = landing {
+                let fatal = f >= ARC_FRAMES && s.fall_start - p.y > FATAL_FALL;
+                let later_frames = if fatal { 0.0 } else { (first + frames - f - 1) as f64 };
+                let standing_x = x + f64::from(walk) * later_frames * WALK / FRAMES_PER_STEP as f64 + p.drift;
+                (s.x, s.y, s.mode) = (standing_x.clamp(p.x0, p.x1), p.y, Mode::Standing);
+                return fatal;
+            }
+            (x, y) = ((x + s.flight_dir * vx).clamp(0.0, 152.0), new_y);
         }
-        None
+        (s.x, s.y, s.mode) = (x, y, Mode::Airborne(first + frames));
+        false
     }
 
     /// Closed doors are walls; touching one with the key opens it. Returns the reward.
