@@ -65,6 +65,11 @@ pub struct DqnParams {
     pub demo_margin_weight: f64,
     /// DQfD's margin (0.8).
     pub demo_margin: f64,
+    /// DQfD's pre-training: gradient steps on minibatches of the demonstrations alone, made
+    /// when they are added, before the learner acts (Hester et al. 2018: 750k; 0: none). An
+    /// option first called late in the run starts from the demos' actions instead of its
+    /// initial weights. On a resume the checkpoint's networks replace what it made.
+    pub demo_pretrain_steps: u64,
     /// Steps of reward before bootstrapping (Rainbow's and DQfD's n-step targets; 1: the
     /// paper's one-step DQN). A death or a subgoal several steps after the action that caused
     /// it reaches that action's value in one update instead of n.
@@ -98,6 +103,7 @@ impl Default for DqnParams {
             demo_fraction: 0.0,
             demo_margin_weight: 0.0,
             demo_margin: 0.8,
+            demo_pretrain_steps: 0,
             n_step: 1,
             ignore_features: Vec::new(),
             backend: Backend::Rust,
@@ -308,6 +314,21 @@ impl Dqn {
         self.demonstrations.extend(experiences);
     }
 
+    /// DQfD's pre-training ([`DqnParams::demo_pretrain_steps`]): gradient steps on minibatches
+    /// of the demonstrations alone, the target network updated on its schedule and at the end.
+    /// Nothing without demonstrations.
+    pub fn pretrain(&mut self, rng: &mut impl Rng) {
+        if self.demonstrations.is_empty() {
+            return;
+        }
+        for i in 1..=self.params.demo_pretrain_steps {
+            self.learn_on(rng, self.params.batch_size);
+            if i.is_multiple_of(self.params.target_update) || i == self.params.demo_pretrain_steps {
+                self.target.parameters_mut().copy_from_slice(self.online.parameters());
+            }
+        }
+    }
+
     /// Gives the learner an upper bound on its return from an observation on, which caps its
     /// bootstrapped targets when `bound_targets` is set.
     pub fn set_return_bound(&mut self, bound: ReturnBound) {
@@ -368,13 +389,19 @@ impl Dqn {
     /// demo samples) and its gradient with respect to the Q-values are computed directly
     /// ([`loss_gradient`]); backpropagation takes it through the network.
     fn learn(&mut self, rng: &mut impl Rng) {
-        let n = self.buffer.len();
-        if n < self.params.batch_size {
+        if self.buffer.len() < self.params.batch_size {
             return;
         }
         let b = self.params.batch_size;
         let from_demos =
             if self.demonstrations.is_empty() { 0 } else { (self.params.demo_fraction * b as f64).round() as usize };
+        self.learn_on(rng, from_demos);
+    }
+
+    /// One gradient step on a minibatch whose first `from_demos` samples are demonstration
+    /// experiences and the rest the learner's own.
+    fn learn_on(&mut self, rng: &mut impl Rng, from_demos: usize) {
+        let (b, n) = (self.params.batch_size, self.buffer.len());
         let (steps, gamma) = (self.params.n_step, self.params.gamma);
         let demos = &self.demonstrations;
         let batch: Vec<MultiStep> = (0..b)
@@ -734,6 +761,38 @@ mod tests {
             dqn.observe(one_step(obs, a), &mut rng);
         }
         states.iter().filter(|(obs, a)| dqn.greedy(obs) == *a).count()
+    }
+
+    /// DQfD's pre-training alone, before a single step of the learner's own, makes the demos'
+    /// actions greedy in the demos' states; without it the initial network takes few of them.
+    #[test]
+    fn pretraining_makes_the_demos_actions_greedy_before_any_own_step() {
+        let taken = |demo_pretrain_steps| {
+            let space = Room::new(RoomConfig::default()).observation_space();
+            let params = DqnParams { demo_margin_weight: 1.0, demo_pretrain_steps, ..DqnParams::default() };
+            let mut dqn = Dqn::new(params, &space, 18, &mut rand_chacha::ChaCha8Rng::seed_from_u64(4));
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+            let states: Vec<(Vec<f64>, usize)> = (0..20)
+                .map(|_| {
+                    let obs = space.low.iter().zip(&space.high).map(|(l, h)| rng.gen_range(*l..=*h)).collect();
+                    (obs, rng.gen_range(0..18))
+                })
+                .collect();
+            let demo = |(observation, action): &(Vec<f64>, usize)| Experience {
+                observation: observation.clone(),
+                action: *action,
+                reward: 0.0,
+                next_observation: observation.clone(),
+                done: true,
+            };
+            dqn.add_demonstrations(states.iter().map(demo).collect());
+            dqn.pretrain(&mut rng);
+            assert_eq!(dqn.steps(), 0, "pre-training takes no step of the learner's own");
+            states.iter().filter(|(obs, a)| dqn.greedy(obs) == *a).count()
+        };
+        assert_eq!(taken(1000), 20);
+        let without = taken(0);
+        assert!(without < 5, "the initial network took the demo's action in {without} of 20 states");
     }
 
     #[test]

@@ -124,6 +124,10 @@ pub fn build(
                     // DQfD: the flat learner keeps every demo step.
                     None => learners[0].add_demonstrations(demos::flat_experiences(&read, env, config.room.actions)?),
                 }
+                // After every network is made, from the same stream (nothing drawn without it).
+                for dqn in &mut learners {
+                    dqn.pretrain(&mut init);
+                }
             }
             Ok(learners.into_iter().map(|l| Box::new(l) as Box<dyn OptionLearner>).collect())
         }
