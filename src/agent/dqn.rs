@@ -734,11 +734,12 @@ mod tests {
     }
 
     /// Twenty states, each a one-step episode of reward 0 whatever the action: TD targets rank no
-    /// action above another, so only the margin loss can make the greedy action the demo's.
-    /// Returns how many of the states' greedy actions are the demo's.
-    fn demo_actions_taken(demo_margin_weight: f64) -> usize {
+    /// action above another, so only the margin loss can make the greedy action the demo's. A
+    /// learner with `params` gets them as demonstrations (and its pre-training), then takes
+    /// `own_steps` steps of its own among them. Returns how many of the states' greedy actions
+    /// are the demo's, and the learner's own step count.
+    fn demo_actions_taken(params: DqnParams, own_steps: usize) -> (usize, u64) {
         let space = Room::new(RoomConfig::default()).observation_space();
-        let params = DqnParams { learning_starts: 100, demo_fraction: 0.5, demo_margin_weight, ..DqnParams::default() };
         let mut dqn = Dqn::new(params, &space, 18, &mut rand_chacha::ChaCha8Rng::seed_from_u64(4));
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let states: Vec<(Vec<f64>, usize)> = (0..20)
@@ -755,12 +756,13 @@ mod tests {
             done: true,
         };
         dqn.add_demonstrations(states.iter().map(|(obs, a)| one_step(obs, *a)).collect());
-        for i in 0..4000 {
+        dqn.pretrain(&mut rng);
+        for i in 0..own_steps {
             let obs = &states[i % states.len()].0;
             let a = dqn.act(obs, &mut rng);
             dqn.observe(one_step(obs, a), &mut rng);
         }
-        states.iter().filter(|(obs, a)| dqn.greedy(obs) == *a).count()
+        (states.iter().filter(|(obs, a)| dqn.greedy(obs) == *a).count(), dqn.steps())
     }
 
     /// DQfD's pre-training alone, before a single step of the learner's own, makes the demos'
@@ -768,27 +770,10 @@ mod tests {
     #[test]
     fn pretraining_makes_the_demos_actions_greedy_before_any_own_step() {
         let taken = |demo_pretrain_steps| {
-            let space = Room::new(RoomConfig::default()).observation_space();
             let params = DqnParams { demo_margin_weight: 1.0, demo_pretrain_steps, ..DqnParams::default() };
-            let mut dqn = Dqn::new(params, &space, 18, &mut rand_chacha::ChaCha8Rng::seed_from_u64(4));
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-            let states: Vec<(Vec<f64>, usize)> = (0..20)
-                .map(|_| {
-                    let obs = space.low.iter().zip(&space.high).map(|(l, h)| rng.gen_range(*l..=*h)).collect();
-                    (obs, rng.gen_range(0..18))
-                })
-                .collect();
-            let demo = |(observation, action): &(Vec<f64>, usize)| Experience {
-                observation: observation.clone(),
-                action: *action,
-                reward: 0.0,
-                next_observation: observation.clone(),
-                done: true,
-            };
-            dqn.add_demonstrations(states.iter().map(demo).collect());
-            dqn.pretrain(&mut rng);
-            assert_eq!(dqn.steps(), 0, "pre-training takes no step of the learner's own");
-            states.iter().filter(|(obs, a)| dqn.greedy(obs) == *a).count()
+            let (taken, own_steps) = demo_actions_taken(params, 0);
+            assert_eq!(own_steps, 0, "pre-training takes no step of the learner's own");
+            taken
         };
         assert_eq!(taken(1000), 20);
         let without = taken(0);
@@ -797,8 +782,13 @@ mod tests {
 
     #[test]
     fn the_margin_loss_makes_the_demos_actions_greedy() {
-        assert_eq!(demo_actions_taken(1.0), 20);
-        let without = demo_actions_taken(0.0);
+        let taken = |demo_margin_weight| {
+            let params =
+                DqnParams { learning_starts: 100, demo_fraction: 0.5, demo_margin_weight, ..DqnParams::default() };
+            demo_actions_taken(params, 4000).0
+        };
+        assert_eq!(taken(1.0), 20);
+        let without = taken(0.0);
         assert!(
             without < 10,
             "TD alone took the demo's action in {without} of 20 states (so the check above can fail)"
