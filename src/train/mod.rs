@@ -260,9 +260,7 @@ fn run(config: &TrainConfig, from: Option<&Path>, progress: &dyn TrainProgress) 
     let options = config.run_dir.join("options");
     if let Some(h) = &hierarchy {
         write_option_calls(config, &h.amdp, &state.option_calls)?;
-    }
-    // Each option's best network ([`best`]), for `hsg eval --best`.
-    if let Some(h) = &hierarchy {
+        // Each option's best network ([`best`]), for `hsg eval --best`.
         checkpoint::write_best(h, &names, &options.join("best"), "")?;
     }
     // Each learner's own steps: its exploration at the end of training (`hsg eval --as-trained`).

@@ -366,14 +366,15 @@ impl Room {
                 s.skull_x += s.skull_dir;
             }
         }
-        let mut c = controls(a);
+        let buttons = controls(a);
         // In the air the game's agent keeps facing the way it jumped.
-        if c.horizontal != 0 && !matches!(s.mode, Mode::Airborne(_)) {
-            s.facing = f64::from(c.horizontal);
+        if buttons.horizontal != 0 && !matches!(s.mode, Mode::Airborne(_)) {
+            s.facing = f64::from(buttons.horizontal);
         }
         // FIRE held on from the last step neither jumps nor lets go of the rope: the game acts on
         // the press (RIGHTFIRE held after a landing walks right), so a jump needs FIRE released.
-        (c.fire, s.fire_held) = (c.fire && !s.fire_held, c.fire);
+        let c = Controls { fire: buttons.fire && !s.fire_held, ..buttons };
+        s.fire_held = buttons.fire;
         let mut died = false;
         match s.mode {
             Mode::Dying(left) => {
@@ -386,7 +387,7 @@ impl Room {
                     // The respawn takes the step's first two frames; the action moves the last
                     // two (measured: RIGHT 2, DOWN onto the ladder 10, FIRE a jump 2 frames on,
                     // FIRE held through the death animation too).
-                    Self::stand(s, Controls { fire: controls(a).fire, ..c }, RESPAWN_ACTIVE_FRAMES);
+                    Self::stand(s, buttons, RESPAWN_ACTIVE_FRAMES);
                 } else {
                     s.mode = Mode::Dying(left - 1);
                 }
@@ -429,7 +430,8 @@ impl Room {
     /// Standing, for `frames` of the step's frames (all but in the respawn's step).
     fn stand(s: &mut RoomState, c: Controls, frames: usize) {
         let share = frames as f64 / FRAMES_PER_STEP as f64;
-        let drift = platform_at(s.x, s.y).map_or(0.0, |p| p.drift);
+        let platform = platform_at(s.x, s.y);
+        let drift = platform.map_or(0.0, |p| p.drift);
         if c.fire {
             // Leaving the belt mid-step (measured); at its end the belt carries the agent off
             // before the jump (the game's agent at 56 falls, whatever it presses).
@@ -451,7 +453,7 @@ impl Room {
                 return Self::move_on_ladder(s, f64::from(c.vertical) * mount, l);
             }
         }
-        let Some(p) = platform_at(s.x, s.y) else { return Self::start_falling(s) };
+        let Some(p) = platform else { return Self::start_falling(s) };
         let x = (s.x + (f64::from(c.horizontal) * WALK + drift) * share).clamp(0.0, 152.0);
         if x < p.x0 || x > p.x1 {
             // Off the edge: the agent stops at it and drops (carried by the belt, half a step on).
