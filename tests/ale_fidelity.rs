@@ -252,7 +252,8 @@ fn the_first_step_out_of_a_death_is_at_the_start_in_the_game_as_in_the_room() {
 /// agent, for the rest of the episode; the room rolled it again from the respawn. The first
 /// demo's agent jumps into the skull, waits out the death, climbs down the middle ladder and
 /// stands: in both, the skull's x reads its start (58) from the respawn on and does not move,
-/// and `skull_dir` is the sign of its jump back.
+/// and `skull_dir` is 0 from the death's first step (session 27: it was the sign of the jump
+/// back, and a gone skull read as a live one about to roll).
 #[test]
 fn the_skull_that_kills_stays_gone_in_the_game_as_in_the_room() {
     let demo = read_demonstrations(std::path::Path::new("demos/ale-room/demo_00.csv")).unwrap().remove(0);
@@ -261,7 +262,7 @@ fn the_skull_that_kills_stays_gone_in_the_game_as_in_the_room() {
     actions.extend([NOOP; 30].into_iter().chain([DOWN; 8]).chain([NOOP; 60]));
     let (mut ale, mut room) = (game(), Room::new(RoomConfig::default()));
     let mut after = Vec::new();
-    for env in [&mut ale as &mut dyn Env, &mut room as &mut dyn Env] {
+    for (env_name, env) in [("game", &mut ale as &mut dyn Env), ("room", &mut room as &mut dyn Env)] {
         let t = trajectory(env, &actions);
         let column = |name| t.column_index(name).unwrap();
         let (skull, dir, dying) = (column("skull_x"), column("skull_dir"), column("dying"));
@@ -270,6 +271,8 @@ fn the_skull_that_kills_stays_gone_in_the_game_as_in_the_room() {
         assert!(t.len() > alive + 60);
         let rest: Vec<(f64, f64)> = (alive..t.len()).map(|i| (t.row(i)[skull], t.row(i)[dir])).collect();
         assert!(rest.iter().all(|&(x, _)| x == 58.0), "{rest:?}");
+        let dirs: Vec<f64> = (death..t.len()).map(|i| t.row(i)[dir]).collect();
+        assert!(dirs.iter().all(|&d| d == 0.0), "{env_name}: skull_dir from the death on: {dirs:?}");
         after.push(rest[0]);
     }
     assert_eq!(after[0], after[1], "the skull after the respawn: game, room");

@@ -188,6 +188,11 @@ fn into_the_skull(r: &mut Room) {
     press_until(r, LEFT, 60, dead);
 }
 
+/// The value of feature `name` in the room's observation.
+fn observed(r: &Room, name: &str) -> f64 {
+    r.observation()[r.feature_names().iter().position(|n| *n == name).expect(name)]
+}
+
 #[test]
 fn the_skull_kills_on_contact() {
     let mut r = room();
@@ -199,16 +204,21 @@ fn the_skull_kills_on_contact() {
 /// the agent (its ram[47] back at its start, 58, and still for the rest of the episode: 4,600
 /// steps of an eval episode of ale-room-fixed), so the bottom floor is free; the room rolled it
 /// again from the respawn. The options trained in the room never saw the state the game's agent
-/// spends most of its episodes in after a first death.
+/// spends most of its episodes in after a first death. Regression (session 27): the observed
+/// `skull_dir` was the sign of its jump back, so a gone skull read as a live one at its start
+/// rolling at the middle ladder, and the game's door options waited there for it
+/// (ale-room-fixed seed 3); now 0.
 #[test]
 fn the_skull_that_kills_the_agent_is_gone_for_the_rest_of_the_episode() {
     let mut r = room();
     into_the_skull(&mut r);
     let killed_at = r.state().skull_x;
+    assert_eq!(observed(&r, "skull_dir"), 0.0, "gone from the step it kills, as the game's ram[66] skull bit");
     press_until(&mut r, NOOP, DEATH_STEPS as usize + 2, |s| !matches!(s.mode, Mode::Dying(_)));
     let s = r.state().clone();
     assert!(s.skull_gone && s.skull_x == SKULL_START, "{s:?}");
     assert_eq!(s.skull_dir, (SKULL_START - killed_at).signum(), "the sign of the skull's last change");
+    assert_eq!(observed(&r, "skull_dir"), 0.0, "a gone skull does not roll");
     // Back on the bottom floor: the skull stays put and walking through its range kills no more.
     let mut on_floor = s.clone();
     (on_floor.x, on_floor.y, on_floor.mode) = (SKULL_RANGE.1 + 5.0, BOTTOM_FLOOR, Mode::Standing);

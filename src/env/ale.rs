@@ -9,7 +9,8 @@
 //! != 0 and the step after, until the respawn has moved the agent to the start, `room` =
 //! `ram[3]`, `facing` = 1 right / -1 left (`ram[52]`'s bits 7 and 6; the last
 //! direction while climbing, whose codes carry none), `skull_dir` = the sign of `ram[47]`'s last
-//! change (0 until the skull first moves; the built-in room's `skull_dir`). Shared features have
+//! change (0 until the skull first moves, and once it is gone: the skull bit of `ram[66]`, the
+//! room's objects, cleared when it kills; the built-in room's `skull_dir`). Shared features have
 //! the room's bounds, so that the options' inputs scale alike in both.
 //! The episode ends at game over or, with `end_on_door`, when a door opens (a +300 reward); it
 //! is truncated after `max_steps`.
@@ -288,9 +289,12 @@ impl Ale {
             _ if moved => Posture::Airborne,
             _ => Posture::Standing,
         };
-        // The previous observation is the previous step's (0 at a reset).
+        // The previous observation is the previous step's (0 at a reset). ram[66] holds the
+        // room's objects, one bit each (key 1, skull 2, right door 4: measured); a skull that
+        // has killed is cleared from it at the death's first step, and its ram[47] stands at 58.
+        let skull_present = r[66] & 0b10 != 0;
         let skull_dir = match f64::from(r[47]).partial_cmp(&self.observation[SKULL_X]) {
-            _ if self.steps == 0 => 0.0,
+            _ if self.steps == 0 || !skull_present => 0.0,
             Some(std::cmp::Ordering::Greater) => 1.0,
             Some(std::cmp::Ordering::Less) => -1.0,
             _ => self.observation[SKULL_DIR],

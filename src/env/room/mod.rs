@@ -147,7 +147,7 @@ pub const FEATURES: [&str; 13] = [
     "facing",          // 1 right, -1 left
     "left_door_open",  // 1 once the left door is open
     "right_door_open", // 1 once the right door is open
-    "skull_dir",       // the way the skull rolls: 1 right, -1 left (in the game: the sign of ram[47]'s last change)
+    "skull_dir",       // the way the skull rolls: 1 right, -1 left, 0 once it is gone (the game: ale.rs)
 ];
 
 /// Settings of the room.
@@ -624,8 +624,10 @@ impl Room {
             flag(s.doors_open[1]),
             // Without it the skull's x alone is half its state: an option timing a jump over the
             // skull cannot tell an approaching skull from a receding one (policy reuse seed 2 lost
-            // all five lives on it, each life the same way).
-            s.skull_dir,
+            // all five lives on it, each life the same way). A gone skull's is 0: with the sign of
+            // its last move it read as a live skull at its start rolling at the middle ladder,
+            // and the game's door options waited there for it.
+            if s.skull_gone { 0.0 } else { s.skull_dir },
         ];
     }
 }
