@@ -8,9 +8,13 @@
 //! shared controller as one [`OptionLearner`] per subgoal, so that call-and-return,
 //! checkpoints and eval treat them as any meta-controller and option learner.
 //!
-//! Exploration as in their paper: the meta-controller's epsilon anneals from 1 to 0.1 over
-//! `meta_epsilon_steps` environment steps (after pretraining); each subgoal's controller
-//! epsilon is 1 minus its success rate over its last 100 calls, at least `goal_epsilon_floor`.
+//! As their reference code runs it, by default: both epsilons 0.1 throughout (its `eGreedy`
+//! sets 0.1 for the meta-controller and for every goal-conditioned action; the paper's annealing
+//! and the success-rate rule for the controller, a TODO in that code, are `meta_epsilon_start`
+//! and `goal_epsilon = "success_rate"`), the meta-controller's greedy choice breaking ties at
+//! random and never the subgoal just called (`repeat_subgoal`), and the controller's input the
+//! observation, the goal's position and its one-hot flag (`goal_input`). What is not theirs is
+//! listed in configs/room-hdqn.toml.
 
 use std::collections::VecDeque;
 use std::path::Path;
@@ -30,6 +34,29 @@ use crate::error::{Error, Result};
 /// Calls a subgoal's success rate is taken over, for its controller epsilon.
 pub const GOAL_WINDOW: usize = 100;
 
+/// How a subgoal's controller explores.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalEpsilon {
+    /// `goal_epsilon_floor` throughout (their reference code: 0.1).
+    Fixed,
+    /// 1 minus the goal's success rate over its last 100 calls, at least `goal_epsilon_floor`
+    /// (their paper's text; a TODO in their code).
+    SuccessRate,
+}
+
+/// What the shared controller sees of its goal, after the observation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalInput {
+    /// The goal's one-hot flag only.
+    Flag,
+    /// The goal's position, then its one-hot flag (their reference code concatenates the goal
+    /// object's coordinates and its index): per observation feature, the subgoal's centre
+    /// where its factor has that feature, 0 elsewhere.
+    PositionAndFlag,
+}
+
 /// h-DQN's settings (config table `[hdqn]`; the controller's DQN is `[dqn]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -44,10 +71,20 @@ pub struct HdqnParams {
     pub step_reward: f64,
     /// The critic's reward for a step that loses a life (their code: -200).
     pub failure_reward: f64,
-    /// Environment steps over which the meta-controller's epsilon falls from 1 to 0.1.
+    /// The meta-controller's epsilon at the start (their code: 0.1; their paper: 1).
+    pub meta_epsilon_start: f64,
+    /// Environment steps over which the meta-controller's epsilon falls from
+    /// `meta_epsilon_start` to 0.1.
     pub meta_epsilon_steps: u64,
-    /// The least a subgoal's controller epsilon gets.
+    /// How a subgoal's controller explores.
+    pub goal_epsilon: GoalEpsilon,
+    /// A subgoal's controller epsilon (`fixed`), or the least it gets (`success_rate`).
     pub goal_epsilon_floor: f64,
+    /// The meta-controller may call the subgoal its last call ran (their code: never, random or
+    /// greedy, unless it is the only one allowed here).
+    pub repeat_subgoal: bool,
+    /// What the controller sees of its goal.
+    pub goal_input: GoalInput,
     /// Steps of controller pretraining before the run: subgoals drawn uniformly, the
     /// meta-controller neither acts nor learns (the seed paper's comparison: 2.5M). The run's
     /// `steps` come after them.
@@ -69,8 +106,12 @@ impl Default for HdqnParams {
             reached_reward: 50.0,
             step_reward: -0.1,
             failure_reward: -200.0,
+            meta_epsilon_start: 0.1,
             meta_epsilon_steps: 200_000,
+            goal_epsilon: GoalEpsilon::Fixed,
             goal_epsilon_floor: 0.1,
+            repeat_subgoal: false,
+            goal_input: GoalInput::PositionAndFlag,
             pretrain_steps: 0,
         }
     }
@@ -86,6 +127,9 @@ impl HdqnParams {
         }
         if !(0.0..=1.0).contains(&self.goal_epsilon_floor) {
             return Err(("goal_epsilon_floor".into(), "must lie in [0, 1]".into()));
+        }
+        if !(0.0..=1.0).contains(&self.meta_epsilon_start) {
+            return Err(("meta_epsilon_start".into(), "must lie in [0, 1]".into()));
         }
         if self.meta_epsilon_steps == 0 {
             return Err(("meta_epsilon_steps".into(), "must be at least 1".into()));
@@ -108,30 +152,36 @@ impl HdqnParams {
     /// The meta-controller's epsilon after `steps` environment steps of the run proper.
     pub fn meta_epsilon(&self, steps: u64) -> f64 {
         let f = (steps as f64 / self.meta_epsilon_steps as f64).min(1.0);
-        1.0 - 0.9 * f
+        self.meta_epsilon_start + (0.1 - self.meta_epsilon_start) * f
     }
 }
 
-/// The meta-controller's choice among `allowed` subgoals: uniform with probability `epsilon`,
-/// else the highest Q-value (the first of equals).
+/// The meta-controller's choice among `allowed` subgoals but `excluded` (unless it is the only
+/// one): uniform with probability `epsilon`, else the highest Q-value, ties broken at random
+/// (their code's `greedy`; before any reward every value is noise around 0, and the first of
+/// equals would be one subgoal for a whole run).
 pub fn choose_subgoal(
     meta: &Dqn,
     observation: &[f64],
     allowed: &[usize],
+    excluded: Option<usize>,
     epsilon: f64,
     rng: &mut impl Rng,
 ) -> Option<usize> {
-    if allowed.is_empty() {
+    let candidates: Vec<usize> = match allowed.iter().copied().filter(|&o| Some(o) != excluded).collect::<Vec<_>>() {
+        rest if rest.is_empty() => allowed.to_vec(),
+        rest => rest,
+    };
+    if candidates.is_empty() {
         return None;
     }
     if rng.gen::<f64>() < epsilon {
-        return Some(allowed[rng.gen_range(0..allowed.len())]);
+        return Some(candidates[rng.gen_range(0..candidates.len())]);
     }
     let q = meta.q_values(observation);
-    allowed.iter().copied().fold(None, |best: Option<usize>, o| match best {
-        Some(b) if q[b] >= q[o] => Some(b),
-        _ => Some(o),
-    })
+    let best = candidates.iter().map(|&o| q[o]).fold(f32::NEG_INFINITY, f32::max);
+    let ties: Vec<usize> = candidates.into_iter().filter(|&o| q[o] == best).collect();
+    Some(ties[rng.gen_range(0..ties.len())])
 }
 
 /// The file of the meta-controller's network, in a finished run's options/ (its full state,
@@ -169,7 +219,8 @@ impl MetaController for HdqnMeta {
             Phase::Train => self.params.meta_epsilon(at.step - self.params.pretrain_steps),
             Phase::Eval { epsilon } => epsilon,
         };
-        choose_subgoal(&self.dqn, at.observation, at.allowed, epsilon, rng).map(|option| Choice {
+        let excluded = if self.params.repeat_subgoal { None } else { at.previous };
+        choose_subgoal(&self.dqn, at.observation, at.allowed, excluded, epsilon, rng).map(|option| Choice {
             option,
             acting_only: false,
             teaches: !pretraining,
@@ -210,36 +261,78 @@ impl MetaController for HdqnMeta {
     }
 }
 
-/// The shared controller as the learner of subgoal `goal`: its inputs are the observation and
-/// the one-hot goal; its epsilon follows the goal's recent success rate.
+/// A subgoal as the controller sees it: its centre's values at their observation indices
+/// ([`GoalInput::PositionAndFlag`]; empty with [`GoalInput::Flag`]).
+pub type GoalPosition = Vec<(usize, f64)>;
+
+/// The shared controller as the learner of subgoal `goal`: its inputs are the observation, the
+/// goal's position (with [`GoalInput::PositionAndFlag`]) and its one-hot flag; its epsilon is
+/// [`HdqnParams::goal_epsilon`]'s.
 pub struct GoalController {
     shared: Arc<Mutex<Dqn>>,
     goal: usize,
     goals: usize,
+    /// Observation features, the length of the position block (0 without one).
+    position_len: usize,
+    position: GoalPosition,
+    rule: GoalEpsilon,
     floor: f64,
     recent: VecDeque<bool>,
 }
 
 impl GoalController {
-    /// One learner per goal over one controller `dqn` (whose inputs are the observation's
-    /// features then `goals` goal flags).
-    pub fn for_each_goal(dqn: Dqn, goals: usize, floor: f64) -> Vec<GoalController> {
+    /// One learner per goal (`positions`, one per goal) over one controller `dqn`, whose inputs
+    /// are [`GoalController::input`]'s: the `features` observation values, with
+    /// [`GoalInput::PositionAndFlag`] `features` more for the goal's position, then the goal flags.
+    pub fn for_each_goal(
+        dqn: Dqn,
+        positions: Vec<GoalPosition>,
+        features: usize,
+        params: &HdqnParams,
+    ) -> Vec<GoalController> {
         let shared = Arc::new(Mutex::new(dqn));
-        (0..goals)
-            .map(|goal| GoalController { shared: Arc::clone(&shared), goal, goals, floor, recent: VecDeque::new() })
+        let goals = positions.len();
+        let position_len = match params.goal_input {
+            GoalInput::Flag => 0,
+            GoalInput::PositionAndFlag => features,
+        };
+        positions
+            .into_iter()
+            .enumerate()
+            .map(|(goal, position)| GoalController {
+                shared: Arc::clone(&shared),
+                goal,
+                goals,
+                position_len,
+                position,
+                rule: params.goal_epsilon,
+                floor: params.goal_epsilon_floor,
+                recent: VecDeque::new(),
+            })
             .collect()
     }
 
-    /// The controller's input: `observation` with the goal's one-hot flags appended.
+    /// The controller's input: `observation`, the goal's position block (its centre's values
+    /// at their features, 0 at the others), then the goals' one-hot flags.
     pub fn input(&self, observation: &[f64]) -> Vec<f64> {
         let mut x = observation.to_vec();
+        let start = x.len();
+        x.resize(start + self.position_len, 0.0);
+        if self.position_len > 0 {
+            for &(i, value) in &self.position {
+                x[start + i] = value;
+            }
+        }
         x.extend((0..self.goals).map(|g| f64::from(u8::from(g == self.goal))));
         x
     }
 
-    /// The goal's controller epsilon: 1 minus its success rate over its last calls, at least
-    /// the floor (1 before any call).
+    /// The goal's controller epsilon: the floor (`fixed`), or 1 minus its success rate over its
+    /// last calls, at least the floor (`success_rate`; 1 before any call).
     pub fn epsilon(&self) -> f64 {
+        if self.rule == GoalEpsilon::Fixed {
+            return self.floor;
+        }
         if self.recent.is_empty() {
             return 1.0;
         }
@@ -347,16 +440,28 @@ mod tests {
     use crate::env::ObservationSpace;
     use rand::SeedableRng;
 
-    fn controller(goals: usize) -> Vec<GoalController> {
+    /// A controller over observations (x, y) whose goal `g` is at x = g (factor x only), seeing
+    /// the goal as `params.goal_input` says.
+    fn controller_with(goals: usize, params: &HdqnParams) -> Vec<GoalController> {
         let space = ObservationSpace { names: &["x", "y"], low: vec![0.0, 0.0], high: vec![10.0, 10.0] };
         let mut names: Vec<String> = space.names.iter().map(|n| n.to_string()).collect();
-        names.extend((0..goals).map(|g| format!("goal_{g}")));
         let (mut low, mut high) = (space.low.clone(), space.high.clone());
+        if params.goal_input == GoalInput::PositionAndFlag {
+            names.extend(["goal_x".to_owned(), "goal_y".to_owned()]);
+            low.extend([0.0, 0.0]);
+            high.extend([10.0, 10.0]);
+        }
+        names.extend((0..goals).map(|g| format!("goal_{g}")));
         low.extend(vec![0.0; goals]);
         high.extend(vec![1.0; goals]);
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let dqn = Dqn::with_inputs(DqnParams::default(), &names, &low, &high, 3, &mut rng);
-        GoalController::for_each_goal(dqn, goals, 0.1)
+        let positions = (0..goals).map(|g| vec![(0, g as f64)]).collect();
+        GoalController::for_each_goal(dqn, positions, 2, params)
+    }
+
+    fn controller(goals: usize) -> Vec<GoalController> {
+        controller_with(goals, &HdqnParams { goal_input: GoalInput::Flag, ..HdqnParams::default() })
     }
 
     #[test]
@@ -365,9 +470,19 @@ mod tests {
         assert_eq!(p.critic(true, false), 50.0);
         assert_eq!(p.critic(false, false), -0.1);
         assert_eq!(p.critic(true, true), -200.0);
-        assert_eq!(p.meta_epsilon(0), 1.0);
-        assert!((p.meta_epsilon(100_000) - 0.55).abs() < 1e-12);
-        assert!((p.meta_epsilon(1_000_000) - 0.1).abs() < 1e-12);
+        assert_eq!(p.meta_epsilon(0), 0.1, "their code: 0.1 throughout");
+        let paper = HdqnParams { meta_epsilon_start: 1.0, ..p };
+        assert_eq!(paper.meta_epsilon(0), 1.0);
+        assert!((paper.meta_epsilon(100_000) - 0.55).abs() < 1e-12);
+        assert!((paper.meta_epsilon(1_000_000) - 0.1).abs() < 1e-12);
+    }
+
+    /// Their code's controller input: the observation, the goal object's position, its index.
+    #[test]
+    fn each_goal_sees_its_position_and_flag() {
+        let goals = controller_with(3, &HdqnParams::default());
+        assert_eq!(goals[2].input(&[4.0, 5.0]), vec![4.0, 5.0, 2.0, 0.0, 0.0, 0.0, 1.0]);
+        assert_eq!(goals[1].input(&[4.0, 5.0]), vec![4.0, 5.0, 1.0, 0.0, 0.0, 1.0, 0.0]);
     }
 
     /// One network for every goal, told apart by the goal's flag in its input.
@@ -393,10 +508,21 @@ mod tests {
         assert_eq!(OptionLearner::steps(&g1), 1);
     }
 
-    /// Each goal's epsilon is 1 minus its recent success rate, floored.
+    /// Their code's controller epsilon is 0.1, whatever the goal's calls did.
+    #[test]
+    fn a_goals_epsilon_is_fixed_by_default() {
+        let mut goals = controller_with(2, &HdqnParams::default());
+        assert_eq!(goals[0].epsilon(), 0.1);
+        goals[0].call_ended(false);
+        assert_eq!(goals[0].epsilon(), 0.1);
+    }
+
+    /// With `success_rate`, each goal's epsilon is 1 minus its recent success rate, floored.
     #[test]
     fn a_goals_epsilon_follows_its_success_rate() {
-        let mut goals = controller(2);
+        let params =
+            HdqnParams { goal_epsilon: GoalEpsilon::SuccessRate, goal_input: GoalInput::Flag, ..HdqnParams::default() };
+        let mut goals = controller_with(2, &params);
         assert_eq!(goals[0].epsilon(), 1.0);
         for r in [true, false, true, true] {
             goals[0].call_ended(r);
@@ -416,11 +542,44 @@ mod tests {
         let space = ObservationSpace { names: &["x", "y"], low: vec![0.0, 0.0], high: vec![10.0, 10.0] };
         let meta = Dqn::new(DqnParams::default(), &space, 4, &mut rng);
         let q = meta.q_values(&[1.0, 1.0]);
-        let greedy = choose_subgoal(&meta, &[1.0, 1.0], &[1, 3], 0.0, &mut rng).unwrap();
+        let greedy = choose_subgoal(&meta, &[1.0, 1.0], &[1, 3], None, 0.0, &mut rng).unwrap();
         assert_eq!(greedy, if q[3] > q[1] { 3 } else { 1 });
         for _ in 0..50 {
-            assert!([1, 3].contains(&choose_subgoal(&meta, &[1.0, 1.0], &[1, 3], 1.0, &mut rng).unwrap()));
+            assert!([1, 3].contains(&choose_subgoal(&meta, &[1.0, 1.0], &[1, 3], None, 1.0, &mut rng).unwrap()));
         }
-        assert_eq!(choose_subgoal(&meta, &[1.0, 1.0], &[], 0.5, &mut rng), None);
+        assert_eq!(choose_subgoal(&meta, &[1.0, 1.0], &[], None, 0.5, &mut rng), None);
+        // Never the subgoal just called, greedy or not, unless it is the only one.
+        let other = if greedy == 3 { 1 } else { 3 };
+        for epsilon in [0.0, 1.0] {
+            for _ in 0..50 {
+                assert_eq!(choose_subgoal(&meta, &[1.0, 1.0], &[1, 3], Some(greedy), epsilon, &mut rng), Some(other));
+            }
+        }
+        assert_eq!(choose_subgoal(&meta, &[1.0, 1.0], &[3], Some(3), 0.0, &mut rng), Some(3));
+    }
+
+    /// Regression (issue 31): the greedy choice was the first of equal Q-values, so a network
+    /// whose values tie (all 0 before it learns anything) called one subgoal for a whole run;
+    /// their code breaks ties at random.
+    #[test]
+    fn the_meta_controller_breaks_ties_at_random() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let space = ObservationSpace { names: &["x"], low: vec![0.0], high: vec![1.0] };
+        let mut meta = Dqn::new(DqnParams::default(), &space, 3, &mut rng);
+        let dir = tempfile::tempdir().unwrap();
+        let mut zeros = meta.weights().to_file();
+        for array in zeros.arrays.values_mut() {
+            if let crate::agent::tensors::Values::F32(v) = &mut array.values {
+                v.fill(0.0);
+            }
+        }
+        zeros.write(&dir.path().join("w.safetensors")).unwrap();
+        meta.load(&dir.path().join("w.safetensors")).unwrap();
+        assert!(meta.q_values(&[0.5]).iter().all(|&q| q == 0.0));
+        let mut counts = [0; 3];
+        for _ in 0..300 {
+            counts[choose_subgoal(&meta, &[0.5], &[0, 1, 2], None, 0.0, &mut rng).unwrap()] += 1;
+        }
+        assert!(counts.iter().all(|&c| c > 60), "{counts:?}");
     }
 }

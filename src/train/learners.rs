@@ -14,7 +14,7 @@ use super::rollout::Hierarchy;
 use super::{demos, MetaKind, TrainConfig};
 use crate::agent::dqn::Dqn;
 use crate::agent::egocentric::{self, EgocentricTarget};
-use crate::agent::hdqn::{GoalController, HdqnMeta};
+use crate::agent::hdqn::{GoalController, GoalInput, GoalPosition, HdqnMeta};
 use crate::agent::learner::{OptionLearner, PpoOption};
 use crate::agent::meta::{Fixed, MetaController, PolicyReuse, QLearning};
 use crate::agent::ppo::Ppo;
@@ -85,16 +85,29 @@ pub fn build(
     init.set_stream(1);
     match env.action_space() {
         ActionSpace::Discrete(names) if config.meta == MetaKind::Hdqn => {
-            // One controller for every subgoal: the observation, then the goal's one-hot flags.
-            let goals = count;
+            // One controller for every subgoal: the observation, the goal's position (scaled as
+            // the observation's features), then the goal's one-hot flags.
+            let amdp = amdp.ok_or_else(|| Error::Usage("h-DQN needs an amdp.json".into()))?;
+            let positions: Vec<GoalPosition> = amdp
+                .options
+                .iter()
+                .map(|o| {
+                    amdp.binding.observation_index[o.factor].iter().copied().zip(o.target.iter().copied()).collect()
+                })
+                .collect();
             let mut inputs: Vec<String> = space.names.iter().map(|n| n.to_string()).collect();
-            inputs.extend((0..goals).map(|g| format!("goal_{g}")));
             let (mut low, mut high) = (space.low.clone(), space.high.clone());
-            low.extend(vec![0.0; goals]);
-            high.extend(vec![1.0; goals]);
+            if config.hdqn.goal_input == GoalInput::PositionAndFlag {
+                inputs.extend(space.names.iter().map(|n| format!("goal_{n}")));
+                low.extend(space.low.iter().copied());
+                high.extend(space.high.iter().copied());
+            }
+            inputs.extend((0..count).map(|g| format!("goal_{g}")));
+            low.extend(vec![0.0; count]);
+            high.extend(vec![1.0; count]);
             let controller =
                 Dqn::with_inputs(config.init.dqn_params(&config.dqn), &inputs, &low, &high, names.len(), &mut init);
-            Ok(GoalController::for_each_goal(controller, goals, config.hdqn.goal_epsilon_floor)
+            Ok(GoalController::for_each_goal(controller, positions, space.names.len(), &config.hdqn)
                 .into_iter()
                 .map(|g| Box::new(g) as Box<dyn OptionLearner>)
                 .collect())

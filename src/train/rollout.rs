@@ -148,6 +148,8 @@ struct Episode {
     reached_count: u64,
     reached: BTreeSet<usize>,
     call: Option<Call>,
+    /// The option the last call ran ([`Decision::previous`]).
+    last_option: Option<usize>,
     trace: Vec<Vec<f64>>,
 }
 
@@ -213,6 +215,7 @@ impl Runner {
                 reached_count: 0,
                 reached: BTreeSet::new(),
                 call: None,
+                last_option: None,
                 trace: Vec::new(),
             });
         }
@@ -307,6 +310,7 @@ fn start_call(
         state: &episode.state,
         observation,
         allowed: &allowed,
+        previous: episode.last_option,
         step: *tally.step,
         phase: agent.mode.phase(),
     };
@@ -464,6 +468,7 @@ fn end_call(
     // Where this call started is where the last one left the agent.
     let started_at_subgoal = std::mem::replace(&mut episode.at_subgoal, reached);
     let (o, acting_only) = (call.choice.option, call.choice.acting_only);
+    episode.last_option = Some(o);
     // Eval keeps them too: how its calls ended is why its episodes failed.
     tally.option_calls.push(OptionRecord {
         step: *tally.step,

@@ -52,6 +52,9 @@ pub struct Decision<'a> {
     pub observation: &'a [f64],
     /// The options that may start in `state`.
     pub allowed: &'a [usize],
+    /// The option this simulator's last call of the episode ran (`None` at its start): h-DQN's
+    /// reference code never calls the same subgoal twice in a row.
+    pub previous: Option<usize>,
     /// Primitive steps of the run so far (the schedules of policy reuse and h-DQN).
     pub step: u64,
     /// Training or eval.

@@ -544,6 +544,7 @@ mod tests {
             state: &s,
             observation: &[],
             allowed: &[0, 1, 2],
+            previous: None,
             step: 0,
             phase: Phase::Eval { epsilon: 0.0 },
         };
