@@ -7,6 +7,7 @@
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
 use std::path::Path;
 
 use super::adam::Adam;
@@ -56,6 +57,12 @@ pub struct DqnParams {
     /// The share of each minibatch drawn from the learner's demonstration experiences (when it
     /// has any: `demos` in the train config); the rest comes from its replay buffer.
     pub demo_fraction: f64,
+    /// The share of each minibatch drawn from the learner's own experiences that paid a
+    /// positive reward (when it has any; 0: none). h-DQN's meta-controller replay: their
+    /// reference code (TransitionTable_priority.lua) draws a fifth of its samples from the
+    /// episodes that earned extrinsic reward; without it the few calls that earned the key
+    /// are a sliver of a uniform batch.
+    pub rewarded_fraction: f64,
     /// Weight of DQfD's large-margin loss on the demonstration samples of each minibatch
     /// (Hester et al. 2018, lambda_2 = 1; 0 turns it off): max_a [Q(s, a) + margin if a is not
     /// the demo's action] - Q(s, demo action), averaged over the minibatch like the TD loss.
@@ -107,6 +114,7 @@ impl Default for DqnParams {
             double: false,
             bound_targets: false,
             demo_fraction: 0.0,
+            rewarded_fraction: 0.0,
             demo_margin_weight: 0.0,
             demo_margin: 0.8,
             demo_pretrain_steps: 0,
@@ -125,7 +133,7 @@ impl DqnParams {
     /// first bad one. (A zero `train_freq` or `target_update` used to panic mid-run.)
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         use super::params::{at_least_zero, first_failure, positive, unit, widths};
-        let checks: [(&'static str, bool, &str); 16] = [
+        let checks: [(&'static str, bool, &str); 18] = [
             ("hidden", widths(&self.hidden), "must list one or more widths > 0"),
             ("learning_rate", positive(self.learning_rate), "must be a number > 0"),
             ("gamma", unit(self.gamma), "must lie in [0, 1]"),
@@ -137,6 +145,12 @@ impl DqnParams {
             ("epsilon_end", unit(self.epsilon_end), "must lie in [0, 1]"),
             ("max_grad_norm", positive(self.max_grad_norm), "must be a number > 0"),
             ("demo_fraction", unit(self.demo_fraction), "must lie in [0, 1]"),
+            ("rewarded_fraction", unit(self.rewarded_fraction), "must lie in [0, 1]"),
+            (
+                "rewarded_fraction",
+                self.demo_fraction + self.rewarded_fraction <= 1.0,
+                "with demo_fraction must come to at most 1",
+            ),
             ("demo_margin_weight", at_least_zero(self.demo_margin_weight), "must be a number >= 0"),
             ("demo_margin", at_least_zero(self.demo_margin), "must be a number >= 0"),
             ("n_step", self.n_step > 0, "must be at least 1 (1: one-step targets)"),
@@ -171,6 +185,11 @@ pub struct Dqn {
     /// The gradient of the last step (kept: one allocation per run, not per step).
     gradient: Vec<f32>,
     buffer: ReplayBuffer,
+    /// Experiences ever pushed into `buffer`, and the push numbers of those held that paid a
+    /// positive reward (`rewarded_fraction`), oldest first; both follow from the buffer, so a
+    /// checkpoint needs neither.
+    pushed: u64,
+    rewarded: VecDeque<u64>,
     steps: u64,
     /// An upper bound on the return from an observation on (used with `bound_targets`).
     return_bound: Option<ReturnBound>,
@@ -300,6 +319,8 @@ impl Dqn {
         let span = low.iter().zip(high).map(|(l, h)| (h - l).max(1e-9)).collect();
         Dqn {
             buffer: ReplayBuffer::new(params.buffer_size),
+            pushed: 0,
+            rewarded: VecDeque::new(),
             passes: Passes::new(params.backend, params.device, &online),
             optimizer: Adam::new(online.parameters().len(), params.learning_rate, params.max_grad_norm),
             gradient: vec![0.0; online.parameters().len()],
@@ -332,7 +353,7 @@ impl Dqn {
             return;
         }
         for i in 1..=self.params.demo_pretrain_steps {
-            self.learn_on(rng, self.params.batch_size);
+            self.learn_on(rng, self.params.batch_size, 0);
             if i.is_multiple_of(self.params.target_update) || i == self.params.demo_pretrain_steps {
                 self.target.parameters_mut().copy_from_slice(self.online.parameters());
             }
@@ -378,7 +399,7 @@ impl Dqn {
 
     /// Stores an experience of the learner's own and learns on schedule.
     pub fn observe(&mut self, experience: Experience, rng: &mut impl Rng) {
-        self.buffer.push(experience);
+        self.push(experience);
         self.steps += 1;
         if self.steps >= self.params.learning_starts && self.steps.is_multiple_of(self.params.train_freq) {
             self.learn(rng);
@@ -390,7 +411,20 @@ impl Dqn {
 
     /// Stores an experience shared by another option (no step of this learner's schedule).
     pub fn share(&mut self, experience: Experience) {
+        self.push(experience);
+    }
+
+    /// Adds an experience to the replay buffer, noting it if it paid a positive reward.
+    fn push(&mut self, experience: Experience) {
+        if experience.reward > 0.0 {
+            self.rewarded.push_back(self.pushed);
+        }
         self.buffer.push(experience);
+        self.pushed += 1;
+        let oldest = self.pushed - self.buffer.len() as u64;
+        while self.rewarded.front().is_some_and(|&k| k < oldest) {
+            self.rewarded.pop_front();
+        }
     }
 
     /// One gradient step on a minibatch.
@@ -403,23 +437,40 @@ impl Dqn {
             return;
         }
         let b = self.params.batch_size;
-        let from_demos =
-            if self.demonstrations.is_empty() { 0 } else { (self.params.demo_fraction * b as f64).round() as usize };
-        self.learn_on(rng, from_demos);
+        let share = |fraction: f64, any: bool| if any { (fraction * b as f64).round() as usize } else { 0 };
+        let from_demos = share(self.params.demo_fraction, !self.demonstrations.is_empty());
+        let from_rewarded = share(self.params.rewarded_fraction, !self.rewarded.is_empty());
+        self.learn_on(rng, from_demos, from_rewarded);
+    }
+
+    /// A minibatch's samples, each (from the demos, its index there or in the replay buffer):
+    /// the first `from_demos` from the demonstrations, the next `from_rewarded` from the own
+    /// experiences that paid a positive reward, the rest from the whole buffer.
+    fn draw(&self, rng: &mut impl Rng, from_demos: usize, from_rewarded: usize) -> Vec<(bool, usize)> {
+        let n = self.buffer.len();
+        let oldest = self.pushed - n as u64;
+        (0..self.params.batch_size)
+            .map(|j| match j {
+                j if j < from_demos => (true, rng.gen_range(0..self.demonstrations.len())),
+                j if j < from_demos + from_rewarded => {
+                    (false, (self.rewarded[rng.gen_range(0..self.rewarded.len())] - oldest) as usize)
+                }
+                _ => (false, rng.gen_range(0..n)),
+            })
+            .collect()
     }
 
     /// One gradient step on a minibatch whose first `from_demos` samples are demonstration
-    /// experiences and the rest the learner's own: the n-step loss with the margin, plus the
-    /// one-step loss of the same samples when `one_step_weight` asks for it, plus L2.
-    fn learn_on(&mut self, rng: &mut impl Rng, from_demos: usize) {
-        let (b, n) = (self.params.batch_size, self.buffer.len());
+    /// experiences, the next `from_rewarded` the learner's own that paid a positive reward and
+    /// the rest any of its own: the n-step loss with the margin, plus the one-step loss of the
+    /// same samples when `one_step_weight` asks for it, plus L2.
+    fn learn_on(&mut self, rng: &mut impl Rng, from_demos: usize, from_rewarded: usize) {
+        let b = self.params.batch_size;
         let (steps, gamma) = (self.params.n_step, self.params.gamma);
         let one_step = steps > 1 && self.params.one_step_weight > 0.0;
         let demos = &self.demonstrations;
-        // (from the demos, index), drawn first so that both targets view the same samples.
-        let picks: Vec<(bool, usize)> = (0..b)
-            .map(|j| if j < from_demos { (true, rng.gen_range(0..demos.len())) } else { (false, rng.gen_range(0..n)) })
-            .collect();
+        // Drawn first so that both targets view the same samples.
+        let picks = self.draw(rng, from_demos, from_rewarded);
         let buffer = &self.buffer;
         let view = |&(demo, i): &(bool, usize), steps: usize| {
             if demo {
@@ -636,8 +687,9 @@ impl Dqn {
             )));
         }
         self.buffer = ReplayBuffer::new(self.params.buffer_size);
+        (self.pushed, self.rewarded) = (0, VecDeque::new());
         for i in 0..action.len() {
-            self.buffer.push(Experience {
+            self.push(Experience {
                 observation: obs[i * d..(i + 1) * d].to_vec(),
                 action: action[i] as usize,
                 reward: reward[i],
@@ -654,7 +706,7 @@ impl Dqn {
 mod tests {
     use super::*;
     use crate::env::room::{Room, RoomConfig};
-    use crate::env::Env;
+    use crate::env::{Env, ObservationSpace};
     use rand::SeedableRng;
 
     #[test]
@@ -890,6 +942,64 @@ mod tests {
         let (with, without) = (shrunk(1e3), shrunk(0.0));
         assert!(with > 0.99, "{with}");
         assert!(without < 0.7, "{without}");
+    }
+
+    /// h-DQN's meta-controller replay: one rewarded experience among 10,000 that paid nothing.
+    /// With a quarter of each batch from the rewarded ones, 8 of every 32 samples are it (a
+    /// uniform batch holds it once in about 300); a restored learner draws the same.
+    #[test]
+    fn a_rewarded_share_of_each_batch_draws_the_rare_reward() {
+        let space = ObservationSpace { names: &["x"], low: vec![0.0], high: vec![1.0] };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut dqn = Dqn::new(DqnParams { rewarded_fraction: 0.25, ..DqnParams::default() }, &space, 2, &mut rng);
+        let step = |reward: f64| Experience {
+            observation: vec![reward],
+            action: 1,
+            reward,
+            next_observation: vec![reward],
+            done: true,
+        };
+        for i in 0..10_000 {
+            dqn.share(step(0.0));
+            if i == 500 {
+                dqn.share(step(1.0));
+            }
+        }
+        let dir = tempfile::tempdir().unwrap();
+        dqn.checkpoint(&dir.path().join("c.safetensors")).unwrap();
+        let mut back = Dqn::new(dqn.params().clone(), &space, 2, &mut rng);
+        back.restore(&dir.path().join("c.safetensors")).unwrap();
+        let rewarded_in = |picks: Vec<(bool, usize)>| picks.iter().filter(|&&(_, i)| i == 501).count();
+        for learner in [&dqn, &back] {
+            assert_eq!(learner.buffer.get(501).unwrap().reward, 1.0);
+            let picks = learner.draw(&mut rand_chacha::ChaCha8Rng::seed_from_u64(7), 0, 8);
+            assert_eq!(picks[..8], [(false, 501); 8]);
+            assert!(rewarded_in(picks) >= 8);
+        }
+        let uniform: usize = (0..100).map(|_| rewarded_in(dqn.draw(&mut rng, 0, 0))).sum();
+        assert!(uniform < 5, "{uniform} in 100 uniform batches");
+    }
+
+    /// The rewarded experiences leave with the buffer's oldest.
+    #[test]
+    fn rewarded_experiences_leave_the_buffer_with_the_rest() {
+        let space = ObservationSpace { names: &["x"], low: vec![0.0], high: vec![1.0] };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+        let mut dqn = Dqn::new(DqnParams { buffer_size: 10, ..DqnParams::default() }, &space, 2, &mut rng);
+        for i in 0..25 {
+            let reward = if i % 4 == 0 { 1.0 } else { 0.0 };
+            dqn.share(Experience {
+                observation: vec![0.0],
+                action: 0,
+                reward,
+                next_observation: vec![0.0],
+                done: true,
+            });
+        }
+        // Held: pushes 15-24; rewarded among them 16 and 20 and 24.
+        assert_eq!(dqn.rewarded.iter().copied().collect::<Vec<_>>(), vec![16, 20, 24]);
+        let oldest = dqn.pushed - dqn.buffer.len() as u64;
+        assert!(dqn.rewarded.iter().all(|&k| dqn.buffer.get((k - oldest) as usize).unwrap().reward == 1.0));
     }
 
     #[test]

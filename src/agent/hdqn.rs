@@ -101,6 +101,8 @@ impl Default for HdqnParams {
                 learning_starts: 100,
                 train_freq: 1,
                 target_update: 1_000,
+                // Their TransitionTable_priority: a fifth of the samples from rewarded episodes.
+                rewarded_fraction: 0.2,
                 ..DqnParams::default()
             },
             reached_reward: 50.0,
