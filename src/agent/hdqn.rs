@@ -170,10 +170,10 @@ pub fn choose_subgoal(
     epsilon: f64,
     rng: &mut impl Rng,
 ) -> Option<usize> {
-    let candidates: Vec<usize> = match allowed.iter().copied().filter(|&o| Some(o) != excluded).collect::<Vec<_>>() {
-        rest if rest.is_empty() => allowed.to_vec(),
-        rest => rest,
-    };
+    let mut candidates: Vec<usize> = allowed.iter().copied().filter(|&o| Some(o) != excluded).collect();
+    if candidates.is_empty() {
+        candidates = allowed.to_vec();
+    }
     if candidates.is_empty() {
         return None;
     }
