@@ -421,10 +421,15 @@ impl Dqn {
         }
         self.buffer.push(experience);
         self.pushed += 1;
-        let oldest = self.pushed - self.buffer.len() as u64;
+        let oldest = self.oldest_push();
         while self.rewarded.front().is_some_and(|&k| k < oldest) {
             self.rewarded.pop_front();
         }
+    }
+
+    /// The push number of the buffer's oldest experience (its index 0).
+    fn oldest_push(&self) -> u64 {
+        self.pushed - self.buffer.len() as u64
     }
 
     /// One gradient step on a minibatch.
@@ -447,8 +452,7 @@ impl Dqn {
     /// the first `from_demos` from the demonstrations, the next `from_rewarded` from the own
     /// experiences that paid a positive reward, the rest from the whole buffer.
     fn draw(&self, rng: &mut impl Rng, from_demos: usize, from_rewarded: usize) -> Vec<(bool, usize)> {
-        let n = self.buffer.len();
-        let oldest = self.pushed - n as u64;
+        let (n, oldest) = (self.buffer.len(), self.oldest_push());
         (0..self.params.batch_size)
             .map(|j| match j {
                 j if j < from_demos => (true, rng.gen_range(0..self.demonstrations.len())),
@@ -944,30 +948,33 @@ mod tests {
         assert!(without < 0.7, "{without}");
     }
 
+    /// A learner over one feature `x` in [0, 1] with two actions, and the stream it was made from.
+    fn one_feature_learner(params: DqnParams, seed: u64) -> (Dqn, rand_chacha::ChaCha8Rng) {
+        let space = ObservationSpace { names: &["x"], low: vec![0.0], high: vec![1.0] };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        (Dqn::new(params, &space, 2, &mut rng), rng)
+    }
+
+    /// A one-feature step from `x` back to `x` that ends the learner's trajectory.
+    fn last_step(x: f64, action: usize, reward: f64) -> Experience {
+        Experience { observation: vec![x], action, reward, next_observation: vec![x], done: true }
+    }
+
     /// h-DQN's meta-controller replay: one rewarded experience among 10,000 that paid nothing.
     /// With a quarter of each batch from the rewarded ones, 8 of every 32 samples are it (a
     /// uniform batch holds it once in about 300); a restored learner draws the same.
     #[test]
     fn a_rewarded_share_of_each_batch_draws_the_rare_reward() {
-        let space = ObservationSpace { names: &["x"], low: vec![0.0], high: vec![1.0] };
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let mut dqn = Dqn::new(DqnParams { rewarded_fraction: 0.25, ..DqnParams::default() }, &space, 2, &mut rng);
-        let step = |reward: f64| Experience {
-            observation: vec![reward],
-            action: 1,
-            reward,
-            next_observation: vec![reward],
-            done: true,
-        };
+        let (mut dqn, mut rng) = one_feature_learner(DqnParams { rewarded_fraction: 0.25, ..DqnParams::default() }, 5);
         for i in 0..10_000 {
-            dqn.share(step(0.0));
+            dqn.share(last_step(0.0, 1, 0.0));
             if i == 500 {
-                dqn.share(step(1.0));
+                dqn.share(last_step(1.0, 1, 1.0));
             }
         }
         let dir = tempfile::tempdir().unwrap();
         dqn.checkpoint(&dir.path().join("c.safetensors")).unwrap();
-        let mut back = Dqn::new(dqn.params().clone(), &space, 2, &mut rng);
+        let (mut back, _) = one_feature_learner(dqn.params().clone(), 8);
         back.restore(&dir.path().join("c.safetensors")).unwrap();
         let rewarded_in = |picks: Vec<(bool, usize)>| picks.iter().filter(|&&(_, i)| i == 501).count();
         for learner in [&dqn, &back] {
@@ -983,22 +990,13 @@ mod tests {
     /// The rewarded experiences leave with the buffer's oldest.
     #[test]
     fn rewarded_experiences_leave_the_buffer_with_the_rest() {
-        let space = ObservationSpace { names: &["x"], low: vec![0.0], high: vec![1.0] };
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
-        let mut dqn = Dqn::new(DqnParams { buffer_size: 10, ..DqnParams::default() }, &space, 2, &mut rng);
+        let (mut dqn, _) = one_feature_learner(DqnParams { buffer_size: 10, ..DqnParams::default() }, 6);
         for i in 0..25 {
-            let reward = if i % 4 == 0 { 1.0 } else { 0.0 };
-            dqn.share(Experience {
-                observation: vec![0.0],
-                action: 0,
-                reward,
-                next_observation: vec![0.0],
-                done: true,
-            });
+            dqn.share(last_step(0.0, 0, if i % 4 == 0 { 1.0 } else { 0.0 }));
         }
         // Held: pushes 15-24; rewarded among them 16 and 20 and 24.
         assert_eq!(dqn.rewarded.iter().copied().collect::<Vec<_>>(), vec![16, 20, 24]);
-        let oldest = dqn.pushed - dqn.buffer.len() as u64;
+        let oldest = dqn.oldest_push();
         assert!(dqn.rewarded.iter().all(|&k| dqn.buffer.get((k - oldest) as usize).unwrap().reward == 1.0));
     }
 

@@ -263,8 +263,8 @@ impl MetaController for HdqnMeta {
     }
 }
 
-/// A subgoal as the controller sees it: its centre's values at their observation indices
-/// ([`GoalInput::PositionAndFlag`]; empty with [`GoalInput::Flag`]).
+/// A subgoal's centre as values at their observation indices (what
+/// [`GoalInput::PositionAndFlag`] shows the controller).
 pub type GoalPosition = Vec<(usize, f64)>;
 
 /// The shared controller as the learner of subgoal `goal`: its inputs are the observation, the
@@ -274,9 +274,9 @@ pub struct GoalController {
     shared: Arc<Mutex<Dqn>>,
     goal: usize,
     goals: usize,
-    /// Observation features, the length of the position block (0 without one).
-    position_len: usize,
-    position: GoalPosition,
+    /// What follows the observation in the input: the position block, then the one-hot flags
+    /// (the same every step, so made once).
+    goal_inputs: Vec<f64>,
     rule: GoalEpsilon,
     floor: f64,
     recent: VecDeque<bool>,
@@ -294,22 +294,27 @@ impl GoalController {
     ) -> Vec<GoalController> {
         let shared = Arc::new(Mutex::new(dqn));
         let goals = positions.len();
-        let position_len = match params.goal_input {
-            GoalInput::Flag => 0,
-            GoalInput::PositionAndFlag => features,
-        };
         positions
             .into_iter()
             .enumerate()
-            .map(|(goal, position)| GoalController {
-                shared: Arc::clone(&shared),
-                goal,
-                goals,
-                position_len,
-                position,
-                rule: params.goal_epsilon,
-                floor: params.goal_epsilon_floor,
-                recent: VecDeque::new(),
+            .map(|(goal, position)| {
+                let mut goal_inputs = Vec::new();
+                if params.goal_input == GoalInput::PositionAndFlag {
+                    goal_inputs.resize(features, 0.0);
+                    for (i, value) in position {
+                        goal_inputs[i] = value;
+                    }
+                }
+                goal_inputs.extend((0..goals).map(|g| f64::from(u8::from(g == goal))));
+                GoalController {
+                    shared: Arc::clone(&shared),
+                    goal,
+                    goals,
+                    goal_inputs,
+                    rule: params.goal_epsilon,
+                    floor: params.goal_epsilon_floor,
+                    recent: VecDeque::new(),
+                }
             })
             .collect()
     }
@@ -317,16 +322,7 @@ impl GoalController {
     /// The controller's input: `observation`, the goal's position block (its centre's values
     /// at their features, 0 at the others), then the goals' one-hot flags.
     pub fn input(&self, observation: &[f64]) -> Vec<f64> {
-        let mut x = observation.to_vec();
-        let start = x.len();
-        x.resize(start + self.position_len, 0.0);
-        if self.position_len > 0 {
-            for &(i, value) in &self.position {
-                x[start + i] = value;
-            }
-        }
-        x.extend((0..self.goals).map(|g| f64::from(u8::from(g == self.goal))));
-        x
+        [observation, &self.goal_inputs].concat()
     }
 
     /// The goal's controller epsilon: the floor (`fixed`), or 1 minus its success rate over its

@@ -103,14 +103,14 @@ pub struct SubgoalOption {
 }
 
 impl SubgoalOption {
+    /// The target's values at their observation indices.
+    pub fn target_in_observation<'a>(&'a self, amdp: &'a AbstractMdp) -> impl Iterator<Item = (usize, f64)> + 'a {
+        amdp.binding.observation_index[self.factor].iter().copied().zip(self.target.iter().copied())
+    }
+
     /// Distance from the observation's factor features to the target.
     pub fn distance(&self, amdp: &AbstractMdp, observation: &[f64]) -> f64 {
-        amdp.binding.observation_index[self.factor]
-            .iter()
-            .zip(&self.target)
-            .map(|(&i, c)| (observation[i] - c).powi(2))
-            .sum::<f64>()
-            .sqrt()
+        self.target_in_observation(amdp).map(|(i, c)| (observation[i] - c).powi(2)).sum::<f64>().sqrt()
     }
 
     /// True when the observation is within the threshold of the target.

@@ -88,13 +88,8 @@ pub fn build(
             // One controller for every subgoal: the observation, the goal's position (scaled as
             // the observation's features), then the goal's one-hot flags.
             let amdp = amdp.ok_or_else(|| Error::Usage("h-DQN needs an amdp.json".into()))?;
-            let positions: Vec<GoalPosition> = amdp
-                .options
-                .iter()
-                .map(|o| {
-                    amdp.binding.observation_index[o.factor].iter().copied().zip(o.target.iter().copied()).collect()
-                })
-                .collect();
+            let positions: Vec<GoalPosition> =
+                amdp.options.iter().map(|o| o.target_in_observation(amdp).collect()).collect();
             let mut inputs: Vec<String> = space.names.iter().map(|n| n.to_string()).collect();
             let (mut low, mut high) = (space.low.clone(), space.high.clone());
             if config.hdqn.goal_input == GoalInput::PositionAndFlag {
