@@ -11,7 +11,7 @@ use hsg::env::room::{Room, RoomConfig, RoomState};
 use hsg::env::{discrete_actions, replay, Action, Env};
 
 /// Scripts that each exercise one mechanic: (Atari action, repeat).
-const SCRIPTS: [(&str, &[(usize, usize)]); 14] = [
+const SCRIPTS: [(&str, &[(usize, usize)]); 17] = [
     ("ladder, then the belt to its fatal end", &[(5, 12), (0, 25)]),
     ("walk off the start platform, right", &[(3, 15), (0, 10)]),
     ("walk off the start platform, left", &[(4, 15), (0, 10)]),
@@ -26,6 +26,9 @@ const SCRIPTS: [(&str, &[(usize, usize)]); 14] = [
     ("jump on the belt, walk left in the landing's step", &[(5, 9), (1, 1), (0, 4), (4, 1), (0, 4)]),
     ("die, then FIRE in the respawn's step", &[(4, 15), (0, 6), (1, 1), (0, 8)]),
     ("die, then DOWN in the respawn's step", &[(4, 15), (0, 6), (5, 6)]),
+    ("die in a jump's fall, FIRE at the respawn: none", &[(5, 8), (12, 2), (0, 21), (1, 1), (0, 8)]),
+    ("die in a jump's fall, FIRE a step later: a jump", &[(5, 8), (12, 2), (0, 22), (1, 1), (0, 8)]),
+    ("walk off the belt's end, FIRE at the respawn", &[(5, 8), (4, 8), (0, 13), (1, 1), (0, 8)]),
 ];
 
 /// The real game, from the ROM `make rom` fetched.
@@ -142,9 +145,8 @@ fn the_rope_holds_the_agent_where_the_real_game_does() {
 /// The top floor's gaps beside the start platform, which both doors' options must jump: every
 /// take-off the game reaches by walking from the start (then one jump left or right) lands on the
 /// same side of the gap in the room, within 1 unit (the room lands at step ends, the game
-/// mid-step), or falls in both. Not compared: x 89, the start platform's right end, where the
-/// game's agent has already walked off (it falls whatever it does next) and the room's stands
-/// and can still jump (a known difference: docs/results.md).
+/// mid-step), or falls in both. x 89, the start platform's right end, is compared since session
+/// 29: the agent there falls whatever it does next, in the game and now in the room.
 #[test]
 fn jumps_across_the_top_gaps_land_where_the_real_games_do() {
     let mut ale = game();
@@ -163,7 +165,7 @@ fn jumps_across_the_top_gaps_land_where_the_real_games_do() {
                 let game = views(&mut ale, Ale::agent_view, &actions);
                 let take_off =
                     walk.len().checked_sub(1).map_or(AgentView { x: 77.0, y: 235.0, ..game[0] }, |i| game[i]);
-                if take_off.posture != Posture::Standing || take_off.y != 235.0 || take_off.x == 89.0 {
+                if take_off.posture != Posture::Standing || take_off.y != 235.0 {
                     continue; // walked off the edge before the jump
                 }
                 let mut state = RoomState::initial();
@@ -295,15 +297,15 @@ fn share_within(a: &Demonstration, b: &Demonstration, steps: usize, tolerance: f
 /// fixed ones above did not cover caught the rope 5 units lower than the game for 10 of its first
 /// 60 steps (issue 30); each of these must stay within 4 units on at least 90% of them.
 ///
-/// Ignored until the room follows them: 60 of the 200 stray (session 25; 124 before FIRE had to
-/// be pressed, landings, walk-offs and the respawn's step moved by frames). What is left, from
-/// the cases looked at: FIRE held through a death jumps at the respawn in some of the game's
-/// deaths and not in others; the game's agent walks off the start platform's right end at x 89
-/// and keeps moving right as it falls; the rope, caught from a fall, holds it 2 lower. Run it
-/// with `cargo test --release --features ale --test ale_fidelity -- --ignored` (the PATH and
-/// HSG_ROM of `make test-ale`).
+/// Ignored until the room follows them: 32 of the 200 stray (session 29; 60 before the jump
+/// latch and the start platform's ends, 124 before FIRE had to be pressed, landings, walk-offs
+/// and the respawn's step moved by frames). What is left, from the cases looked at: UP on the
+/// conveyor a few units from the middle ladder (the game takes the ladder from farther than
+/// the room's 3); the game's agent stands on the conveyor up to x 100, the room's to 98; the
+/// rope, caught from a fall, holds it 2 lower. Run it with `cargo test --release --features ale
+/// --test ale_fidelity -- --ignored` (the PATH and HSG_ROM of `make test-ale`).
 #[test]
-#[ignore = "the room does not follow random scripts yet (issue 30): 60 of 200 stray"]
+#[ignore = "the room does not follow random scripts yet (issue 30): 32 of 200 stray"]
 fn random_scripts_around_the_rope_follow_the_real_game() {
     use rand::{Rng, SeedableRng};
     let mut ale = game();

@@ -1,7 +1,7 @@
 //! The `room` simulator: geometry, rules, fidelity to the real game (RAM coordinates), the
 //! expert, random play, determinism.
 
-use hsg::env::room::actions::{DOWN, FIRE, LEFT, NOOP, RIGHT, RIGHTFIRE, UP};
+use hsg::env::room::actions::{DOWN, FIRE, LEFT, LEFTFIRE, NOOP, RIGHT, RIGHTFIRE, UP};
 use hsg::env::room::geometry::*;
 use hsg::env::room::{expert, Mode, Room, RoomConfig, RoomState, DEATH_STEPS, FATAL_FALL};
 use hsg::env::{Action, Env};
@@ -467,4 +467,47 @@ fn walking_off_an_edge_drops_four_then_eight() {
     let p = path(&[LEFT; 6]);
     let off = p.iter().position(|&(_, y)| y < 235.0).unwrap();
     assert_eq!((p[off].1, p[off + 1].1), (231.0, 223.0), "{p:?}");
+}
+
+/// Regression (issue 30, session 29; the game's jump latch, `ram[56]`): a death in a jump's
+/// fall leaves the latch set through the respawn, so FIRE pressed in the respawn's step does
+/// not jump (the room jumped); released there, the next FIRE jumps. After a walk-off death
+/// FIRE in the respawn's step jumps (`the_respawn_step_moves_two_frames`).
+#[test]
+fn fire_at_the_respawn_after_a_jumps_fatal_fall_does_not_jump() {
+    let respawn_then = |first: usize, second: usize| {
+        let mut r = room();
+        r.step_atari(LEFTFIRE); // into the left gap: a fatal fall to the conveyor
+        press_until(&mut r, NOOP, 40, |s| s.mode == Mode::Dying(1));
+        assert!(r.state().jump_latch, "the latch is frozen through the death");
+        r.step_atari(first);
+        let at_respawn = (r.state().x, r.state().y);
+        r.step_atari(second);
+        (at_respawn, (r.state().x, r.state().y))
+    };
+    assert_eq!(respawn_then(FIRE, NOOP), ((77.0, 235.0), (77.0, 235.0)), "FIRE at the respawn: no jump");
+    assert_eq!(respawn_then(NOOP, FIRE).1, (77.0, 244.0), "released at the respawn, then FIRE: a jump");
+}
+
+/// Regression (issue 30, session 29; the game's random scripts 4, 62 and 191): an agent that
+/// ends a step on a platform's end over a drop (the start platform's 63 and 89) stands there
+/// for that step and falls at the next whatever it presses; the room let it stand, walk back and
+/// jump. An end at a wall holds (the top left floor's 0).
+#[test]
+fn standing_on_an_end_over_a_drop_falls_at_the_next_step() {
+    let after = |x: f64, a: usize| {
+        let mut state = RoomState::initial();
+        state.x = x;
+        let mut r = Room::with_state(RoomConfig::default(), state);
+        r.step_atari(a);
+        r.state().clone()
+    };
+    for x in [63.0, 89.0] {
+        for a in [NOOP, RIGHT, LEFT, FIRE] {
+            let s = after(x, a);
+            assert!(s.y < 235.0 && matches!(s.mode, Mode::Airborne(_)), "x {x}, action {a}: {s:?}");
+        }
+    }
+    assert_eq!(after(64.0, NOOP).mode, Mode::Standing, "a unit in from the end holds");
+    assert_eq!(after(0.0, NOOP).mode, Mode::Standing, "an end at a wall holds");
 }

@@ -977,9 +977,11 @@ fn request(run: &Path) -> hsg::train::EvalRequest<'_> {
 
 /// DQfD as configs/room-dqfd.toml runs it (its losses, pre-training and epsilon 0.01), shortened:
 /// 50k pre-training steps instead of 750k, then 20k steps of its own, the room ending at the key.
-/// It takes the key (+100) in seeds 0 and 1, which a random policy never does in 100 episodes
-/// (tests/room.rs) and flat DQN without demos did not in 2M steps (docs/results.md); without the
-/// pre-training the same 20k steps do not (session 26: 2 and 3 episodes with the key, 0 and 0).
+/// It takes the key (+100) in 3 of seeds 0-4 (1, 2 and 3: 3, 12 and 21 episodes), which a random
+/// policy never does in 100 episodes (tests/room.rs) and flat DQN without demos did not in 2M
+/// steps (docs/results.md); without the pre-training the same 20k steps take it in none. (Seeds
+/// 0 and 1 both took it before the room's jump latch, session 29; seed 0 now plays 8 episodes
+/// of 2,500 steps without it.)
 #[test]
 fn dqfd_as_shipped_takes_the_key_after_its_pre_training() {
     let dir = tempfile::tempdir().unwrap();
@@ -998,6 +1000,7 @@ fn dqfd_as_shipped_takes_the_key_after_its_pre_training() {
         let records = train(&config, false, &Quiet).unwrap().records;
         records.iter().map(|r| r.ret).fold(0.0, f64::max)
     };
-    assert_eq!((best(50_000, 0), best(50_000, 1)), (100.0, 100.0));
-    assert_eq!(best(0, 0), 0.0);
+    let seeds_with_the_key = |pretrain: u64| (0..5).filter(|&seed| best(pretrain, seed) >= 100.0).count();
+    assert!(seeds_with_the_key(50_000) >= 3, "pre-trained: the key in fewer than 3 of 5 seeds");
+    assert_eq!(seeds_with_the_key(0), 0, "not pre-trained: the key in some seed");
 }

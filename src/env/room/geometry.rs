@@ -21,6 +21,20 @@ pub struct Platform {
     pub y: f64,
     /// Horizontal drift of an agent standing on it, per step (the conveyor's belt).
     pub drift: f64,
+    /// Its ends do not hold: an agent on `x0` or `x1` stands there for the step that brought it,
+    /// then falls (the start platform, measured; the top right floor holds a landing at its
+    /// 100, and the others are not measured).
+    pub ends_drop: bool,
+}
+
+impl Platform {
+    /// True when the agent at `x` is held up: anywhere on it, and at its ends unless they drop
+    /// ([`Platform::ends_drop`]). Measured in the real game: an agent that walks onto the start
+    /// platform's 63 or 89 stands there for the step, then falls at the next whatever it
+    /// presses; one landing at 63 falls on through it.
+    pub fn holds(&self, x: f64) -> bool {
+        (self.x0..=self.x1).contains(&x) && !(self.ends_drop && (x == self.x0 || x == self.x1))
+    }
 }
 
 /// A ladder at `x` from `bottom` to `top`.
@@ -59,6 +73,8 @@ impl Region {
     }
 }
 
+/// The room's walls: x runs from 0 to this.
+pub const ROOM_WIDTH: f64 = 152.0;
 /// Half the agent's width.
 pub const AGENT_HALF_WIDTH: f64 = 4.0;
 /// The agent's height (the sprite is about 21 pixels tall).
@@ -76,13 +92,13 @@ pub const START: (f64, f64) = (77.0, TOP_FLOOR);
 
 /// Every platform. The top floor is three pieces with gaps the agent jumps (or dies in).
 pub const PLATFORMS: [Platform; 7] = [
-    Platform { name: "top left floor", x0: 0.0, x1: 52.0, y: TOP_FLOOR, drift: 0.0 },
-    Platform { name: "start platform", x0: 63.0, x1: 89.0, y: TOP_FLOOR, drift: 0.0 },
-    Platform { name: "top right floor", x0: 100.0, x1: 152.0, y: TOP_FLOOR, drift: 0.0 },
-    Platform { name: "left ledge", x0: 0.0, x1: 32.0, y: MIDDLE_FLOOR, drift: 0.0 },
-    Platform { name: "conveyor", x0: 56.0, x1: 98.0, y: MIDDLE_FLOOR, drift: -2.0 },
-    Platform { name: "right ledge", x0: 121.0, x1: 152.0, y: MIDDLE_FLOOR, drift: 0.0 },
-    Platform { name: "bottom floor", x0: 0.0, x1: 152.0, y: BOTTOM_FLOOR, drift: 0.0 },
+    Platform { name: "top left floor", x0: 0.0, x1: 52.0, y: TOP_FLOOR, drift: 0.0, ends_drop: false },
+    Platform { name: "start platform", x0: 63.0, x1: 89.0, y: TOP_FLOOR, drift: 0.0, ends_drop: true },
+    Platform { name: "top right floor", x0: 100.0, x1: 152.0, y: TOP_FLOOR, drift: 0.0, ends_drop: false },
+    Platform { name: "left ledge", x0: 0.0, x1: 32.0, y: MIDDLE_FLOOR, drift: 0.0, ends_drop: false },
+    Platform { name: "conveyor", x0: 56.0, x1: 98.0, y: MIDDLE_FLOOR, drift: -2.0, ends_drop: false },
+    Platform { name: "right ledge", x0: 121.0, x1: 152.0, y: MIDDLE_FLOOR, drift: 0.0, ends_drop: false },
+    Platform { name: "bottom floor", x0: 0.0, x1: 152.0, y: BOTTOM_FLOOR, drift: 0.0, ends_drop: false },
 ];
 
 /// The three ladders.

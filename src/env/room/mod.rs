@@ -6,8 +6,8 @@
 //! - **Walking** moves 4 per step; the conveyor carries a standing agent 2 per step to the left.
 //!   Walking off a platform stops the agent at its edge and drops it 4 in that step (two frames
 //!   of a free fall), then 8 a step.
-//! - **Jumping** (pressing FIRE, or RIGHTFIRE/LEFTFIRE for a directional jump; FIRE held on
-//!   from the step before is no press, and the action is then the same without it): the feet
+//! - **Jumping** (pressing FIRE, or RIGHTFIRE/LEFTFIRE for a directional jump; the action is
+//!   the same without FIRE while the jump latch is set, see [`RoomState::jump_latch`]): the feet
 //!   move +9, +7, +1, -4, -10 over the arc, 3, 4, 4, 4, 4 sideways; after the arc the agent falls
 //!   freely, 9 then 8 per step (1 then 2 sideways). Flights go frame by frame (4 a step): the
 //!   frame the feet reach a platform moves no further, and the step's later frames walk.
@@ -270,8 +270,12 @@ pub struct RoomState {
     pub facing: f64,
     /// Steps until the rope can be caught again.
     pub rope_cooldown: u32,
-    /// The last step's action held FIRE: the game jumps when FIRE is pressed, not while it is held.
-    pub fire_held: bool,
+    /// The game's jump latch (`ram[56]`): set at a take-off, cleared only where the agent stands
+    /// or hangs on the rope with FIRE released (measured: frozen through a death and its
+    /// respawn), and FIRE does not jump while it is set. So FIRE held on from a jump, or pressed
+    /// at the respawn after dying in a jump's fall, does not jump; after walking off an edge it does.
+    #[serde(alias = "fire_held")]
+    pub jump_latch: bool,
     /// Skull x (agent coordinates).
     pub skull_x: f64,
     /// Skull direction, 1 right, -1 left.
@@ -305,7 +309,7 @@ impl RoomState {
             fall_start: START.1,
             facing: 1.0,
             rope_cooldown: 0,
-            fire_held: false,
+            jump_latch: false,
             skull_x: SKULL_START,
             skull_dir: -1.0,
             skull_gone: false,
@@ -319,7 +323,7 @@ impl RoomState {
     }
 
     /// The state a respawn starts from: everything but the inventory, the doors, the lives,
-    /// the step count and FIRE held starts over, the skull too (as in the real game) unless it
+    /// the step count and the jump latch starts over, the skull too (as in the real game) unless it
     /// is gone.
     fn respawned(&self) -> Self {
         let mut s = RoomState {
@@ -328,7 +332,7 @@ impl RoomState {
             doors_open: self.doors_open,
             lives: self.lives,
             steps: self.steps,
-            fire_held: self.fire_held,
+            jump_latch: self.jump_latch,
             skull_gone: self.skull_gone,
             ..RoomState::initial()
         };
@@ -397,19 +401,20 @@ impl Room {
         if buttons.horizontal != 0 && !matches!(s.mode, Mode::Airborne(_)) {
             s.facing = f64::from(buttons.horizontal);
         }
-        // FIRE held on from the last step neither jumps nor lets go of the rope: the game acts on
-        // the press (RIGHTFIRE held after a landing walks right), so a jump needs FIRE released.
-        let c = Controls { fire: buttons.fire && !s.fire_held, ..buttons };
-        s.fire_held = buttons.fire;
+        // With the jump latch set FIRE neither jumps nor lets go of the rope (RIGHTFIRE held
+        // after a landing walks right), so a second jump needs FIRE released on the ground.
+        let c = Controls { fire: buttons.fire && !s.jump_latch, ..buttons };
         let mut died = false;
+        let mut on_ground = matches!(s.mode, Mode::Standing | Mode::Rope);
         match s.mode {
             Mode::Dying(left) => {
                 if left <= 1 {
                     *s = s.respawned();
+                    on_ground = true;
                     // The respawn takes the step's first two frames; the action moves the last
                     // two (measured: RIGHT 2, DOWN onto the ladder 10, FIRE a jump 2 frames on,
-                    // FIRE held through the death animation too).
-                    Self::stand(s, buttons, RESPAWN_ACTIVE_FRAMES);
+                    // FIRE held through the death animation too, unless the death was a jump's).
+                    Self::stand(s, c, RESPAWN_ACTIVE_FRAMES);
                 } else {
                     s.mode = Mode::Dying(left - 1);
                 }
@@ -417,7 +422,10 @@ impl Room {
             Mode::Standing => Self::stand(s, c, FRAMES_PER_STEP),
             Mode::Climbing(l) => Self::climb(s, c, &LADDERS[l]),
             Mode::Rope => Self::hang(s, c),
-            Mode::Airborne(frame) => died = Self::fly(s, frame, FRAMES_PER_STEP, c.horizontal),
+            Mode::Airborne(frame) => died = Self::fly(s, frame, FRAMES_PER_STEP, c.horizontal, buttons.fire),
+        }
+        if on_ground && !buttons.fire {
+            s.jump_latch = false;
         }
         s.rope_cooldown = s.rope_cooldown.saturating_sub(1);
         if !matches!(s.mode, Mode::Dying(_)) {
@@ -454,6 +462,12 @@ impl Room {
     fn stand(s: &mut RoomState, c: Controls, frames: usize) {
         let share = frames as f64 / FRAMES_PER_STEP as f64;
         let platform = platform_at(s.x, s.y);
+        if platform.is_some_and(|p| !p.holds(s.x)) {
+            // At an end that drops off: the fall starts with the step, whatever is pressed.
+            Self::start_falling(s);
+            Self::fly(s, FALL_FRAME, frames, 0, c.fire);
+            return;
+        }
         let drift = platform.map_or(0.0, |p| p.drift);
         if c.fire {
             // Leaving the belt mid-step (measured); at its end the belt carries the agent off
@@ -464,7 +478,7 @@ impl Room {
             }
             s.x = x;
             Self::take_off(s, f64::from(c.horizontal));
-            Self::fly(s, 0, frames, 0);
+            Self::fly(s, 0, frames, 0, true);
             return;
         }
         if c.vertical != 0 {
@@ -477,7 +491,7 @@ impl Room {
             }
         }
         let Some(p) = platform else { return Self::start_falling(s) };
-        let x = (s.x + (f64::from(c.horizontal) * WALK + drift) * share).clamp(0.0, 152.0);
+        let x = (s.x + (f64::from(c.horizontal) * WALK + drift) * share).clamp(0.0, ROOM_WIDTH);
         if x < p.x0 || x > p.x1 {
             // Off the edge: the agent stops at it and drops (carried by the belt, half a step on).
             let past = if c.horizontal != 0 { x.clamp(p.x0, p.x1) } else { s.x + drift / 2.0 };
@@ -496,6 +510,7 @@ impl Room {
     }
 
     fn take_off(s: &mut RoomState, dir: f64) {
+        s.jump_latch = true;
         s.flight_dir = dir;
         s.mode = Mode::Airborne(0);
     }
@@ -528,11 +543,11 @@ impl Room {
         if c.fire && c.horizontal != 0 {
             s.rope_cooldown = ROPE_COOLDOWN;
             Self::take_off(s, f64::from(c.horizontal));
-            Self::fly(s, 0, FRAMES_PER_STEP, 0);
+            Self::fly(s, 0, FRAMES_PER_STEP, 0, true);
         } else if c.vertical < 0 && s.y <= ROPE_BOTTOM {
             s.rope_cooldown = ROPE_COOLDOWN;
             Self::start_falling(s);
-            Self::fly(s, FALL_FRAME, FRAMES_PER_STEP, 0);
+            Self::fly(s, FALL_FRAME, FRAMES_PER_STEP, 0, false);
         } else {
             // A catch can hold the agent above the top a climb reaches; climbing up stays there.
             s.y = (s.y + f64::from(c.vertical) * ROPE_CLIMB).clamp(ROPE_BOTTOM, ROPE_TOP.max(s.y));
@@ -548,8 +563,10 @@ impl Room {
     /// standing ones: `walk` (the action's direction, FIRE or not) 1 per frame, and the belt's
     /// whole step (measured: a landing from 195 on the conveyor with RIGHT ends 1 right, with
     /// LEFT 5 left, with neither 2 left). A landing counts where the belt leaves the agent on
-    /// it (the game's agent lands at the conveyor's x 100, not at 56).
-    fn fly(s: &mut RoomState, first: usize, frames: usize, walk: i8) -> bool {
+    /// it (the game's agent lands at the conveyor's x 100, not at 56). A frame after the touch
+    /// down with `fire` released clears the jump latch (a landing or catch on the step's last
+    /// frame leaves it set).
+    fn fly(s: &mut RoomState, first: usize, frames: usize, walk: i8, fire: bool) -> bool {
         let within = |x: f64, frame: usize| {
             let (lo, hi) = if frame < ARC_FRAMES { ROPE_REACH } else { ROPE_REACH_FALLING };
             (lo..=hi).contains(&x)
@@ -562,22 +579,25 @@ impl Room {
             let reaching = s.rope_cooldown == 0 && f > 0 && within(x, f - 1);
             let (dy, vx) = flight_frame(f);
             let new_y = y + dy;
+            let frames_after = first + frames - f - 1;
             if reaching && (ROPE_CATCH_HEIGHTS.0..=ROPE_CATCH_HEIGHTS.1).contains(&new_y) {
                 (s.x, s.y, s.mode) = (ROPE_X, new_y, Mode::Rope);
+                s.jump_latch &= fire || frames_after == 0;
                 return false;
             }
             let landing = PLATFORMS
                 .iter()
-                .filter(|p| dy < 0.0 && p.y < y && p.y >= new_y && (p.x0..=p.x1).contains(&(x + p.drift)))
+                .filter(|p| dy < 0.0 && p.y < y && p.y >= new_y && p.holds(x + p.drift))
                 .max_by(|a, b| a.y.total_cmp(&b.y));
             if let Some(p) = landing {
                 let fatal = f >= ARC_FRAMES && s.fall_start - p.y > FATAL_FALL;
-                let later_frames = if fatal { 0.0 } else { (first + frames - f - 1) as f64 };
-                let standing_x = x + f64::from(walk) * later_frames * WALK / FRAMES_PER_STEP as f64 + p.drift;
+                let later_frames = if fatal { 0 } else { frames_after };
+                let standing_x = x + f64::from(walk) * later_frames as f64 * WALK / FRAMES_PER_STEP as f64 + p.drift;
                 (s.x, s.y, s.mode) = (standing_x.clamp(p.x0, p.x1), p.y, Mode::Standing);
+                s.jump_latch &= fire || later_frames == 0;
                 return fatal;
             }
-            (x, y) = ((x + s.flight_dir * vx).clamp(0.0, 152.0), new_y);
+            (x, y) = ((x + s.flight_dir * vx).clamp(0.0, ROOM_WIDTH), new_y);
         }
         (s.x, s.y, s.mode) = (x, y, Mode::Airborne(first + frames));
         false
