@@ -297,15 +297,17 @@ fn share_within(a: &Demonstration, b: &Demonstration, steps: usize, tolerance: f
 /// fixed ones above did not cover caught the rope 5 units lower than the game for 10 of its first
 /// 60 steps (issue 30); each of these must stay within 4 units on at least 90% of them.
 ///
-/// Ignored until the room follows them: 32 of the 200 stray (session 29; 60 before the jump
-/// latch and the start platform's ends, 124 before FIRE had to be pressed, landings, walk-offs
-/// and the respawn's step moved by frames). What is left, from the cases looked at: UP on the
-/// conveyor a few units from the middle ladder (the game takes the ladder from farther than
-/// the room's 3); the game's agent stands on the conveyor up to x 100, the room's to 98; the
-/// rope, caught from a fall, holds it 2 lower. Run it with `cargo test --release --features ale
-/// --test ale_fidelity -- --ignored` (the PATH and HSG_ROM of `make test-ale`).
+/// Ignored until the room follows them: 9 of the 200 stray (session 29; 60 before the jump
+/// latch, the falling ends, the ladders' reach and the conveyor's right end, 124 before FIRE had
+/// to be pressed, landings, walk-offs and the respawn's step moved by frames). What is left, from
+/// the cases looked at: walking LEFT off the conveyor's left end (the game's agent stands at 55
+/// for that step and dies a step later than the room's); the rope caught in a fall keeps the
+/// game's jump latch for a step; a jump right high over the top right floor stops at 145 in the
+/// game, at 152 in the room; one landing at the conveyor's 100 the game falls past. Run it with
+/// `cargo test --release --features ale --test ale_fidelity -- --ignored` (the PATH and HSG_ROM
+/// of `make test-ale`).
 #[test]
-#[ignore = "the room does not follow random scripts yet (issue 30): 32 of 200 stray"]
+#[ignore = "the room does not follow random scripts yet (issue 30): 9 of 200 stray"]
 fn random_scripts_around_the_rope_follow_the_real_game() {
     use rand::{Rng, SeedableRng};
     let mut ale = game();

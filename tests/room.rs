@@ -45,9 +45,13 @@ fn geometry_matches_the_notes() {
     // The start platform's edges are where the real game's fatal walk-offs are (63 and 89).
     let start = platform_at(77.0, 235.0).unwrap();
     assert_eq!((start.x0, start.x1), (63.0, 89.0));
-    // Conveyor frame x 60-99; the real game lets the agent stand from x 56 to 98.
+    // Conveyor frame x 60-99; the real game lets the agent stand from x 56 to 100 (100 measured
+    // in session 29, where the room had 98), and 56 falls at the next step.
     let conveyor = platform_at(77.0, 192.0).unwrap();
-    assert_eq!((conveyor.name, conveyor.x0, conveyor.x1), ("conveyor", 56.0, 98.0));
+    assert_eq!(
+        (conveyor.name, conveyor.x0, conveyor.x1, conveyor.falling_ends),
+        ("conveyor", 56.0, 100.0, (true, false))
+    );
 }
 
 #[test]
@@ -489,25 +493,112 @@ fn fire_at_the_respawn_after_a_jumps_fatal_fall_does_not_jump() {
     assert_eq!(respawn_then(NOOP, FIRE).1, (77.0, 244.0), "released at the respawn, then FIRE: a jump");
 }
 
+/// The room from `state` after `actions`: the state after each.
+fn from_state(state: RoomState, actions: &[usize]) -> Vec<RoomState> {
+    let mut r = Room::with_state(RoomConfig::default(), state);
+    actions
+        .iter()
+        .map(|&a| {
+            r.step_atari(a);
+            r.state().clone()
+        })
+        .collect()
+}
+
+/// Standing at (x, y), facing right.
+fn standing_at(x: f64, y: f64) -> RoomState {
+    let mut state = RoomState::initial();
+    (state.x, state.y) = (x, y);
+    state
+}
+
 /// Regression (issue 30, session 29; the game's random scripts 4, 62 and 191): an agent that
 /// ends a step on a platform's end over a drop (the start platform's 63 and 89) stands there
 /// for that step and falls at the next whatever it presses; the room let it stand, walk back and
 /// jump. An end at a wall holds (the top left floor's 0).
 #[test]
 fn standing_on_an_end_over_a_drop_falls_at_the_next_step() {
-    let after = |x: f64, a: usize| {
-        let mut state = RoomState::initial();
-        state.x = x;
-        let mut r = Room::with_state(RoomConfig::default(), state);
-        r.step_atari(a);
-        r.state().clone()
-    };
     for x in [63.0, 89.0] {
         for a in [NOOP, RIGHT, LEFT, FIRE] {
-            let s = after(x, a);
-            assert!(s.y < 235.0 && matches!(s.mode, Mode::Airborne(_)), "x {x}, action {a}: {s:?}");
+            let s = &from_state(standing_at(x, TOP_FLOOR), &[a])[0];
+            assert!(s.y < TOP_FLOOR && matches!(s.mode, Mode::Airborne(_)), "x {x}, action {a}: {s:?}");
         }
     }
-    assert_eq!(after(64.0, NOOP).mode, Mode::Standing, "a unit in from the end holds");
-    assert_eq!(after(0.0, NOOP).mode, Mode::Standing, "an end at a wall holds");
+    assert_eq!(
+        from_state(standing_at(64.0, TOP_FLOOR), &[NOOP])[0].mode,
+        Mode::Standing,
+        "a unit in from the end holds"
+    );
+    assert_eq!(from_state(standing_at(0.0, TOP_FLOOR), &[NOOP])[0].mode, Mode::Standing, "an end at a wall holds");
+}
+
+/// Regression (issue 30, session 29; the game's random scripts 5, 14, 21 and these takes): the
+/// middle ladder (77) is taken from 4 left of it to 5 right, frame by frame as the belt carries
+/// the agent; the room took it from 3 either side at the step's start. DOWN at the top from 73
+/// and 81 climbs, from 71 and 83 not; UP on the conveyor from 74 to 82 mounts in the step's
+/// first frame (201), from 84 in its last (198), from 72 and 86 not.
+#[test]
+fn the_middle_ladder_is_taken_where_the_real_game_takes_it() {
+    let climbing = |s: &RoomState| matches!(s.mode, Mode::Climbing(0));
+    for (x, takes) in [(73.0, true), (81.0, true), (71.0, false), (83.0, false)] {
+        let s = &from_state(standing_at(x, TOP_FLOOR), &[DOWN])[0];
+        assert_eq!(climbing(s), takes, "DOWN at the top from {x}: {s:?}");
+    }
+    for (x, y) in [(74.0, Some(201.0)), (82.0, Some(201.0)), (84.0, Some(198.0)), (72.0, None), (86.0, None)] {
+        let s = &from_state(standing_at(x, MIDDLE_FLOOR), &[UP])[0];
+        assert_eq!(climbing(s).then_some(s.y), y, "UP on the conveyor from {x}: {s:?}");
+    }
+}
+
+/// Regression (issue 30, session 29; the game's random scripts 26, 64 and 169): UP held in the
+/// step a jump lands on the conveyor beside the middle ladder mounts it in the step's later
+/// frames (the game: on the ladder at 200 at the step's end); the room stood on the belt.
+#[test]
+fn up_held_through_a_landing_beside_the_ladder_mounts_it() {
+    let p = from_state(standing_at(75.0, MIDDLE_FLOOR), &[FIRE, UP, UP, UP, UP, UP]);
+    let landed = p.iter().position(|s| !matches!(s.mode, Mode::Airborne(_))).unwrap();
+    assert!(matches!(p[landed].mode, Mode::Climbing(0)), "{:?}", p[landed]);
+    assert_eq!(p[landed].x, 77.0);
+}
+
+/// Regression (issue 30, session 29; the game's random scripts 82 and 180): FIRE 1 or 2 under a
+/// ladder's top jumps off it (the game: LEFTFIRE at the middle ladder's 233 is at 75, 241 a step
+/// later); the room stayed on the ladder. 3 under it does not.
+#[test]
+fn fire_just_under_a_ladders_top_jumps_off() {
+    let on_ladder = |y: f64| {
+        let mut state = standing_at(77.0, y);
+        state.mode = Mode::Climbing(0);
+        state
+    };
+    for y in [233.0, 234.0] {
+        let s = &from_state(on_ladder(y), &[LEFTFIRE])[0];
+        assert!(matches!(s.mode, Mode::Airborne(_)) && s.x < 77.0 && s.y > TOP_FLOOR, "from {y}: {s:?}");
+    }
+    assert!(matches!(from_state(on_ladder(232.0), &[LEFTFIRE])[0].mode, Mode::Climbing(0)));
+}
+
+/// Regression (issue 30, session 29; the game's random scripts 44, 45, 75 and 108): the game's
+/// agent stands on the conveyor up to 100 (the room's end was 98) and lands there up to 100,
+/// not at 102.
+#[test]
+fn the_conveyor_holds_the_agent_up_to_100() {
+    let s = &from_state(standing_at(100.0, MIDDLE_FLOOR), &[NOOP])[0];
+    assert_eq!((s.x, s.y, s.mode), (98.0, MIDDLE_FLOOR, Mode::Standing));
+    assert!(platform_at(101.0, MIDDLE_FLOOR).is_none());
+}
+
+/// Regression (issue 30, session 29; the game's random scripts 69, 87, 111 and 127): off the
+/// start platform's end with the jump latch set (FIRE held on from the landing) the fall keeps
+/// the jump's sideways 2 a step; with it clear the fall is straight (the walk-offs above).
+#[test]
+fn a_fall_off_the_top_floor_with_the_latch_set_keeps_the_jumps_direction() {
+    let fall = |latched: bool| {
+        let mut state = standing_at(89.0, TOP_FLOOR);
+        (state.jump_latch, state.flight_dir) = (latched, 1.0);
+        from_state(state, &[FIRE; 4]).iter().map(|s| s.x).collect::<Vec<_>>()
+    };
+    let latched = fall(true);
+    assert!(latched.windows(2).skip(1).all(|w| w[1] - w[0] == 2.0), "{latched:?}");
+    assert_eq!(fall(false)[1..], [89.0; 3]);
 }

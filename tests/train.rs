@@ -977,11 +977,11 @@ fn request(run: &Path) -> hsg::train::EvalRequest<'_> {
 
 /// DQfD as configs/room-dqfd.toml runs it (its losses, pre-training and epsilon 0.01), shortened:
 /// 50k pre-training steps instead of 750k, then 20k steps of its own, the room ending at the key.
-/// It takes the key (+100) in 3 of seeds 0-4 (1, 2 and 3: 3, 12 and 21 episodes), which a random
-/// policy never does in 100 episodes (tests/room.rs) and flat DQN without demos did not in 2M
-/// steps (docs/results.md); without the pre-training the same 20k steps take it in none. (Seeds
-/// 0 and 1 both took it before the room's jump latch, session 29; seed 0 now plays 8 episodes
-/// of 2,500 steps without it.)
+/// It takes the key (+100) in 4 of seeds 0-4 (0, 1, 3 and 4: 13, 4, 32 and 1 episodes), which a
+/// random policy never does in 100 episodes (tests/room.rs) and flat DQN without demos did not in
+/// 2M steps (docs/results.md); without the pre-training the same 20k steps take it in none.
+/// (Seeds 0 and 1 both took it before session 29's room rules too; the count is over five seeds
+/// since a rule change can move one seed either way.)
 #[test]
 fn dqfd_as_shipped_takes_the_key_after_its_pre_training() {
     let dir = tempfile::tempdir().unwrap();

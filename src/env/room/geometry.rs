@@ -21,19 +21,21 @@ pub struct Platform {
     pub y: f64,
     /// Horizontal drift of an agent standing on it, per step (the conveyor's belt).
     pub drift: f64,
-    /// Its ends do not hold: an agent on `x0` or `x1` stands there for the step that brought it,
-    /// then falls (the start platform, measured; the top right floor holds a landing at its
-    /// 100, and the others are not measured).
-    pub ends_drop: bool,
+    /// Which of its ends (left, right) do not hold: an agent on that end stands there for the
+    /// step that brought it, then falls (measured: the start platform's 63 and 89, the conveyor's
+    /// 56; the conveyor's 100 and the top right floor's 100 hold; the others are not measured).
+    pub falling_ends: (bool, bool),
 }
 
 impl Platform {
-    /// True when the agent at `x` is held up: anywhere on it, and at its ends unless they drop
-    /// ([`Platform::ends_drop`]). Measured in the real game: an agent that walks onto the start
+    /// True when the agent at `x` is held up: anywhere on it, and at its ends unless they fall
+    /// ([`Platform::falling_ends`]). Measured in the real game: an agent that walks onto the start
     /// platform's 63 or 89 stands there for the step, then falls at the next whatever it
     /// presses; one landing at 63 falls on through it.
     pub fn holds(&self, x: f64) -> bool {
-        (self.x0..=self.x1).contains(&x) && !(self.ends_drop && (x == self.x0 || x == self.x1))
+        (self.x0..=self.x1).contains(&x)
+            && !(x == self.x0 && self.falling_ends.0)
+            && !(x == self.x1 && self.falling_ends.1)
     }
 }
 
@@ -92,13 +94,13 @@ pub const START: (f64, f64) = (77.0, TOP_FLOOR);
 
 /// Every platform. The top floor is three pieces with gaps the agent jumps (or dies in).
 pub const PLATFORMS: [Platform; 7] = [
-    Platform { name: "top left floor", x0: 0.0, x1: 52.0, y: TOP_FLOOR, drift: 0.0, ends_drop: false },
-    Platform { name: "start platform", x0: 63.0, x1: 89.0, y: TOP_FLOOR, drift: 0.0, ends_drop: true },
-    Platform { name: "top right floor", x0: 100.0, x1: 152.0, y: TOP_FLOOR, drift: 0.0, ends_drop: false },
-    Platform { name: "left ledge", x0: 0.0, x1: 32.0, y: MIDDLE_FLOOR, drift: 0.0, ends_drop: false },
-    Platform { name: "conveyor", x0: 56.0, x1: 98.0, y: MIDDLE_FLOOR, drift: -2.0, ends_drop: false },
-    Platform { name: "right ledge", x0: 121.0, x1: 152.0, y: MIDDLE_FLOOR, drift: 0.0, ends_drop: false },
-    Platform { name: "bottom floor", x0: 0.0, x1: 152.0, y: BOTTOM_FLOOR, drift: 0.0, ends_drop: false },
+    Platform { name: "top left floor", x0: 0.0, x1: 52.0, y: TOP_FLOOR, drift: 0.0, falling_ends: (false, false) },
+    Platform { name: "start platform", x0: 63.0, x1: 89.0, y: TOP_FLOOR, drift: 0.0, falling_ends: (true, true) },
+    Platform { name: "top right floor", x0: 100.0, x1: 152.0, y: TOP_FLOOR, drift: 0.0, falling_ends: (false, false) },
+    Platform { name: "left ledge", x0: 0.0, x1: 32.0, y: MIDDLE_FLOOR, drift: 0.0, falling_ends: (false, false) },
+    Platform { name: "conveyor", x0: 56.0, x1: 100.0, y: MIDDLE_FLOOR, drift: -2.0, falling_ends: (true, false) },
+    Platform { name: "right ledge", x0: 121.0, x1: 152.0, y: MIDDLE_FLOOR, drift: 0.0, falling_ends: (false, false) },
+    Platform { name: "bottom floor", x0: 0.0, x1: 152.0, y: BOTTOM_FLOOR, drift: 0.0, falling_ends: (false, false) },
 ];
 
 /// The three ladders.
@@ -108,8 +110,13 @@ pub const LADDERS: [Ladder; 3] = [
     Ladder { name: "right ladder", x: 133.0, bottom: BOTTOM_FLOOR, top: MIDDLE_FLOOR },
 ];
 
-/// How far from a ladder's x the agent can be to climb it (it snaps onto the ladder; measured:
-/// 1 climbs, 5 does not).
+/// How far left and right of a ladder's x the agent can be to take it (it snaps onto the ladder).
+/// Measured in the real game at the middle ladder (77): DOWN at the top takes it from 73 and
+/// 81, not from 71 or 83; UP on the conveyor from 74 to 82 (and from 84, the belt carrying the
+/// agent to 82 in the step's last frame), not from 72 or 86.
+pub const LADDER_REACH: (f64, f64) = (4.0, 5.0);
+/// How near a ladder's x a point counts as on it (a climbing agent stands at its x): the
+/// tolerance of [`jump_floor_under`] and of the expert's walks to a ladder.
 pub const LADDER_SNAP: f64 = 3.0;
 
 /// The rope: x and the range of the agent's feet while hanging on it.
@@ -178,9 +185,10 @@ pub fn jump_floor_under(x: f64, y: f64) -> Option<f64> {
     (floor.is_finite() && y - floor <= rise).then_some(floor)
 }
 
-/// The ladder the agent at (x, y) can climb in direction `up`, if any.
+/// The ladder the agent at (x, y) can climb in direction `up`, if any ([`LADDER_REACH`]).
 pub fn ladder_at(x: f64, y: f64, up: bool) -> Option<&'static Ladder> {
     LADDERS.iter().find(|l| {
-        (x - l.x).abs() <= LADDER_SNAP && if up { y >= l.bottom && y < l.top } else { y > l.bottom && y <= l.top }
+        (l.x - LADDER_REACH.0..=l.x + LADDER_REACH.1).contains(&x)
+            && if up { y >= l.bottom && y < l.top } else { y > l.bottom && y <= l.top }
     })
 }

@@ -5,7 +5,9 @@
 //! each measured against the real game by replaying the same actions (tests/ale_fidelity.rs):
 //! - **Walking** moves 4 per step; the conveyor carries a standing agent 2 per step to the left.
 //!   Walking off a platform stops the agent at its edge and drops it 4 in that step (two frames
-//!   of a free fall), then 8 a step.
+//!   of a free fall), then 8 a step; an agent on an end that falls ([`Platform::falling_ends`])
+//!   falls at the next step whatever it presses. Off the top floor with the jump latch set the
+//!   fall keeps the jump's sideways 2 a step.
 //! - **Jumping** (pressing FIRE, or RIGHTFIRE/LEFTFIRE for a directional jump; the action is
 //!   the same without FIRE while the jump latch is set, see [`RoomState::jump_latch`]): the feet
 //!   move +9, +7, +1, -4, -10 over the arc, 3, 4, 4, 4, 4 sideways; after the arc the agent falls
@@ -14,8 +16,10 @@
 //! - **Falls kill**: landing after a free fall of more than [`FATAL_FALL`] (20). A jump on flat
 //!   ground falls 3 after its arc; walking off the start platform falls 43 (fatal, as in the
 //!   real game); so do the conveyor's left end (44) and letting go of the rope's end (25).
-//! - **Ladders**: UP or DOWN within 3 of a ladder's x snaps onto it; climbing moves 4 per step
-//!   after a first step of 12 (down) or 9 (up).
+//! - **Ladders**: UP or DOWN within [`LADDER_REACH`] of a ladder's x snaps onto it, frame by
+//!   frame (the belt can carry the agent into reach mid-step, and UP or DOWN held through a
+//!   landing's step mounts in its later frames); climbing moves 4 per step after a first step of
+//!   12 (down) or 9 (up); FIRE just under the top jumps off.
 //! - **Rope**: caught frame by frame, as the real game does: one frame after a jumping or falling
 //!   agent comes within reach of it ([`ROPE_REACH`]), held at that frame's height if that is in
 //!   [`ROPE_CATCH_HEIGHTS`]; UP/DOWN move 4 along it; RIGHTFIRE/LEFTFIRE jump off; DOWN at its
@@ -64,6 +68,8 @@ pub const MOUNT_UP: f64 = 9.0;
 pub const WALK_OFF_DROP: f64 = 4.0;
 /// A climb down that ends this close to the bottom steps off the ladder.
 pub const LADDER_END_SNAP: f64 = 3.0;
+/// How far under a ladder's top FIRE still jumps off it (measured at 1 and 2 under).
+pub const LADDER_TOP_JUMP: f64 = 2.0;
 /// Climbing speed on the rope.
 pub const ROPE_CLIMB: f64 = 4.0;
 /// Height change of the feet per frame (4 frames a step) in a jump's arc, as the real game
@@ -422,7 +428,7 @@ impl Room {
             Mode::Standing => Self::stand(s, c, FRAMES_PER_STEP),
             Mode::Climbing(l) => Self::climb(s, c, &LADDERS[l]),
             Mode::Rope => Self::hang(s, c),
-            Mode::Airborne(frame) => died = Self::fly(s, frame, FRAMES_PER_STEP, c.horizontal, buttons.fire),
+            Mode::Airborne(frame) => died = Self::fly(s, frame, FRAMES_PER_STEP, buttons),
         }
         if on_ground && !buttons.fire {
             s.jump_latch = false;
@@ -463,31 +469,33 @@ impl Room {
         let share = frames as f64 / FRAMES_PER_STEP as f64;
         let platform = platform_at(s.x, s.y);
         if platform.is_some_and(|p| !p.holds(s.x)) {
-            // At an end that drops off: the fall starts with the step, whatever is pressed.
+            // At an end that falls: the fall starts with the step, whatever is pressed.
             Self::start_falling(s);
-            Self::fly(s, FALL_FRAME, frames, 0, c.fire);
+            Self::fly(s, FALL_FRAME, frames, Controls { horizontal: 0, vertical: 0, fire: c.fire });
             return;
         }
         let drift = platform.map_or(0.0, |p| p.drift);
         if c.fire {
-            // Leaving the belt mid-step (measured); at its end the belt carries the agent off
-            // before the jump (the game's agent at 56 falls, whatever it presses).
+            // Leaving the belt mid-step (measured); the belt can carry the agent off its end
+            // before the jump.
             let x = s.x + drift / 2.0;
             if platform_at(x, s.y).is_none() {
                 return Self::walk_off(s, x);
             }
             s.x = x;
             Self::take_off(s, f64::from(c.horizontal));
-            Self::fly(s, 0, frames, 0, true);
+            Self::fly(s, 0, frames, Controls { horizontal: 0, vertical: 0, fire: true });
             return;
         }
         if c.vertical != 0 {
-            if let Some(l) = ladder_at(s.x, s.y, c.vertical > 0) {
-                s.x = l.x;
-                s.mode = Mode::Climbing(LADDERS.iter().position(|m| m == l).unwrap_or(0));
-                // The mount's frames past the first move 1 each (a whole step: 12 down, 9 up).
-                let mount = if c.vertical > 0 { MOUNT_UP } else { MOUNT_DOWN } - (FRAMES_PER_STEP - frames) as f64;
-                return Self::move_on_ladder(s, f64::from(c.vertical) * mount, l);
+            // Frame by frame: the belt (or a walk) can carry the agent into a ladder's reach
+            // mid-step (measured: UP on the conveyor at 84 takes the middle ladder in the last frame).
+            let per_frame = (f64::from(c.horizontal) * WALK + drift) / FRAMES_PER_STEP as f64;
+            for frame in 0..frames {
+                let x = s.x + per_frame * (frame + 1) as f64;
+                if let Some(l) = ladder_at(x, s.y, c.vertical > 0) {
+                    return Self::mount(s, l, c.vertical, frames - frame);
+                }
             }
         }
         let Some(p) = platform else { return Self::start_falling(s) };
@@ -516,14 +524,34 @@ impl Room {
     }
 
     /// A fall with no jump before it (off an edge, off the rope): straight down, 8 per step.
+    /// Off the top floor with the jump latch set (FIRE held on from the jump's landing) the
+    /// game's fall keeps the jump's sideways 2 a step (measured: off the start platform's ends
+    /// after such landings; off the conveyor's left end it falls straight).
     fn start_falling(s: &mut RoomState) {
-        s.flight_dir = 0.0;
+        if !(s.jump_latch && s.y == TOP_FLOOR) {
+            s.flight_dir = 0.0;
+        }
         s.fall_start = s.y;
         s.mode = Mode::Airborne(FALL_FRAME);
     }
 
     fn climb(s: &mut RoomState, c: Controls, l: &Ladder) {
+        if c.fire && l.top - s.y <= LADDER_TOP_JUMP {
+            // Just under the top FIRE steps off and jumps (measured: LEFTFIRE at the middle
+            // ladder's 233 leaves it at 75, 241; RIGHTFIRE at 234 at 79, 241).
+            (s.y, s.mode) = (l.top, Mode::Standing);
+            return Self::stand(s, c, FRAMES_PER_STEP);
+        }
         Self::move_on_ladder(s, f64::from(c.vertical) * CLIMB, l);
+    }
+
+    /// Onto ladder `l`, climbing `vertical` for the step's last `frames`: the mount's frames past
+    /// the first move 1 each (a whole step: 12 down, 9 up).
+    fn mount(s: &mut RoomState, l: &Ladder, vertical: i8, frames: usize) {
+        s.x = l.x;
+        s.mode = Mode::Climbing(LADDERS.iter().position(|m| m == l).unwrap_or(0));
+        let mount = if vertical > 0 { MOUNT_UP } else { MOUNT_DOWN } - (FRAMES_PER_STEP - frames) as f64;
+        Self::move_on_ladder(s, f64::from(vertical) * mount, l);
     }
 
     fn move_on_ladder(s: &mut RoomState, dy: f64, l: &Ladder) {
@@ -543,11 +571,11 @@ impl Room {
         if c.fire && c.horizontal != 0 {
             s.rope_cooldown = ROPE_COOLDOWN;
             Self::take_off(s, f64::from(c.horizontal));
-            Self::fly(s, 0, FRAMES_PER_STEP, 0, true);
+            Self::fly(s, 0, FRAMES_PER_STEP, Controls { horizontal: 0, vertical: 0, fire: true });
         } else if c.vertical < 0 && s.y <= ROPE_BOTTOM {
             s.rope_cooldown = ROPE_COOLDOWN;
             Self::start_falling(s);
-            Self::fly(s, FALL_FRAME, FRAMES_PER_STEP, 0, false);
+            Self::fly(s, FALL_FRAME, FRAMES_PER_STEP, Controls { horizontal: 0, vertical: 0, fire: false });
         } else {
             // A catch can hold the agent above the top a climb reaches; climbing up stays there.
             s.y = (s.y + f64::from(c.vertical) * ROPE_CLIMB).clamp(ROPE_BOTTOM, ROPE_TOP.max(s.y));
@@ -560,13 +588,13 @@ impl Room {
     /// ([`ROPE_REACH`], or [`ROPE_REACH_FALLING`] after the arc) holds the agent at the height
     /// that frame ends at (testing only at step ends held the agent up to 11 too low). The frame
     /// the feet reach a platform moves no further; the step's later frames are the game's
-    /// standing ones: `walk` (the action's direction, FIRE or not) 1 per frame, and the belt's
+    /// standing ones: `held`'s direction (FIRE or not) 1 per frame, and the belt's
     /// whole step (measured: a landing from 195 on the conveyor with RIGHT ends 1 right, with
-    /// LEFT 5 left, with neither 2 left). A landing counts where the belt leaves the agent on
-    /// it (the game's agent lands at the conveyor's x 100, not at 56). A frame after the touch
+    /// LEFT 5 left, with neither 2 left). A landing counts where the platform holds the agent
+    /// (the game's agent lands on the conveyor at 100, not at 102 nor at 56). A frame after the touch
     /// down with `fire` released clears the jump latch (a landing or catch on the step's last
     /// frame leaves it set).
-    fn fly(s: &mut RoomState, first: usize, frames: usize, walk: i8, fire: bool) -> bool {
+    fn fly(s: &mut RoomState, first: usize, frames: usize, held: Controls) -> bool {
         let within = |x: f64, frame: usize| {
             let (lo, hi) = if frame < ARC_FRAMES { ROPE_REACH } else { ROPE_REACH_FALLING };
             (lo..=hi).contains(&x)
@@ -582,19 +610,26 @@ impl Room {
             let frames_after = first + frames - f - 1;
             if reaching && (ROPE_CATCH_HEIGHTS.0..=ROPE_CATCH_HEIGHTS.1).contains(&new_y) {
                 (s.x, s.y, s.mode) = (ROPE_X, new_y, Mode::Rope);
-                s.jump_latch &= fire || frames_after == 0;
+                s.jump_latch &= held.fire || frames_after == 0;
                 return false;
             }
             let landing = PLATFORMS
                 .iter()
-                .filter(|p| dy < 0.0 && p.y < y && p.y >= new_y && p.holds(x + p.drift))
+                .filter(|p| dy < 0.0 && p.y < y && p.y >= new_y && p.holds(x))
                 .max_by(|a, b| a.y.total_cmp(&b.y));
             if let Some(p) = landing {
                 let fatal = f >= ARC_FRAMES && s.fall_start - p.y > FATAL_FALL;
                 let later_frames = if fatal { 0 } else { frames_after };
-                let standing_x = x + f64::from(walk) * later_frames as f64 * WALK / FRAMES_PER_STEP as f64 + p.drift;
+                let standing_x =
+                    x + f64::from(held.horizontal) * later_frames as f64 * WALK / FRAMES_PER_STEP as f64 + p.drift;
                 (s.x, s.y, s.mode) = (standing_x.clamp(p.x0, p.x1), p.y, Mode::Standing);
-                s.jump_latch &= fire || later_frames == 0;
+                s.jump_latch &= held.fire || later_frames == 0;
+                // UP or DOWN held takes a ladder in reach in those frames (measured: UP landing
+                // on the conveyor at 75 is on the middle ladder at 200 by the step's end).
+                let ladder = ladder_at(x, p.y, held.vertical > 0).filter(|_| later_frames > 0 && held.vertical != 0);
+                if let Some(l) = ladder {
+                    Self::mount(s, l, held.vertical, later_frames);
+                }
                 return fatal;
             }
             (x, y) = ((x + s.flight_dir * vx).clamp(0.0, ROOM_WIDTH), new_y);
