@@ -414,14 +414,7 @@ fn a_task_changes_only_what_pays_and_what_ends_the_episode() {
 
 /// (x, y) after each of `actions` from the start.
 fn path(actions: &[usize]) -> Vec<(f64, f64)> {
-    let mut r = room();
-    actions
-        .iter()
-        .map(|&a| {
-            r.step_atari(a);
-            (r.state().x, r.state().y)
-        })
-        .collect()
+    from_state(RoomState::initial(), actions).iter().map(|s| (s.x, s.y)).collect()
 }
 
 /// Regression (issue 30, session 25; numbers from the real game): FIRE held on after a jump

@@ -90,6 +90,13 @@ pub struct Controls {
     pub fire: bool,
 }
 
+impl Controls {
+    /// No direction, FIRE as given: what a flight started by a take-off or a fall holds.
+    pub const fn fire_only(fire: bool) -> Controls {
+        Controls { horizontal: 0, vertical: 0, fire }
+    }
+}
+
 /// Decodes Atari action number `a` (< 18).
 pub fn controls(a: usize) -> Controls {
     let name = ATARI_ACTIONS[a];

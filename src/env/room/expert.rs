@@ -146,7 +146,7 @@ impl Expert {
             legs.extend([
                 Leg::WalkTo { x: 85.0 + rng.gen_range(0.0..2.0), tolerance: 1.0 },
                 Leg::Jump { action: RIGHTFIRE },
-                Leg::WalkTo { x: 152.0, tolerance: 0.0 },
+                Leg::WalkTo { x: ROOM_WIDTH, tolerance: 0.0 },
             ]);
         }
         let skull_trigger = rng.gen_range(12.0..15.5);

@@ -471,7 +471,7 @@ impl Room {
         if platform.is_some_and(|p| !p.holds(s.x)) {
             // At an end that falls: the fall starts with the step, whatever is pressed.
             Self::start_falling(s);
-            Self::fly(s, FALL_FRAME, frames, Controls { horizontal: 0, vertical: 0, fire: c.fire });
+            Self::fly(s, FALL_FRAME, frames, Controls::fire_only(c.fire));
             return;
         }
         let drift = platform.map_or(0.0, |p| p.drift);
@@ -484,7 +484,7 @@ impl Room {
             }
             s.x = x;
             Self::take_off(s, f64::from(c.horizontal));
-            Self::fly(s, 0, frames, Controls { horizontal: 0, vertical: 0, fire: true });
+            Self::fly(s, 0, frames, Controls::fire_only(true));
             return;
         }
         if c.vertical != 0 {
@@ -515,6 +515,12 @@ impl Room {
         s.x = x;
         Self::start_falling(s);
         s.y -= WALK_OFF_DROP;
+    }
+
+    /// The jump latch at a landing or a rope catch with `frames_after` frames of the step left:
+    /// one of them with FIRE released clears it (on the step's last frame it stays set).
+    fn touch_down(s: &mut RoomState, fire: bool, frames_after: usize) {
+        s.jump_latch &= fire || frames_after == 0;
     }
 
     fn take_off(s: &mut RoomState, dir: f64) {
@@ -571,11 +577,11 @@ impl Room {
         if c.fire && c.horizontal != 0 {
             s.rope_cooldown = ROPE_COOLDOWN;
             Self::take_off(s, f64::from(c.horizontal));
-            Self::fly(s, 0, FRAMES_PER_STEP, Controls { horizontal: 0, vertical: 0, fire: true });
+            Self::fly(s, 0, FRAMES_PER_STEP, Controls::fire_only(true));
         } else if c.vertical < 0 && s.y <= ROPE_BOTTOM {
             s.rope_cooldown = ROPE_COOLDOWN;
             Self::start_falling(s);
-            Self::fly(s, FALL_FRAME, FRAMES_PER_STEP, Controls { horizontal: 0, vertical: 0, fire: false });
+            Self::fly(s, FALL_FRAME, FRAMES_PER_STEP, Controls::fire_only(false));
         } else {
             // A catch can hold the agent above the top a climb reaches; climbing up stays there.
             s.y = (s.y + f64::from(c.vertical) * ROPE_CLIMB).clamp(ROPE_BOTTOM, ROPE_TOP.max(s.y));
@@ -591,9 +597,8 @@ impl Room {
     /// standing ones: `held`'s direction (FIRE or not) 1 per frame, and the belt's
     /// whole step (measured: a landing from 195 on the conveyor with RIGHT ends 1 right, with
     /// LEFT 5 left, with neither 2 left). A landing counts where the platform holds the agent
-    /// (the game's agent lands on the conveyor at 100, not at 102 nor at 56). A frame after the touch
-    /// down with `fire` released clears the jump latch (a landing or catch on the step's last
-    /// frame leaves it set).
+    /// (the game's agent lands on the conveyor at 100, not at 102 nor at 56). The jump latch at
+    /// a landing or catch: `touch_down`.
     fn fly(s: &mut RoomState, first: usize, frames: usize, held: Controls) -> bool {
         let within = |x: f64, frame: usize| {
             let (lo, hi) = if frame < ARC_FRAMES { ROPE_REACH } else { ROPE_REACH_FALLING };
@@ -610,7 +615,7 @@ impl Room {
             let frames_after = first + frames - f - 1;
             if reaching && (ROPE_CATCH_HEIGHTS.0..=ROPE_CATCH_HEIGHTS.1).contains(&new_y) {
                 (s.x, s.y, s.mode) = (ROPE_X, new_y, Mode::Rope);
-                s.jump_latch &= held.fire || frames_after == 0;
+                Self::touch_down(s, held.fire, frames_after);
                 return false;
             }
             let landing = PLATFORMS
@@ -623,12 +628,13 @@ impl Room {
                 let standing_x =
                     x + f64::from(held.horizontal) * later_frames as f64 * WALK / FRAMES_PER_STEP as f64 + p.drift;
                 (s.x, s.y, s.mode) = (standing_x.clamp(p.x0, p.x1), p.y, Mode::Standing);
-                s.jump_latch &= held.fire || later_frames == 0;
+                Self::touch_down(s, held.fire, later_frames);
                 // UP or DOWN held takes a ladder in reach in those frames (measured: UP landing
                 // on the conveyor at 75 is on the middle ladder at 200 by the step's end).
-                let ladder = ladder_at(x, p.y, held.vertical > 0).filter(|_| later_frames > 0 && held.vertical != 0);
-                if let Some(l) = ladder {
-                    Self::mount(s, l, held.vertical, later_frames);
+                if later_frames > 0 && held.vertical != 0 {
+                    if let Some(l) = ladder_at(x, p.y, held.vertical > 0) {
+                        Self::mount(s, l, held.vertical, later_frames);
+                    }
                 }
                 return fatal;
             }
@@ -723,7 +729,7 @@ pub fn observation_space() -> ObservationSpace {
     let skull = (SKULL_RANGE.0 - SKULL_RAM_OFFSET, SKULL_RANGE.1 - SKULL_RAM_OFFSET);
     // x, y, has_key, lives, skull_x, five flags, facing, two doors, the skull's direction.
     let low = [0.0, 0.0, 0.0, 0.0, skull.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, -1.0];
-    let high = [152.0, TOP_FLOOR + 30.0, 1.0, 5.0, skull.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+    let high = [ROOM_WIDTH, TOP_FLOOR + 30.0, 1.0, 5.0, skull.1, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
     ObservationSpace { names: &FEATURES, low: low.to_vec(), high: high.to_vec() }
 }
 
