@@ -184,6 +184,76 @@ fn demo_choices_and_the_fixed_controller_follow_the_demonstrations() {
     assert_eq!(fixed.current(), Some(0), "a state the demo never was in starts over");
 }
 
+/// Regression (issue 30): the table took shortcuts the demos never took (from the key straight
+/// to the rope), and one lucky call outranked the demos' route. With `demo_initiation` an option
+/// starts only where a demo started it, where a demo was; elsewhere every allowed option may.
+#[test]
+fn demo_initiation_lets_the_table_choose_only_what_the_demos_started_where_they_were() {
+    use hsg::agent::meta::{CallOutcome, Choice, Decision, MetaController, MetaParams, Phase, QLearning};
+    use rand::SeedableRng;
+    let amdp = small();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let (start, after_p0, unseen) =
+        (amdp.start.clone(), AbstractState(vec![Some(0), None]), AbstractState(vec![Some(1), None]));
+    let params = |demo_initiation| MetaParams { epsilon: 0.0, demo_initiation, ..MetaParams::default() };
+    // One call of `option` from `state` to `next`, paid `reward` (the episode ends where `next` is `state`).
+    let teach = |q: &mut QLearning,
+                 rng: &mut rand_chacha::ChaCha8Rng,
+                 state: &AbstractState,
+                 option: usize,
+                 reward: f64,
+                 next: &AbstractState| {
+        let obs = [0.0; 3];
+        q.call_ended(
+            &CallOutcome {
+                stream: 0,
+                amdp: &amdp,
+                choice: Choice::call(option),
+                start: state,
+                start_observation: &obs,
+                started_at_subgoal: true,
+                reached: true,
+                discounted_reward: reward,
+                extrinsic_reward: reward,
+                duration: 5,
+                next_state: next,
+                next_observation: &obs,
+                terminated: next == state,
+                lost_life: false,
+                over: next == state,
+                learn: true,
+            },
+            rng,
+        )
+    };
+    let choose = |q: &mut QLearning, rng: &mut rand_chacha::ChaCha8Rng, state: &AbstractState, phase| {
+        let allowed = amdp.allowed(state);
+        let at =
+            Decision { stream: 0, state, observation: &[0.0; 3], allowed: &allowed, previous: None, step: 0, phase };
+        (0..50).map(|_| q.choose(&at, rng).unwrap().option).collect::<std::collections::BTreeSet<_>>()
+    };
+    for (demo_initiation, expected) in [(false, 1), (true, 0)] {
+        let mut q = QLearning::for_amdp(params(demo_initiation), &amdp);
+        teach(&mut q, &mut rng, &start, 1, 100.0, &start);
+        // The paper's sets: p/1's value wins; the demos': the start's only demo option, p/0.
+        for phase in [Phase::Train, Phase::Eval { epsilon: 0.0 }] {
+            assert_eq!(choose(&mut q, &mut rng, &start, phase), [expected].into(), "demo_initiation {demo_initiation}");
+        }
+        assert_eq!(q.greedy(&start, &amdp.allowed(&start)).unwrap().0, expected);
+        // After p/0 the demo took k/0: the only option then, whatever the values.
+        teach(&mut q, &mut rng, &after_p0, 1, 100.0, &after_p0);
+        let after = choose(&mut q, &mut rng, &after_p0, Phase::Eval { epsilon: 1.0 });
+        assert_eq!(after, if demo_initiation { [2].into() } else { [1, 2].into() });
+        // Where no demo was, every option the abstract MDP allows (p/1's subgoal holds there).
+        assert_eq!(choose(&mut q, &mut rng, &unseen, Phase::Eval { epsilon: 1.0 }), [0, 2].into());
+        // The bootstrap is over the options that may start there too: p/0 to after_p0 is worth
+        // what k/0 is (0), not what p/1, which may not start there, earned.
+        teach(&mut q, &mut rng, &start, 0, 0.0, &after_p0);
+        let (_, value) = q.greedy(&start, &[0]).unwrap();
+        assert_eq!(value.unwrap() > 0.0, !demo_initiation, "demo_initiation {demo_initiation}");
+    }
+}
+
 /// Regression: the room's key subgoal on the position factor is where the key is taken, so the
 /// key's own subgoal is reached at the same step; the key option may not start then, and the
 /// fixed controller ran the first allowed option instead, over and over (doors in training fell

@@ -58,7 +58,7 @@ pub fn meta_controller(config: &TrainConfig, env: &dyn Env, amdp: &AbstractMdp) 
     let params = config.meta_params.clone();
     Some(match config.meta {
         MetaKind::Flat => return None,
-        MetaKind::QLearning => Box::new(QLearning::new(params, amdp.options.len())),
+        MetaKind::QLearning => Box::new(QLearning::for_amdp(params, amdp)),
         MetaKind::PolicyReuse => Box::new(PolicyReuse::new(config.policy_reuse.clone(), params, amdp)),
         MetaKind::Fixed => Box::new(Fixed::new(amdp)),
         MetaKind::Hdqn => {

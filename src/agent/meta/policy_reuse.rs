@@ -35,6 +35,13 @@ impl DemoChoices {
         DemoChoices { choices }
     }
 
+    /// The options among `allowed` the demonstrations chose in `state` (none where they never were).
+    pub fn started(&self, state: &AbstractState, allowed: &[usize]) -> Vec<usize> {
+        self.choices
+            .get(state)
+            .map_or_else(Vec::new, |counts| allowed.iter().copied().filter(|o| counts.contains_key(o)).collect())
+    }
+
     /// The option the demonstrations chose most often in `state` among `allowed` (ties: the
     /// lowest index).
     pub fn most_common(&self, state: &AbstractState, allowed: &[usize]) -> Option<usize> {
@@ -85,7 +92,7 @@ pub struct PolicyReuse {
 impl PolicyReuse {
     /// Reuses the choices of `amdp`'s demonstrations as `reuse` says, learning with `params`.
     pub fn new(reuse: PolicyReuseParams, params: MetaParams, amdp: &AbstractMdp) -> Self {
-        PolicyReuse { reuse, demos: DemoChoices::from_amdp(amdp), q: QLearning::new(params, amdp.options.len()) }
+        PolicyReuse { reuse, demos: DemoChoices::from_amdp(amdp), q: QLearning::for_amdp(params, amdp) }
     }
 }
 

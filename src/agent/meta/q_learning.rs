@@ -10,8 +10,8 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{CallOutcome, Choice, Decision, MetaController, Phase};
-use crate::amdp::AbstractState;
+use super::{CallOutcome, Choice, Decision, DemoChoices, MetaController, Phase};
+use crate::amdp::{AbstractMdp, AbstractState};
 use crate::error::Result;
 
 /// Hyperparameters of the tabular meta-controller (the paper's defaults).
@@ -45,6 +45,22 @@ pub struct MetaParams {
     /// second table learned from the same calls from 0 ([`QTable::learned_value`]), since a
     /// pair tried a few times keeps most of its initial value (400 x 0.8^n after n failures).
     pub initial_value: f64,
+    /// Beyond the SMDP update: bootstrap with gamma once per option call, as Algorithm 1 does
+    /// (it updates the table with (s, o, s', r) and no duration), instead of gamma to the
+    /// call's length in primitive steps. With the per-step discount the room's door (+300) is
+    /// some 600 steps past the key, worth 300 x 0.99^600 = 0.7 where the key's option is
+    /// worth 100, so the table cannot see the door from the key and its route after the key
+    /// follows noise. The reward within a call stays discounted per step either way.
+    pub discount_per_call: bool,
+    /// Beyond the paper: an option may start in an abstract state only if a demonstration
+    /// started it there (where the demos never were, or started none of the options allowed
+    /// there, every allowed option may, as the paper's initiation sets have it). The paper lets
+    /// every option start wherever its subgoal does not hold, and the table tries shortcuts the
+    /// demos never took (the room: from the key straight to the rope, from the ladder's foot
+    /// straight to a door); one that once succeeds outranks the demos' route on a few lucky
+    /// calls, the route's options get fewer calls, and eval follows the shortcut into a wall.
+    /// The table still learns where the demos branch (which door) and how much each is worth.
+    pub demo_initiation: bool,
 }
 
 impl MetaParams {
@@ -71,6 +87,8 @@ impl Default for MetaParams {
             learn_only_at_subgoals: false,
             lost_life_terminal: false,
             initial_value: 0.0,
+            discount_per_call: false,
+            demo_initiation: false,
         }
     }
 }
@@ -142,9 +160,10 @@ impl QTable {
         self.values.get(state).map_or(0.0, |row| row.learned[option])
     }
 
-    /// The SMDP Q-learning update: Q(s, o) += lr (R + gamma^k max_o' Q(s', o') - Q(s, o)), with
-    /// the bootstrap left out at the end of an episode. Returns the TD error (0 for a call
-    /// `learn_only_at_subgoals` leaves out, which changes nothing).
+    /// The SMDP Q-learning update: Q(s, o) += lr (R + gamma^k max_o' Q(s', o') - Q(s, o)), k the
+    /// call's primitive steps (1 with [`MetaParams::discount_per_call`]), with the bootstrap left
+    /// out at the end of an episode. Returns the TD error (0 for a call `learn_only_at_subgoals`
+    /// leaves out, which changes nothing).
     pub fn update(&mut self, params: &MetaParams, outcome: &OptionOutcome<'_>) -> f64 {
         if params.learn_only_at_subgoals && !outcome.started_at_subgoal {
             return 0.0;
@@ -154,7 +173,8 @@ impl QTable {
                 return 0.0;
             }
             let best = outcome.next_allowed.iter().map(|&o| value(o)).fold(f64::NEG_INFINITY, f64::max);
-            params.gamma.powi(outcome.duration as i32) * best
+            let calls_or_steps = if params.discount_per_call { 1 } else { outcome.duration as i32 };
+            params.gamma.powi(calls_or_steps) * best
         };
         let next = outcome.next_state;
         let (chosen, learned) = (bootstrap(&|o| self.value(next, o)), bootstrap(&|o| self.learned_value(next, o)));
@@ -303,20 +323,42 @@ fn terminal(terminated: bool, lost_life: bool, params: &MetaParams) -> bool {
 pub struct QLearning {
     params: MetaParams,
     table: QTable,
+    /// Where the demonstrations started which options, with [`MetaParams::demo_initiation`].
+    initiation: Option<DemoChoices>,
 }
 
 impl QLearning {
-    /// An empty table over `n_options` options.
+    /// An empty table over `n_options` options, any of them allowed wherever the abstract MDP
+    /// allows it (no demonstrations to take [`MetaParams::demo_initiation`] from).
     pub fn new(params: MetaParams, n_options: usize) -> Self {
-        QLearning { table: QTable::with_initial_value(n_options, params.initial_value), params }
+        QLearning { table: QTable::with_initial_value(n_options, params.initial_value), params, initiation: None }
+    }
+
+    /// An empty table over `amdp`'s options, with the initiation sets of its demonstrations
+    /// where [`MetaParams::demo_initiation`] asks for them.
+    pub fn for_amdp(params: MetaParams, amdp: &AbstractMdp) -> Self {
+        let initiation = params.demo_initiation.then(|| DemoChoices::from_amdp(amdp));
+        QLearning { initiation, ..Self::new(params, amdp.options.len()) }
+    }
+
+    /// The options among `allowed` that may start in `state`: those the demonstrations started
+    /// there with [`MetaParams::demo_initiation`] (all of `allowed` where they started none).
+    fn may_start(&self, state: &AbstractState, allowed: &[usize]) -> Vec<usize> {
+        let demos = self.initiation.as_ref().map(|d| d.started(state, allowed)).unwrap_or_default();
+        if demos.is_empty() {
+            allowed.to_vec()
+        } else {
+            demos
+        }
     }
 
     /// Its choice as training or eval makes it (policy reuse explores through it too).
     pub(super) fn choose_option(&self, at: &Decision<'_>, rng: &mut ChaCha8Rng) -> Option<usize> {
+        let allowed = self.may_start(at.state, at.allowed);
         match at.phase {
-            Phase::Train => self.table.choose(&self.params, at.state, at.allowed, rng),
+            Phase::Train => self.table.choose(&self.params, at.state, &allowed, rng),
             // Eval: the learned values, with --meta-epsilon's exploration where asked.
-            Phase::Eval { epsilon } => self.table.choose_learned(epsilon, at.state, at.allowed, rng),
+            Phase::Eval { epsilon } => self.table.choose_learned(epsilon, at.state, &allowed, rng),
         }
     }
 
@@ -336,7 +378,7 @@ impl MetaController for QLearning {
         if !call.learn {
             return;
         }
-        let next_allowed = call.amdp.allowed(call.next_state);
+        let next_allowed = self.may_start(call.next_state, &call.amdp.allowed(call.next_state));
         self.table.update(
             &self.params,
             &OptionOutcome {
@@ -354,7 +396,7 @@ impl MetaController for QLearning {
 
     fn greedy(&self, state: &AbstractState, allowed: &[usize]) -> Option<(usize, Option<f64>)> {
         let value = |o: usize| self.table.learned_value(state, o);
-        let best = allowed.iter().copied().fold(None, |best: Option<usize>, o| match best {
+        let best = self.may_start(state, allowed).into_iter().fold(None, |best: Option<usize>, o| match best {
             Some(b) if value(b) >= value(o) => Some(b),
             _ => Some(o),
         })?;
@@ -515,6 +557,29 @@ mod tests {
         // A life lost with lives left: the paper's setting bootstraps from the respawn.
         assert!(!terminal(false, true, &paper));
         assert!(terminal(false, true, &lives));
+    }
+
+    /// Regression (issue 30): with the per-step discount the room's door, some 600 steps past
+    /// the key, was worth less than 1 at the key; per call it is worth its reward less gamma once
+    /// per call.
+    #[test]
+    fn the_per_call_discount_bootstraps_with_gamma_once_whatever_the_calls_length() {
+        let (s, next) = (state(&[None]), state(&[Some(0)]));
+        for (per_call, expected) in [(false, 0.2 * 0.99f64.powi(600) * 300.0), (true, 0.2 * 0.99 * 300.0)] {
+            let params = MetaParams { discount_per_call: per_call, learning_rate: 1.0, ..MetaParams::default() };
+            let mut q = QTable::new(2);
+            // The next state's option is worth 300 (a call that earned it and ended the episode).
+            q.update(&params, &outcome(&next, 1, 300.0, 10, &next, true, &[]));
+            assert_eq!(q.learned_value(&next, 1), 300.0);
+            let params = MetaParams { learning_rate: 0.2, ..params };
+            q.update(&params, &outcome(&s, 0, 0.0, 600, &next, false, &[1]));
+            assert!(
+                (q.learned_value(&s, 0) - expected).abs() < 1e-9,
+                "per call {per_call}: {}",
+                q.learned_value(&s, 0)
+            );
+            assert!((q.value(&s, 0) - expected).abs() < 1e-9);
+        }
     }
 
     /// An initial value makes training try what it has not (a tried option below it loses to an
