@@ -45,13 +45,6 @@ pub struct MetaParams {
     /// second table learned from the same calls from 0 ([`QTable::learned_value`]), since a
     /// pair tried a few times keeps most of its initial value (400 x 0.8^n after n failures).
     pub initial_value: f64,
-    /// Beyond the SMDP update: bootstrap with gamma once per option call, as Algorithm 1 does
-    /// (it updates the table with (s, o, s', r) and no duration), instead of gamma to the
-    /// call's length in primitive steps. With the per-step discount the room's door (+300) is
-    /// some 600 steps past the key, worth 300 x 0.99^600 = 0.7 where the key's option is
-    /// worth 100, so the table cannot see the door from the key and its route after the key
-    /// follows noise. The reward within a call stays discounted per step either way.
-    pub discount_per_call: bool,
     /// Beyond the paper: an option may start in an abstract state only if a demonstration
     /// started it there (where the demos never were, or started none of the options allowed
     /// there, every allowed option may, as the paper's initiation sets have it). The paper lets
@@ -87,7 +80,6 @@ impl Default for MetaParams {
             learn_only_at_subgoals: false,
             lost_life_terminal: false,
             initial_value: 0.0,
-            discount_per_call: false,
             demo_initiation: false,
         }
     }
@@ -160,10 +152,9 @@ impl QTable {
         self.values.get(state).map_or(0.0, |row| row.learned[option])
     }
 
-    /// The SMDP Q-learning update: Q(s, o) += lr (R + gamma^k max_o' Q(s', o') - Q(s, o)), k the
-    /// call's primitive steps (1 with [`MetaParams::discount_per_call`]), with the bootstrap left
-    /// out at the end of an episode. Returns the TD error (0 for a call `learn_only_at_subgoals`
-    /// leaves out, which changes nothing).
+    /// The SMDP Q-learning update: Q(s, o) += lr (R + gamma^k max_o' Q(s', o') - Q(s, o)), with
+    /// the bootstrap left out at the end of an episode. Returns the TD error (0 for a call
+    /// `learn_only_at_subgoals` leaves out, which changes nothing).
     pub fn update(&mut self, params: &MetaParams, outcome: &OptionOutcome<'_>) -> f64 {
         if params.learn_only_at_subgoals && !outcome.started_at_subgoal {
             return 0.0;
@@ -173,8 +164,7 @@ impl QTable {
                 return 0.0;
             }
             let best = outcome.next_allowed.iter().map(|&o| value(o)).fold(f64::NEG_INFINITY, f64::max);
-            let calls_or_steps = if params.discount_per_call { 1 } else { outcome.duration as i32 };
-            params.gamma.powi(calls_or_steps) * best
+            params.gamma.powi(outcome.duration as i32) * best
         };
         let next = outcome.next_state;
         let (chosen, learned) = (bootstrap(&|o| self.value(next, o)), bootstrap(&|o| self.learned_value(next, o)));
@@ -557,29 +547,6 @@ mod tests {
         // A life lost with lives left: the paper's setting bootstraps from the respawn.
         assert!(!terminal(false, true, &paper));
         assert!(terminal(false, true, &lives));
-    }
-
-    /// Regression (issue 30): with the per-step discount the room's door, some 600 steps past
-    /// the key, was worth less than 1 at the key; per call it is worth its reward less gamma once
-    /// per call.
-    #[test]
-    fn the_per_call_discount_bootstraps_with_gamma_once_whatever_the_calls_length() {
-        let (s, next) = (state(&[None]), state(&[Some(0)]));
-        for (per_call, expected) in [(false, 0.2 * 0.99f64.powi(600) * 300.0), (true, 0.2 * 0.99 * 300.0)] {
-            let params = MetaParams { discount_per_call: per_call, learning_rate: 1.0, ..MetaParams::default() };
-            let mut q = QTable::new(2);
-            // The next state's option is worth 300 (a call that earned it and ended the episode).
-            q.update(&params, &outcome(&next, 1, 300.0, 10, &next, true, &[]));
-            assert_eq!(q.learned_value(&next, 1), 300.0);
-            let params = MetaParams { learning_rate: 0.2, ..params };
-            q.update(&params, &outcome(&s, 0, 0.0, 600, &next, false, &[1]));
-            assert!(
-                (q.learned_value(&s, 0) - expected).abs() < 1e-9,
-                "per call {per_call}: {}",
-                q.learned_value(&s, 0)
-            );
-            assert!((q.value(&s, 0) - expected).abs() < 1e-9);
-        }
     }
 
     /// An initial value makes training try what it has not (a tried option below it loses to an
