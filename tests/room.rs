@@ -595,3 +595,52 @@ fn a_fall_off_the_top_floor_with_the_latch_set_keeps_the_jumps_direction() {
     assert!(latched.windows(2).skip(1).all(|w| w[1] - w[0] == 2.0), "{latched:?}");
     assert_eq!(fall(false)[1..], [89.0; 3]);
 }
+
+/// Regression (issue 34, session 30; the game's reading in src/env/ale.rs): the game's
+/// `airborne` is its jump latch, so FIRE held on after a jump lands reads airborne there, and
+/// the step a jump lands in (its feet moved) does too; the room's options trained on its own
+/// reading (standing) never saw those inputs. `posture_as_game` reads as the game does; the
+/// dynamics are the same either way.
+#[test]
+fn posture_as_game_reads_airborne_as_the_games_latch_and_moving_feet() {
+    const AIRBORNE: usize = 7;
+    let airborne = |as_game: bool, actions: &[usize]| {
+        let mut r = Room::new(RoomConfig { posture_as_game: as_game, ..RoomConfig::default() });
+        r.reset(0);
+        actions
+            .iter()
+            .map(|&a| {
+                r.step_atari(a);
+                (r.state().mode, r.observation()[AIRBORNE] == 1.0)
+            })
+            .collect::<Vec<_>>()
+    };
+    for as_game in [false, true] {
+        // A jump with FIRE held on: five steps in the air, then standing with the latch set.
+        let held = airborne(as_game, &[FIRE; 8]);
+        assert!(held[..5].iter().all(|&(m, a)| matches!(m, Mode::Airborne(_)) && a), "{held:?}");
+        assert!(held[5..].iter().all(|&(m, a)| m == Mode::Standing && a == as_game), "as game {as_game}: {held:?}");
+        // FIRE released clears the latch: standing reads standing either way.
+        let released = airborne(as_game, &[FIRE, FIRE, FIRE, FIRE, FIRE, FIRE, NOOP, NOOP]);
+        assert_eq!(released[7], (Mode::Standing, false), "posture_as_game {as_game}");
+        // Down the ladder: the step off its foot moves the feet (199 to 192) and reads airborne in
+        // the game; the next one stands.
+        let down = airborne(as_game, &[DOWN; 12]);
+        let foot = down.iter().position(|&(m, _)| m == Mode::Standing).unwrap();
+        assert!(matches!(down[foot - 1].0, Mode::Climbing(_)), "{down:?}");
+        assert_eq!((down[foot].1, down[foot + 1].1), (as_game, false), "as game {as_game}: {down:?}");
+    }
+    // The same dynamics.
+    let states = |as_game: bool| {
+        let mut r = Room::new(RoomConfig { posture_as_game: as_game, ..RoomConfig::default() });
+        r.reset(0);
+        [FIRE, FIRE, NOOP, LEFT, LEFT, LEFTFIRE, NOOP, NOOP, DOWN, DOWN]
+            .iter()
+            .map(|&a| {
+                r.step_atari(a);
+                r.state().clone()
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(states(false), states(true));
+}
