@@ -172,14 +172,6 @@ pub struct RoomConfig {
     pub end_on_life_loss: bool,
     /// What is paid for and ends the episode.
     pub task: RoomTask,
-    /// Report the posture flags as the real game's RAM reads them (src/env/ale.rs): `airborne`
-    /// whenever the jump latch is set, also standing or on the rope (then `on_rope` 0), except
-    /// after a death with the latch set until it clears, and at a step whose feet moved off a
-    /// ladder or the rope (a landing's, the step off a ladder's foot). Options trained here then see the
-    /// inputs the game will show them (in the game 652 of the 2,635 steps the room's agent
-    /// stands read airborne over tests/ale_fidelity.rs's 200 random scripts); the dynamics are
-    /// the same either way.
-    pub posture_as_game: bool,
 }
 
 /// What the room pays for and when its episode ends (`[room] task`); the dynamics are the same
@@ -239,7 +231,6 @@ impl Default for RoomConfig {
             noop_max: 0,
             end_on_life_loss: false,
             task: RoomTask::EitherDoor,
-            posture_as_game: false,
         }
     }
 }
@@ -291,11 +282,6 @@ pub struct RoomState {
     /// at the respawn after dying in a jump's fall, does not jump; after walking off an edge it does.
     #[serde(alias = "fire_held")]
     pub jump_latch: bool,
-    /// The jump latch was set through the last death and has not cleared since: the game's
-    /// `ram[56]` then tells nothing of a jump (its reading in src/env/ale.rs ignores it), which
-    /// [`RoomConfig::posture_as_game`] follows.
-    #[serde(default)]
-    pub latch_stale: bool,
     /// Skull x (agent coordinates).
     pub skull_x: f64,
     /// Skull direction, 1 right, -1 left.
@@ -330,7 +316,6 @@ impl RoomState {
             facing: 1.0,
             rope_cooldown: 0,
             jump_latch: false,
-            latch_stale: false,
             skull_x: SKULL_START,
             skull_dir: -1.0,
             skull_gone: false,
@@ -354,7 +339,6 @@ impl RoomState {
             lives: self.lives,
             steps: self.steps,
             jump_latch: self.jump_latch,
-            latch_stale: self.latch_stale,
             skull_gone: self.skull_gone,
             ..RoomState::initial()
         };
@@ -684,23 +668,8 @@ impl Room {
     }
 
     fn observe(&mut self) {
-        let dying = matches!(self.state.mode, Mode::Dying(_));
-        self.state.latch_stale =
-            if dying { self.state.jump_latch } else { self.state.latch_stale && self.state.jump_latch };
         let s = &self.state;
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
-        // The game's reading: climbing and dying first, then a set latch as airborne, then the
-        // rope, then feet that moved this step (a landing's step too) as airborne, but for the
-        // step after the death animation, where the respawn moves them.
-        let (previous_y, was_dying) = (self.observation[1], self.observation[8] != 0.0);
-        let off_ladder = !matches!(s.mode, Mode::Climbing(_) | Mode::Dying(_));
-        let latch_reads_airborne = self.config.posture_as_game && off_ladder && s.jump_latch && !s.latch_stale;
-        let feet_read_airborne = self.config.posture_as_game
-            && off_ladder
-            && s.mode != Mode::Rope
-            && s.steps > 0
-            && !was_dying
-            && s.y != previous_y;
         self.observation = [
             s.x,
             s.y,
@@ -708,8 +677,8 @@ impl Room {
             f64::from(s.lives),
             s.skull_x - SKULL_RAM_OFFSET,
             flag(matches!(s.mode, Mode::Climbing(_))),
-            flag(s.mode == Mode::Rope && !latch_reads_airborne),
-            flag(matches!(s.mode, Mode::Airborne(_)) || latch_reads_airborne || feet_read_airborne),
+            flag(s.mode == Mode::Rope),
+            flag(matches!(s.mode, Mode::Airborne(_))),
             flag(matches!(s.mode, Mode::Dying(_))),
             s.facing,
             flag(s.doors_open[0]),
