@@ -10,15 +10,20 @@
 //! - [`Fixed`] (`fixed.rs`): follows the demonstrations' option sequence, no learning.
 //! - h-DQN's meta-controller, a DQN over the observation ([`crate::agent::hdqn::HdqnMeta`]).
 //!
+//! [`DemoChoices`] (`demo_choices.rs`): what the demonstrations chose in each abstract state,
+//! which policy reuse copies and Q-learning's `demo_initiation` restricts to.
+//!
 //! Each simulator of a run is a `stream` (as for the option learners): the fixed sequence keeps
 //! its place per stream.
 
+mod demo_choices;
 mod fixed;
 mod policy_reuse;
 mod q_learning;
 
+pub use demo_choices::DemoChoices;
 pub use fixed::{DemoSequence, Fixed};
-pub use policy_reuse::{DemoChoices, PolicyReuse, PolicyReuseParams};
+pub use policy_reuse::{PolicyReuse, PolicyReuseParams};
 pub use q_learning::{MetaParams, OptionOutcome, QEntry, QLearning, QTable};
 
 use std::path::Path;
