@@ -1,6 +1,6 @@
 //! Probabilistic policy reuse (the paper's second meta-controller): with a probability decayed
 //! linearly from 0.9 to 0 over 5M steps ([`PolicyReuseParams`]), copy the option the
-//! demonstrations chose in this abstract state ([`DemoChoices`]); otherwise, and where the demos
+//! demonstrations chose in this abstract state ([`super::DemoChoices`]); otherwise, and where the demos
 //! never were, the Q-table's epsilon-greedy choice. It learns as [`QLearning`] does.
 
 use std::path::Path;
@@ -9,7 +9,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{CallOutcome, Choice, Decision, DemoChoices, MetaController, MetaParams, Phase, QLearning};
+use super::{CallOutcome, Choice, Decision, MetaController, MetaParams, Phase, QLearning};
 use crate::amdp::{AbstractMdp, AbstractState};
 use crate::error::Result;
 
@@ -44,21 +44,20 @@ impl PolicyReuseParams {
 #[derive(Debug, Clone)]
 pub struct PolicyReuse {
     reuse: PolicyReuseParams,
-    demos: DemoChoices,
     q: QLearning,
 }
 
 impl PolicyReuse {
     /// Reuses the choices of `amdp`'s demonstrations as `reuse` says, learning with `params`.
     pub fn new(reuse: PolicyReuseParams, params: MetaParams, amdp: &AbstractMdp) -> Self {
-        PolicyReuse { reuse, demos: DemoChoices::from_amdp(amdp), q: QLearning::for_amdp(params, amdp) }
+        PolicyReuse { reuse, q: QLearning::for_amdp(params, amdp) }
     }
 }
 
 impl MetaController for PolicyReuse {
     fn choose(&mut self, at: &Decision<'_>, rng: &mut ChaCha8Rng) -> Option<Choice> {
         if at.phase == Phase::Train && rng.gen::<f64>() < self.reuse.probability(at.step) {
-            if let Some(o) = self.demos.most_common(at.state, at.allowed) {
+            if let Some(o) = self.q.demos().most_common(at.state, at.allowed) {
                 return Some(Choice::call(o));
             }
         }

@@ -3,6 +3,7 @@
 //! 0.1, learning rate 0.2, gamma 0.99). [`MetaParams`] are its hyperparameters, [`QTable`] the
 //! table and its update, [`QLearning`] the [`MetaController`]; meta.json is the table.
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -313,32 +314,41 @@ fn terminal(terminated: bool, lost_life: bool, params: &MetaParams) -> bool {
 pub struct QLearning {
     params: MetaParams,
     table: QTable,
-    /// Where the demonstrations started which options, with [`MetaParams::demo_initiation`].
-    initiation: Option<DemoChoices>,
+    /// Where the demonstrations started which options (empty without an abstract MDP's demos):
+    /// the initiation sets with [`MetaParams::demo_initiation`], and what policy reuse copies.
+    demos: DemoChoices,
 }
 
 impl QLearning {
     /// An empty table over `n_options` options, any of them allowed wherever the abstract MDP
     /// allows it (no demonstrations to take [`MetaParams::demo_initiation`] from).
     pub fn new(params: MetaParams, n_options: usize) -> Self {
-        QLearning { table: QTable::with_initial_value(n_options, params.initial_value), params, initiation: None }
+        QLearning {
+            table: QTable::with_initial_value(n_options, params.initial_value),
+            params,
+            demos: DemoChoices::default(),
+        }
     }
 
-    /// An empty table over `amdp`'s options, with the initiation sets of its demonstrations
-    /// where [`MetaParams::demo_initiation`] asks for them.
+    /// An empty table over `amdp`'s options, with its demonstrations' choices (the initiation
+    /// sets where [`MetaParams::demo_initiation`] asks for them).
     pub fn for_amdp(params: MetaParams, amdp: &AbstractMdp) -> Self {
-        let initiation = params.demo_initiation.then(|| DemoChoices::from_amdp(amdp));
-        QLearning { initiation, ..Self::new(params, amdp.options.len()) }
+        QLearning { demos: DemoChoices::from_amdp(amdp), ..Self::new(params, amdp.options.len()) }
+    }
+
+    /// What the demonstrations chose in each abstract state.
+    pub(super) fn demos(&self) -> &DemoChoices {
+        &self.demos
     }
 
     /// The options among `allowed` that may start in `state`: those the demonstrations started
     /// there with [`MetaParams::demo_initiation`] (all of `allowed` where they started none).
-    fn may_start(&self, state: &AbstractState, allowed: &[usize]) -> Vec<usize> {
-        let demos = self.initiation.as_ref().map(|d| d.started(state, allowed)).unwrap_or_default();
+    fn may_start<'a>(&self, state: &AbstractState, allowed: &'a [usize]) -> Cow<'a, [usize]> {
+        let demos = if self.params.demo_initiation { self.demos.started(state, allowed) } else { Vec::new() };
         if demos.is_empty() {
-            allowed.to_vec()
+            Cow::Borrowed(allowed)
         } else {
-            demos
+            Cow::Owned(demos)
         }
     }
 
@@ -368,7 +378,8 @@ impl MetaController for QLearning {
         if !call.learn {
             return;
         }
-        let next_allowed = self.may_start(call.next_state, &call.amdp.allowed(call.next_state));
+        let allowed = call.amdp.allowed(call.next_state);
+        let next_allowed = self.may_start(call.next_state, &allowed);
         self.table.update(
             &self.params,
             &OptionOutcome {
@@ -386,7 +397,7 @@ impl MetaController for QLearning {
 
     fn greedy(&self, state: &AbstractState, allowed: &[usize]) -> Option<(usize, Option<f64>)> {
         let value = |o: usize| self.table.learned_value(state, o);
-        let best = self.may_start(state, allowed).into_iter().fold(None, |best: Option<usize>, o| match best {
+        let best = self.may_start(state, allowed).iter().copied().fold(None, |best: Option<usize>, o| match best {
             Some(b) if value(b) >= value(o) => Some(b),
             _ => Some(o),
         })?;
