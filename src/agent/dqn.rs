@@ -24,8 +24,13 @@ use crate::error::{Error, Result};
 pub struct DqnParams {
     /// Widths of the hidden layers.
     pub hidden: Vec<usize>,
-    /// Adam learning rate.
+    /// Adam learning rate (at the start, when it decays).
     pub learning_rate: f64,
+    /// Own steps over which the learning rate falls linearly to `lr_final_fraction` of its start,
+    /// then stays (as [`super::ppo::PpoParams`]' schedule; baselines' DQN keeps it constant).
+    pub lr_decay_steps: u64,
+    /// The learning rate's final multiplier (1: constant, the default).
+    pub lr_final_fraction: f64,
     /// Discount.
     pub gamma: f64,
     /// Minibatch size.
@@ -101,6 +106,8 @@ impl Default for DqnParams {
         DqnParams {
             hidden: vec![64, 64],
             learning_rate: 1e-3,
+            lr_decay_steps: 1_000_000,
+            lr_final_fraction: 1.0,
             gamma: 0.99,
             batch_size: 32,
             buffer_size: 200_000,
@@ -133,9 +140,11 @@ impl DqnParams {
     /// first bad one. (A zero `train_freq` or `target_update` used to panic mid-run.)
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         use super::params::{at_least_zero, first_failure, positive, unit, widths};
-        let checks: [(&'static str, bool, &str); 18] = [
+        let checks: [(&'static str, bool, &str); 20] = [
             ("hidden", widths(&self.hidden), "must list one or more widths > 0"),
             ("learning_rate", positive(self.learning_rate), "must be a number > 0"),
+            ("lr_decay_steps", self.lr_decay_steps > 0, "must be at least 1"),
+            ("lr_final_fraction", unit(self.lr_final_fraction), "must lie in [0, 1]"),
             ("gamma", unit(self.gamma), "must lie in [0, 1]"),
             ("batch_size", self.batch_size > 0, "must be at least 1"),
             ("buffer_size", self.buffer_size > 0, "must be at least 1"),
@@ -159,6 +168,12 @@ impl DqnParams {
         ];
         first_failure(&checks)?;
         super::backend::check(self.backend, self.device)
+    }
+
+    /// The learning rate after `steps` of the learner's own steps.
+    pub fn learning_rate_at(&self, steps: u64) -> f64 {
+        let f = (steps as f64 / self.lr_decay_steps as f64).min(1.0);
+        self.learning_rate * (1.0 - f * (1.0 - self.lr_final_fraction))
     }
 
     /// Exploration after `steps` of the learner's own steps.
@@ -549,7 +564,8 @@ impl Dqn {
                 *g += l2 * p;
             }
         }
-        self.optimizer.step(self.online.parameters_mut(), &mut self.gradient);
+        let learning_rate = self.params.learning_rate_at(self.steps);
+        self.optimizer.step_with(learning_rate, self.online.parameters_mut(), &mut self.gradient);
     }
 
     /// The learner's own steps so far.
@@ -884,6 +900,40 @@ mod tests {
         assert_eq!(taken(1000), 20);
         let without = taken(0);
         assert!(without < 5, "the initial network took the demo's action in {without} of 20 states");
+    }
+
+    /// The schedule reaches the optimiser: a learner whose rate has decayed to 0 by its first
+    /// gradient step learns nothing from its own steps, the same learner at the constant default
+    /// rate does; halfway the rate is halfway to its final fraction.
+    #[test]
+    fn a_learning_rate_decayed_to_zero_leaves_the_network_as_it_was() {
+        let space = Room::new(RoomConfig::default()).observation_space();
+        let learn = |params: DqnParams| {
+            let params = DqnParams { learning_starts: 32, ..params };
+            let mut dqn = Dqn::new(params, &space, 18, &mut rand_chacha::ChaCha8Rng::seed_from_u64(4));
+            let before = dqn.weights().parameters().to_vec();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+            for _ in 0..200 {
+                let observation: Vec<f64> =
+                    space.low.iter().zip(&space.high).map(|(l, h)| rng.gen_range(*l..=*h)).collect();
+                let action = dqn.act(&observation, &mut rng);
+                let experience = Experience {
+                    observation: observation.clone(),
+                    action,
+                    reward: 1.0,
+                    next_observation: observation,
+                    done: true,
+                };
+                dqn.observe(experience, &mut rng);
+            }
+            before == dqn.weights().parameters()
+        };
+        assert!(learn(DqnParams { lr_decay_steps: 32, lr_final_fraction: 0.0, ..DqnParams::default() }));
+        assert!(!learn(DqnParams::default()), "at a constant rate the same steps change the network");
+        let p = DqnParams { lr_decay_steps: 1_000, lr_final_fraction: 0.1, ..DqnParams::default() };
+        assert!((p.learning_rate_at(500) - 1e-3 * 0.55).abs() < 1e-12);
+        assert!((p.learning_rate_at(5_000) - 1e-4).abs() < 1e-12);
+        assert_eq!(DqnParams::default().learning_rate_at(5_000_000), 1e-3);
     }
 
     /// A learner pre-trained for one step on 20 demonstration experiences, each ending its
