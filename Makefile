@@ -14,10 +14,12 @@
 #   make bench   criterion benchmarks, hsg against sklearn-based TSC on the same files, MuJoCo's Ant,
 #                a Python + PyTorch DQN and CleanRL's PPO (the learner alone, and end to end on Ant-v5),
 #                the room stepped from Python (single and vectorised) against ale_py's game
-#   make reproduce  the room experiment (scripts/room-experiment.sh): every room config x seeds 0-4
-#                (REPRO_SEEDS), each config's budget (REPRO_STEPS overrides), REPRO_JOBS at a time,
-#                through hsg sweep; each run evaluated; hsg report into docs/results/. About an hour
-#                on the 2-core machine. The ant's experiment: scripts/ant-experiment.sh (hours; resumable).
+#   make reproduce  every table and figure of docs/results.md (scripts/reproduce.sh): the room, the
+#                real game (when hsg is built with `ale`; skipped with a message otherwise) and the
+#                maze (REPRO_EXPERIMENTS), each config x seeds 0-4 (REPRO_SEEDS) at its budget
+#                (REPRO_STEPS overrides), REPRO_JOBS at a time, through hsg sweep and hsg report into
+#                docs/results/EXPERIMENT/; resumable (run it again to go on); prints its wall-time
+#                estimate first (the room about an hour on the 2-core machine, the maze about 12).
 #   make rom     fetch Montezuma's Revenge's ROM from the ale-py wheel into ~/.cache/hsg/roms/
 #   make test-ale  build with feature `ale` (the real game) and compare it with the built-in room
 #   make ale-room-amdp  the real game's abstract MDP from its shipped demos (demos/ale-room) into
@@ -102,15 +104,15 @@ lint:
 test-torch: $(LIBTORCH_DIR)/.complete
 	cargo test --release --locked --features torch
 
-# The room experiment through sweep and report (the ant's is not in hsg train yet).
-REPRO_CONFIGS ?= room-fixed room room-reuse room-dqn room-dqfd room-nodemos room-fixed-nodemos room-hdqn room-hdqn-pretrain
-REPRO_SEEDS   ?= 0-4
-REPRO_STEPS   ?=
-REPRO_JOBS    ?= 2
-REPRO_RUNS    ?= runs/reproduce
-reproduce: room-amdp
-	HSG=$(HSG) CONFIGS="$(REPRO_CONFIGS)" SEEDS=$(REPRO_SEEDS) STEPS=$(REPRO_STEPS) JOBS=$(REPRO_JOBS) \
-	  RUNS=$(REPRO_RUNS) REPORT=docs/results scripts/room-experiment.sh
+# Every experiment of docs/results.md through sweep and report (scripts/reproduce.sh says how).
+REPRO_EXPERIMENTS ?= room game maze
+REPRO_SEEDS       ?= 0-4
+REPRO_STEPS       ?=
+REPRO_JOBS        ?= 2
+REPRO_RUNS        ?= runs/reproduce
+reproduce: room-amdp run-antmaze
+	HSG=$(HSG) EXPERIMENTS="$(REPRO_EXPERIMENTS)" SEEDS=$(REPRO_SEEDS) STEPS=$(REPRO_STEPS) JOBS=$(REPRO_JOBS) \
+	  RUNS=$(REPRO_RUNS) REPORT=docs/results RESULTS=docs/results.md scripts/reproduce.sh
 
 # Python tools in a cached venv: numpy + scikit-learn (benchmark, fixtures), gymnasium +
 # MuJoCo (the ant benchmark), the Python package's dependencies and tests (numpy, gymnasium,
