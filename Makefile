@@ -43,7 +43,7 @@ VENV             := $(CACHE)/venv
 PYTHON           := $(VENV)/bin/python
 OUT              ?= out
 
-.PHONY: all build build-torch run room-amdp run-waypoints run-antmaze test test-python python lint test-torch bench fixtures rom build-ale ale-room-amdp test-ale reproduce clean
+.PHONY: all build build-torch run room-amdp chain-amdp run-waypoints run-antmaze test test-python python lint test-torch bench fixtures rom build-ale ale-room-amdp test-ale reproduce clean
 
 all: build
 
@@ -53,7 +53,7 @@ build:
 build-torch: $(LIBTORCH_DIR)/.complete
 	cargo build --release --locked --features torch
 
-run: room-amdp run-antmaze python
+run: room-amdp run-antmaze chain-amdp python
 	$(HSG) train --config configs/room-fixed.toml --force
 	$(HSG) eval runs/room-fixed --episodes 100
 	$(HSG) eval runs/room-fixed --episodes 100 --best-eval
@@ -65,6 +65,10 @@ room-amdp: build
 	$(HSG) segment $(OUT)/room/features/demo_*.csv --factors $(OUT)/room/features/factors.json -o $(OUT)/room/subgoals.json
 	$(HSG) render --env room demos/room/demo_*.csv --subgoals $(OUT)/room/subgoals.json -o $(OUT)/room/room.png
 	$(HSG) build $(OUT)/room/subgoals.json --env room -o $(OUT)/room/amdp.json
+
+# h-DQN's chain (configs/chain-hdqn.toml): its subgoals are every state, as their paper gives them.
+chain-amdp: build
+	$(HSG) build demos/chain/subgoals.json --env chain -o $(OUT)/chain/amdp.json
 
 run-waypoints: build
 	$(HSG) extract demos/waypoints/demo_*.csv --features x,y,has_key -o $(OUT)/waypoints/features
@@ -105,12 +109,12 @@ test-torch: $(LIBTORCH_DIR)/.complete
 	cargo test --release --locked --features torch
 
 # Every experiment of docs/results.md through sweep and report (scripts/reproduce.sh says how).
-REPRO_EXPERIMENTS ?= room game maze
+REPRO_EXPERIMENTS ?= room game maze chain
 REPRO_SEEDS       ?= 0-4
 REPRO_STEPS       ?=
 REPRO_JOBS        ?= 2
 REPRO_RUNS        ?= runs/reproduce
-reproduce: room-amdp run-antmaze
+reproduce: room-amdp run-antmaze chain-amdp
 	HSG=$(HSG) EXPERIMENTS="$(REPRO_EXPERIMENTS)" SEEDS=$(REPRO_SEEDS) STEPS=$(REPRO_STEPS) JOBS=$(REPRO_JOBS) \
 	  RUNS=$(REPRO_RUNS) REPORT=docs/results RESULTS=docs/results.md scripts/reproduce.sh
 

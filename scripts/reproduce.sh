@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # `make reproduce`: every table and figure docs/results.md shows, regenerated from the shipped
-# configs. The paper's three experiments (EXPERIMENTS, default "room game maze"), each of its
-# configs x SEEDS: the runs' `hsg train` commands from `hsg sweep`, JOBS at a time, each run then
-# evaluated over EVAL_EPISODES episodes (its final agent, and its best-eval snapshot where it kept
+# configs. The paper's three experiments and h-DQN's first task (EXPERIMENTS, default "room game
+# maze chain"), each config x SEEDS: the runs' `hsg train` commands from `hsg sweep`, JOBS at a
+# time, each run then evaluated over EVAL_EPISODES episodes (its final agent, and its best-eval snapshot where it kept
 # one); then `hsg report` over each experiment's runs into REPORT/EXPERIMENT/ (tables, learning
 # curves with a band over seeds and the demos' return dashed, the options' success, the subgoal
 # map; the maze's learned paths too), and the per-config table of each report copied into
@@ -13,17 +13,17 @@
 # else is trained from the start. Stop it and run it again to go on. The same seeds give the
 # same runs, so the same tables, byte for byte.
 #
-# Knobs (environment): EXPERIMENTS; ROOM_CONFIGS, GAME_CONFIGS, MAZE_CONFIGS (each experiment's
+# Knobs (environment): EXPERIMENTS; ROOM_CONFIGS, GAME_CONFIGS, MAZE_CONFIGS, CHAIN_CONFIGS (each experiment's
 # configs, configs/NAME.toml); SEEDS (0-4, as `hsg sweep --seeds`); STEPS (every run's budget
 # instead of its config's; for a smoke test); SETS (more `--set KEY=VALUE` for every run,
 # space-separated); JOBS (2); EVAL_EPISODES (100); RUNS (runs/reproduce); REPORT (docs/results);
 # RESULTS (docs/results.md; empty: left alone); HSG (the binary).
 # The game runs only where hsg was built with `ale` (make build-ale), with the ROM (make rom) and
 # out/ale-room/amdp.json (make ale-room-amdp); otherwise it is skipped with a line saying why.
-# Needs `make build room-amdp run-antmaze` (out/room/amdp.json, out/antmaze/amdp.json).
+# Needs `make build room-amdp run-antmaze chain-amdp` (out/room/, out/antmaze/, out/chain/amdp.json).
 set -euo pipefail
 hsg=${HSG:-${CARGO_TARGET_DIR:-$HOME/.cache/hsg/target}/release/hsg}
-experiments=${EXPERIMENTS:-room game maze}
+experiments=${EXPERIMENTS:-room game maze chain}
 seeds=${SEEDS:-0-4}
 jobs_at_once=${JOBS:-2}
 episodes=${EVAL_EPISODES:-100}
@@ -36,7 +36,8 @@ configs_of() {
     room) echo "${ROOM_CONFIGS:-room-fixed room room-reuse room-dqn room-dqfd room-nodemos room-fixed-nodemos room-hdqn room-hdqn-pretrain}" ;;
     game) echo "${GAME_CONFIGS:-ale-room-fixed ale-room ale-room-dqn ale-room-dqfd}" ;;
     maze) echo "${MAZE_CONFIGS:-ant-fixed ant ant-reuse ant-ppo ant-ppo-shaped ant-fixed-paper ant-paper ant-ppo-paper}" ;;
-    *) echo "reproduce: no experiment \"$1\" (room, game, maze)" >&2; exit 2 ;;
+    chain) echo "${CHAIN_CONFIGS:-chain-hdqn chain-dqn}" ;;
+    *) echo "reproduce: no experiment \"$1\" (room, game, maze, chain)" >&2; exit 2 ;;
   esac
 }
 
@@ -47,6 +48,7 @@ minutes_per_million() {
     room) echo 1.0 ;;
     ale:*) echo 15 ;;
     antmaze) echo 7 ;;
+    chain) echo 3 ;;
     *) echo 1.0 ;;
   esac
 }

@@ -320,6 +320,7 @@ impl clap::ValueEnum for DemoEnv {
             DemoEnv::Expert(Simulator::Room),
             DemoEnv::Expert(Simulator::AntMaze),
             DemoEnv::Expert(Simulator::Ale),
+            DemoEnv::Expert(Simulator::Chain),
             DemoEnv::Waypoints,
         ]
     }
@@ -336,6 +337,9 @@ impl clap::ValueEnum for DemoEnv {
                 Simulator::Ale.name(),
                 "The room's expert played in the real game, closed loop on its RAM (feature `ale`)",
             ),
+            DemoEnv::Expert(Simulator::Chain) => {
+                ("chain", "RIGHT to the sixth state of h-DQN's chain, then LEFT home (its successful episodes)")
+            }
             DemoEnv::Waypoints => {
                 ("waypoints", "Switched-linear motion through waypoints, with a binary factor (ground truth included)")
             }

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use super::{output_name, Outcome};
 use crate::cli::{BuildArgs, DemoEnv, DemosArgs, ExtractArgs, FactorArgs, SegmentArgs};
 use crate::demo::{self, waypoints, Demonstration};
-use crate::env::{ale, antmaze, room, Simulator};
+use crate::env::{ale, antmaze, chain, room, Simulator};
 use crate::error::{Error, Result};
 use crate::features::{identify_factors, select_features, Factor, FactorParams, FactorSet, FeatureSet, SelectParams};
 use crate::progress::Progress;
@@ -29,6 +29,7 @@ pub fn demos(args: DemosArgs) -> Result<Outcome> {
         }
         DemoEnv::Expert(Simulator::Ale) => ale::demonstrations(args.n, args.seed, args.rom.as_deref())?,
         DemoEnv::Expert(Simulator::Room) => room::expert::demonstrations(args.n, args.seed)?,
+        DemoEnv::Expert(Simulator::Chain) => chain::demonstrations(args.n, args.seed)?,
         DemoEnv::Waypoints => waypoint_demos(&args)?,
     };
     for demo in &demos {

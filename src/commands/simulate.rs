@@ -73,6 +73,9 @@ pub fn render(args: RenderArgs) -> Result<Outcome> {
     match args.env {
         Simulator::AntMaze => antmaze::render::maze_plot(&paths, &subgoals, 4.0 * args.scale as f64),
         Simulator::Room | Simulator::Ale => room::render::trajectories(&paths, &subgoals, args.scale),
+        Simulator::Chain => {
+            return Err(Error::Usage("the chain has no map to draw paths on (--actions FILE draws its frames)".into()))
+        }
     }
     .save_png(&args.output)?;
     Ok(Outcome::summary(format!(

@@ -5,10 +5,12 @@
 //! `truncated` (a step limit). The observation is a vector of named features (`feature_names`),
 //! the same names demonstration CSVs use as columns. Simulators: [`room`] (Montezuma's Revenge's
 //! first room), [`antmaze`] (an ant robot in a U-shaped maze, rapier3d physics) and, with cargo
-//! feature `ale`, [`ale`] (the real game), each named by a [`Simulator`], which makes them.
+//! feature `ale`, [`ale`] (the real game), and [`chain`] (h-DQN's six-state decision process, its
+//! baseline's smallest task), each named by a [`Simulator`], which makes them.
 
 pub mod ale;
 pub mod antmaze;
+pub mod chain;
 mod replay;
 pub mod room;
 mod simulator;
@@ -172,6 +174,13 @@ pub trait Env {
     /// Whether `step`, just taken, solved the task: what training's and eval's success rates
     /// count (the room: a door opened; the maze: the goal reached).
     fn is_success(&self, step: &Step) -> bool;
+    /// Whether `step`, just taken, ended the episode in a failure (the ant's fall): in a
+    /// simulator without lives, what an option's call counts as `fell` and pays the death
+    /// penalty (h-DQN's critic: its failure reward) for. By default every end that did not
+    /// solve the task.
+    fn is_failure(&self, step: &Step) -> bool {
+        step.terminated && !self.is_success(step)
+    }
 }
 
 impl fmt::Display for Action {

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::ale::AleConfig;
 use super::antmaze::{AntMaze, AntMazeConfig};
+use super::chain::Chain;
 use super::room::{Room, RoomConfig};
 use super::Env;
 use crate::error::Result;
@@ -28,6 +29,11 @@ pub enum Simulator {
     #[serde(rename = "ale:montezuma_revenge")]
     #[value(name = "ale:montezuma_revenge")]
     Ale,
+    /// h-DQN's six-state stochastic decision process (2 actions), the smallest task its
+    /// baseline is checked on; DQN options.
+    #[serde(rename = "chain")]
+    #[value(name = "chain")]
+    Chain,
 }
 
 /// Each simulator's settings (a train config's `[room]`, `[antmaze]` and `[ale]`); only the
@@ -44,7 +50,7 @@ pub struct SimulatorSettings {
 
 impl Simulator {
     /// Every simulator.
-    pub const ALL: [Simulator; 3] = [Simulator::Room, Simulator::AntMaze, Simulator::Ale];
+    pub const ALL: [Simulator; 4] = [Simulator::Room, Simulator::AntMaze, Simulator::Ale, Simulator::Chain];
 
     /// Its name, as `--env`, `env` and amdp.json write it.
     pub fn name(self) -> &'static str {
@@ -52,6 +58,7 @@ impl Simulator {
             Simulator::Room => super::room::NAME,
             Simulator::AntMaze => "antmaze",
             Simulator::Ale => super::ale::NAME,
+            Simulator::Chain => super::chain::NAME,
         }
     }
 
@@ -62,7 +69,7 @@ impl Simulator {
 
     /// True for the simulators whose options are DQN learners (discrete actions).
     pub fn has_dqn_options(self) -> bool {
-        matches!(self, Simulator::Room | Simulator::Ale)
+        matches!(self, Simulator::Room | Simulator::Ale | Simulator::Chain)
     }
 
     /// `n` (at least one) fresh simulators with `settings`; the real game's ROM from `rom` or
@@ -73,6 +80,7 @@ impl Simulator {
         match self {
             Simulator::Room => Ok((0..n).map(|_| Box::new(Room::new(settings.room.clone())) as _).collect()),
             Simulator::AntMaze => Ok((0..n).map(|_| Box::new(AntMaze::new(settings.antmaze.clone())) as _).collect()),
+            Simulator::Chain => Ok((0..n).map(|_| Box::new(Chain::new()) as _).collect()),
             #[cfg(feature = "ale")]
             Simulator::Ale => {
                 Ok(super::ale::open_games(&settings.ale, rom, n)?.into_iter().map(|g| Box::new(g) as _).collect())

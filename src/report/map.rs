@@ -43,6 +43,7 @@ pub fn draw_subgoal_map(run: &Path, dir: &Path) -> Result<bool> {
     let canvas = match amdp.binding.env {
         Simulator::Room | Simulator::Ale => crate::env::room::render::trajectories(&paths, &subgoals, 2),
         Simulator::AntMaze => crate::env::antmaze::render::maze_plot(&paths, &subgoals, 8.0),
+        Simulator::Chain => return Ok(false), // no x, y factor: returned above
     };
     canvas.save_png(&dir.join("subgoals.png"))?;
     Ok(true)
@@ -76,9 +77,10 @@ pub fn draw_route_map(run: &Path, dir: &Path) -> Result<bool> {
     let mut canvas = match amdp.binding.env {
         Simulator::Room | Simulator::Ale => crate::env::room::render::trajectories(&[], &subgoals, room_scale),
         Simulator::AntMaze => crate::env::antmaze::render::maze_plot(&[], &subgoals, maze_scale),
+        Simulator::Chain => return Ok(false), // no x, y factor: returned above
     };
     let pixel = |p| match amdp.binding.env {
-        Simulator::Room | Simulator::Ale => crate::env::room::render::point(p, room_scale),
+        Simulator::Room | Simulator::Ale | Simulator::Chain => crate::env::room::render::point(p, room_scale),
         Simulator::AntMaze => crate::env::antmaze::render::point(p, maze_scale),
     };
     let calls = |step: &serde_json::Value| -> (f64, f64) {

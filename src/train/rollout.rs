@@ -346,7 +346,7 @@ fn call_step(
     let success = env.is_success(s);
     // A simulator without lives fails by ending its episode otherwise (the ant falls); the
     // room's game over is its last life lost.
-    let fell = s.terminated && !success && !episode.life.has_lives();
+    let fell = env.is_failure(s) && !episode.life.has_lives();
     let reached = match agent.hierarchy.as_deref() {
         Some(h) => h.amdp.options[o].reached(&h.amdp, &next) && !acting_only,
         None => false,
@@ -529,11 +529,12 @@ fn option_reward(
     })
 }
 
-/// What the flat agent's learner is paid for a step: the reward clipped to its sign for
-/// discrete actions (as baselines' Atari wrappers do), the maze's reward with its shaping and the
-/// tilt's cost for continuous ones.
+/// What the flat agent's learner is paid for a step: the reward clipped to its sign in the room
+/// and the game (as baselines' Atari wrappers do), the chain's as it is (its 1 and 1/100 would
+/// clip alike), the maze's with its shaping and the tilt's cost.
 fn flat_reward(config: &TrainConfig, (obs, next): (&[f64], &[f64]), action: &Action, s: &Step) -> f64 {
     match action {
+        Action::Discrete(_) if config.simulator() == crate::env::Simulator::Chain => s.reward,
         Action::Discrete(_) => clip_reward(s.reward),
         Action::Continuous(_) => {
             s.reward + shaping::toward_goal(config, obs, next, s.terminated) - shaping::tilt_cost(config, next)

@@ -35,6 +35,10 @@ fn foreign_sections(simulator: Simulator) -> (&'static [&'static str], &'static 
             &["room", "antmaze", "ppo", "flat_shaping", "tilt_penalty"],
             "the real game's options are DQN learners ([dqn], [ale])",
         ),
+        Simulator::Chain => (
+            &["room", "antmaze", "ppo", "flat_shaping", "tilt_penalty", "ale"],
+            "the chain's options are DQN learners ([dqn]) and it has no settings",
+        ),
     }
 }
 
@@ -271,6 +275,7 @@ impl TrainConfig {
             Simulator::Room => ("room", config.room.check()),
             Simulator::AntMaze => ("antmaze", config.antmaze.check()),
             Simulator::Ale => ("ale", config.ale.check()),
+            Simulator::Chain => ("chain", Ok(())),
         };
         settings.map_err(|(key, message)| Error::malformed(path, format!("{section}.{key}"), message))?;
         if config.meta == MetaKind::Hdqn && config.demos.is_some() {
@@ -357,6 +362,7 @@ impl TrainConfig {
                             Simulator::Room => "make room-amdp",
                             Simulator::AntMaze => "make run-antmaze",
                             Simulator::Ale => "make room-amdp, or segment and build the real-game demos",
+                            Simulator::Chain => "make chain-amdp",
                         }
                     ),
                 ));
