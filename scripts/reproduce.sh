@@ -16,7 +16,7 @@
 # Knobs (environment): EXPERIMENTS; ROOM_CONFIGS, GAME_CONFIGS, MAZE_CONFIGS, CHAIN_CONFIGS (each experiment's
 # configs, configs/NAME.toml); SEEDS (0-4, as `hsg sweep --seeds`); STEPS (every run's budget
 # instead of its config's; for a smoke test); SETS (more `--set KEY=VALUE` for every run,
-# space-separated); JOBS (2); EVAL_EPISODES (100); RUNS (runs/reproduce); REPORT (docs/results);
+# space-separated); JOBS (2); EVAL_EPISODES (100; the chain's 1,000); RUNS (runs/reproduce); REPORT (docs/results);
 # RESULTS (docs/results.md; empty: left alone); HSG (the binary).
 # The game runs only where hsg was built with `ale` (make build-ale), with the ROM (make rom) and
 # out/ale-room/amdp.json (make ale-room-amdp); otherwise it is skipped with a line saying why.
@@ -26,7 +26,6 @@ hsg=${HSG:-${CARGO_TARGET_DIR:-$HOME/.cache/hsg/target}/release/hsg}
 experiments=${EXPERIMENTS:-room game maze chain}
 seeds=${SEEDS:-0-4}
 jobs_at_once=${JOBS:-2}
-episodes=${EVAL_EPISODES:-100}
 runs_root=${RUNS:-runs/reproduce}
 report_root=${REPORT:-docs/results}
 results=${RESULTS-docs/results.md}
@@ -79,9 +78,15 @@ job_lines() {
   awk '{ for (i = 1; i < NF; i++) if ($i ~ /^run_dir=/) d = substr($i, 9); print d "\t" $0 }' "$runs_root/$exp/jobs.txt"
 }
 
+# Eval episodes of experiment $1: the chain's 1,000 tell a success rate of 0.17 from 0.2 (its
+# best); elsewhere 100 (99% from 100% in the room).
+episodes_of() {
+  if [ "$1" = chain ]; then echo "${EVAL_EPISODES:-1000}"; else echo "${EVAL_EPISODES:-100}"; fi
+}
+
 # One run: train, resume or nothing, then evaluate what is not evaluated yet.
 run_one() {
-  local run=$1 command=$2
+  local run=$1 command=$2 episodes=$3
   if [ -f "$run/eval.json" ]; then
     return
   elif [ -d "$run/checkpoint" ]; then
@@ -147,7 +152,7 @@ for exp in "${selected[@]}"; do
     while [ "$(jobs -rp | wc -l)" -ge "$jobs_at_once" ]; do
       wait -n
     done
-    run_one "$run" "$command" &
+    run_one "$run" "$command" "$(episodes_of "$exp")" &
   done < <(job_lines "$exp")
   while [ "$(jobs -rp | wc -l)" -gt 0 ]; do
     wait -n

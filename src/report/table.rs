@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 
 /// What one run's files say.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct RunSummary {
     /// The run directory.
     pub run: PathBuf,
@@ -106,7 +106,11 @@ pub fn markdown(runs: &[RunSummary]) -> String {
         "| run | steps | episodes | first success (step) | success in training | eval return | eval success | first eval at 99% (step) | best-eval return |\n|:--|--:|--:|--:|--:|--:|--:|--:|--:|\n",
     );
     let rate = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |e| format!("{e:.2}"));
+    let groups = by_config(runs);
     for r in runs {
+        let group = groups.iter().find(|(c, _)| *c == r.config).map(|(_, g)| g.as_slice()).unwrap_or_default();
+        let d = decimals(group);
+        let value = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |e| format!("{e:.d$}"));
         s.push_str(&format!(
             "| {} | {} | {} | {} | {:.3} | {} | {} | {} | {} |\n",
             r.run.display(),
@@ -114,22 +118,23 @@ pub fn markdown(runs: &[RunSummary]) -> String {
             r.episodes,
             r.first_success.map_or_else(|| "never".to_owned(), |s| s.to_string()),
             r.success_rate,
-            r.eval_return.map_or_else(|| "-".to_owned(), |e| format!("{e:.1}")),
+            value(r.eval_return),
             rate(r.eval_success),
             first_solved(r),
-            r.best_eval_return.map_or_else(|| "-".to_owned(), |e| format!("{e:.1}")),
+            value(r.best_eval_return),
         ));
     }
-    s.push_str("\n| config | runs | eval return, mean | sd | min | max | runs with a success in training | eval success, mean |\n|:--|--:|--:|--:|--:|--:|--:|--:|\n");
-    for (config, group) in by_config(runs) {
+    s.push_str("\n| config | runs | eval return, mean | sd | min | max | runs with a success in training | eval success, mean | runs solved in eval (99%) |\n|:--|--:|--:|--:|--:|--:|--:|--:|--:|\n");
+    for (config, group) in groups {
+        let d = decimals(&group);
         let evals: Vec<f64> = group.iter().filter_map(|r| r.eval_return).collect();
         let (mean, sd) = mean_sd(&evals);
         let (min, max) = evals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &e| (a.min(e), b.max(e)));
-        let stat = |x: f64| if evals.is_empty() { "-".to_owned() } else { format!("{x:.1}") };
+        let stat = |x: f64| if evals.is_empty() { "-".to_owned() } else { format!("{x:.d$}") };
         let successes: Vec<f64> = group.iter().filter_map(|r| r.eval_success).collect();
         let success = (!successes.is_empty()).then(|| mean_sd(&successes).0);
         s.push_str(&format!(
-            "| {config} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {config} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             group.len(),
             stat(mean),
             stat(sd),
@@ -137,9 +142,23 @@ pub fn markdown(runs: &[RunSummary]) -> String {
             stat(max),
             group.iter().filter(|r| r.first_success.is_some()).count(),
             rate(success),
+            successes.iter().filter(|&&x| x >= SOLVED).count(),
         ));
     }
     s
+}
+
+/// Decimals of a config's returns in the tables: one (the room's 397.0), three where every return
+/// of its runs lies below 10 (the maze's and the chain's lie in [0, 1], where one decimal would
+/// show 0.17 as 0.2).
+fn decimals(group: &[&RunSummary]) -> usize {
+    let most =
+        group.iter().flat_map(|r| [r.eval_return, r.best_eval_return]).flatten().fold(0.0, |m: f64, x| m.max(x.abs()));
+    if most < 10.0 {
+        3
+    } else {
+        1
+    }
 }
 
 /// A run's first solved evaluation as the table shows it: its step, "never" (evaluated while
@@ -196,4 +215,29 @@ fn mean_sd(xs: &[f64]) -> (f64, f64) {
     let mean = xs.iter().sum::<f64>() / xs.len() as f64;
     let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (xs.len() as f64 - 1.0).max(1.0);
     (mean, var.sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(config: &str, eval_return: f64) -> RunSummary {
+        RunSummary { config: config.into(), eval_return: Some(eval_return), ..RunSummary::default() }
+    }
+
+    /// A config's returns below 10 keep three decimals, a room's one, in both tables; the runs
+    /// solved are counted per config.
+    #[test]
+    fn small_returns_keep_three_decimals_and_the_rooms_one() {
+        let runs = [run("chain", 0.17433), run("chain", 0.0), run("room", 397.0), run("room", 0.0)];
+        let md = markdown(&runs);
+        assert!(md.contains("| 0.174 |") && md.contains("| 0.000 |"), "{md}");
+        assert!(md.contains("| 397.0 |") && md.contains("| 0.0 |"), "{md}");
+        assert!(md.contains("| chain | 2 | 0.087 | 0.123 | 0.000 | 0.174 |"), "{md}");
+        assert!(md.contains("| room | 2 | 198.5 | 280.7 | 0.0 | 397.0 |"), "{md}");
+        // Solved: 99 eval episodes in 100 or more.
+        let solved = |eval_success| RunSummary { eval_success: Some(eval_success), ..run("maze", 0.99) };
+        let md = markdown(&[solved(0.99), solved(0.985), solved(1.0)]);
+        assert!(md.contains("| maze | 3 | 0.990 | 0.000 | 0.990 | 0.990 | 0 | 0.99 | 2 |"), "{md}");
+    }
 }
