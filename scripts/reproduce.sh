@@ -29,6 +29,7 @@ jobs_at_once=${JOBS:-2}
 runs_root=${RUNS:-runs/reproduce}
 report_root=${REPORT:-docs/results}
 results=${RESULTS-docs/results.md}
+mkdir -p "$runs_root"
 
 configs_of() {
   case $1 in
@@ -74,7 +75,7 @@ job_lines() {
   for c in $(configs_of "$exp"); do files+=("configs/$c.toml"); done
   mkdir -p "$runs_root/$exp"
   "$hsg" sweep --config "${files[@]}" --seeds "$seeds" "${sets[@]}" --runs "$runs_root/$exp" --hsg "$hsg" \
-    -o "$runs_root/$exp/jobs.txt" 2> /dev/null
+    -o "$runs_root/$exp/jobs.txt" -q
   awk '{ for (i = 1; i < NF; i++) if ($i ~ /^run_dir=/) d = substr($i, 9); print d "\t" $0 }' "$runs_root/$exp/jobs.txt"
 }
 
@@ -127,11 +128,12 @@ for exp in $experiments; do
     fi
   fi
   selected+=("$exp")
+  job_lines "$exp" > "$runs_root/$exp.jobs"   # a config that does not read stops everything here
   minutes=0 todo=0 done_runs=0
   for c in $(configs_of "$exp"); do
     read -r steps env < <(steps_and_env "$c")
     rate=$(minutes_per_million "$env")
-    for run in $(job_lines "$exp" | cut -f1 | grep "/$c-seed[0-9]*$"); do
+    for run in $(cut -f1 "$runs_root/$exp.jobs" | grep "/$c-seed[0-9]*$"); do
       if [ -f "$run/eval.json" ]; then
         done_runs=$((done_runs + 1))
       else
@@ -153,12 +155,12 @@ for exp in "${selected[@]}"; do
       wait -n
     done
     run_one "$run" "$command" "$(episodes_of "$exp")" &
-  done < <(job_lines "$exp")
+  done < "$runs_root/$exp.jobs"
   while [ "$(jobs -rp | wc -l)" -gt 0 ]; do
     wait -n
   done
   report=$report_root/$exp
-  mapfile -t runs < <(job_lines "$exp" | cut -f1)
+  mapfile -t runs < <(cut -f1 "$runs_root/$exp.jobs")
   "$hsg" report "${runs[@]}" -o "$report" -q
   if [ "$exp" = maze ]; then
     # The paper's Figure 3 with learned paths: 10 eval episodes of each config's first seed.
