@@ -85,20 +85,21 @@ episodes_of() {
   if [ "$1" = chain ]; then echo "${EVAL_EPISODES:-1000}"; else echo "${EVAL_EPISODES:-100}"; fi
 }
 
-# One run: train, resume or nothing, then evaluate what is not evaluated yet.
+# One run: train, resume or nothing, then evaluate what is not evaluated yet; fails at the first
+# step that fails (it runs where `set -e` does not reach: a job whose failure is reported).
 run_one() {
   local run=$1 command=$2 episodes=$3
   if [ -f "$run/eval.json" ]; then
     return
   elif [ -d "$run/checkpoint" ]; then
     echo "resuming $run" >&2
-    "$hsg" train --resume "$run" -q >> "$run.log" 2>&1
+    "$hsg" train --resume "$run" -q >> "$run.log" 2>&1 || return
   elif [ ! -f "$run/options/steps.json" ]; then   # written last by a run that finished
     echo "training $run" >&2
-    eval "$command --force" >> "$run.log" 2>&1   # a sweep line is a shell command
+    eval "$command --force" >> "$run.log" 2>&1 || return   # a sweep line is a shell command
   fi
   if [ -d "$run/best-eval" ] && [ ! -f "$run/best-eval/eval.json" ]; then
-    "$hsg" eval "$run" --episodes "$episodes" --best-eval -q >> "$run.log" 2>&1
+    "$hsg" eval "$run" --episodes "$episodes" --best-eval -q >> "$run.log" 2>&1 || return
   fi
   "$hsg" eval "$run" --episodes "$episodes" -q >> "$run.log" 2>&1
 }
@@ -154,7 +155,7 @@ for exp in "${selected[@]}"; do
     while [ "$(jobs -rp | wc -l)" -ge "$jobs_at_once" ]; do
       wait -n
     done
-    run_one "$run" "$command" "$(episodes_of "$exp")" &
+    { run_one "$run" "$command" "$(episodes_of "$exp")" || { echo "reproduce: $run failed (its log: $run.log)" >&2; exit 1; }; } &
   done < "$runs_root/$exp.jobs"
   while [ "$(jobs -rp | wc -l)" -gt 0 ]; do
     wait -n
