@@ -511,7 +511,7 @@ fn report_tables_two_runs_with_the_numbers_of_their_files() {
     assert!(evals.contains("\nroom\n") && evals.contains("eval mean return"), "{}", &evals[..300]);
     // Mean 250, sample sd of (400, 100) = 212.1, min 100, max 400, one run with a success, and
     // half the eval episodes a success, one run solved.
-    assert!(md.contains("| room | 2 | 250.0 | 212.1 | 100.0 | 400.0 | 1 | 0.50 | 1 |"), "{md}");
+    assert!(md.contains("| room | 2 | 250.0 | 212.1 | 100.0 | 400.0 | 1 | 0.50 | 1 | - |"), "{md}");
     // The curves: a PNG of the drawn size and an SVG naming each config in its legend.
     let png = png::Decoder::new(std::io::Cursor::new(std::fs::read(dir.path().join("out/curves.png")).unwrap()));
     let info = png.read_info().unwrap().info().clone();

@@ -38,6 +38,8 @@ pub struct RunSummary {
     /// The mean return of the agent at its best evaluation while training
     /// (RUN/best-eval/eval.json, `hsg eval --best-eval`), if that was evaluated.
     pub best_eval_return: Option<f64>,
+    /// That evaluation's success rate.
+    pub best_eval_success: Option<f64>,
 }
 
 /// The success rate of an evaluation that counts as solving the task: 99 episodes in 100 (a
@@ -69,7 +71,7 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
         Ok((Some(mean), eval["success_rate"].as_f64()))
     };
     let (eval_return, eval_success) = eval_of(&run.join("eval.json"))?;
-    let (best_eval_return, _) = eval_of(&crate::train::best_eval_dir(run).join("eval.json"))?;
+    let (best_eval_return, best_eval_success) = eval_of(&crate::train::best_eval_dir(run).join("eval.json"))?;
     let evals_path = run.join("evals.csv");
     let evaluated_while_training = evals_path.exists();
     let first_solved_eval = if evaluated_while_training {
@@ -96,6 +98,7 @@ pub fn read_run(run: &Path) -> Result<RunSummary> {
         first_solved_eval,
         evaluated_while_training,
         best_eval_return,
+        best_eval_success,
     })
 }
 
@@ -124,7 +127,7 @@ pub fn markdown(runs: &[RunSummary]) -> String {
             value(r.best_eval_return),
         ));
     }
-    s.push_str("\n| config | runs | eval return, mean | sd | min | max | runs with a success in training | eval success, mean | runs solved in eval (99%) |\n|:--|--:|--:|--:|--:|--:|--:|--:|--:|\n");
+    s.push_str("\n| config | runs | eval return, mean | sd | min | max | runs with a success in training | eval success, mean | runs solved in eval (99%) | best-eval snapshots solved |\n|:--|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
     for (config, group) in groups {
         let d = decimals(&group);
         let evals: Vec<f64> = group.iter().filter_map(|r| r.eval_return).collect();
@@ -134,7 +137,7 @@ pub fn markdown(runs: &[RunSummary]) -> String {
         let successes: Vec<f64> = group.iter().filter_map(|r| r.eval_success).collect();
         let success = (!successes.is_empty()).then(|| mean_sd(&successes).0);
         s.push_str(&format!(
-            "| {config} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {config} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             group.len(),
             stat(mean),
             stat(sd),
@@ -143,6 +146,7 @@ pub fn markdown(runs: &[RunSummary]) -> String {
             group.iter().filter(|r| r.first_success.is_some()).count(),
             rate(success),
             successes.iter().filter(|&&x| x >= SOLVED).count(),
+            snapshots_solved(&group),
         ));
     }
     s
@@ -158,6 +162,17 @@ fn decimals(group: &[&RunSummary]) -> usize {
         3
     } else {
         1
+    }
+}
+
+/// How many of `group`'s best-eval snapshots solved the task in eval ("-" when none was
+/// evaluated: runs without `eval_every`).
+fn snapshots_solved(group: &[&RunSummary]) -> String {
+    let evaluated: Vec<f64> = group.iter().filter_map(|r| r.best_eval_success).collect();
+    if evaluated.is_empty() {
+        "-".to_owned()
+    } else {
+        evaluated.iter().filter(|&&x| x >= SOLVED).count().to_string()
     }
 }
 
@@ -226,7 +241,7 @@ mod tests {
     }
 
     /// A config's returns below 10 keep three decimals, a room's one, in both tables; the runs
-    /// solved are counted per config.
+    /// solved are counted per config, final networks and best-eval snapshots.
     #[test]
     fn small_returns_keep_three_decimals_and_the_rooms_one() {
         let runs = [run("chain", 0.17433), run("chain", 0.0), run("room", 397.0), run("room", 0.0)];
@@ -238,6 +253,10 @@ mod tests {
         // Solved: 99 eval episodes in 100 or more.
         let solved = |eval_success| RunSummary { eval_success: Some(eval_success), ..run("maze", 0.99) };
         let md = markdown(&[solved(0.99), solved(0.985), solved(1.0)]);
-        assert!(md.contains("| maze | 3 | 0.990 | 0.000 | 0.990 | 0.990 | 0 | 0.99 | 2 |"), "{md}");
+        assert!(md.contains("| maze | 3 | 0.990 | 0.000 | 0.990 | 0.990 | 0 | 0.99 | 2 | - |"), "{md}");
+        // The snapshots' count, where they were evaluated.
+        let snapshot = |x| RunSummary { best_eval_success: Some(x), ..solved(0.5) };
+        let md = markdown(&[snapshot(1.0), snapshot(0.98), solved(0.5)]);
+        assert!(md.contains("| 0 | 0.50 | 0 | 1 |"), "{md}");
     }
 }
