@@ -513,7 +513,8 @@ fn the_demonstrations_become_experiences_of_the_flat_learner() {
     let files = hsg::train::demos::demo_files(Path::new("c.toml"), Path::new("demos/room")).unwrap();
     let demos = hsg::demo::read_all(&files).unwrap();
     let room = hsg::env::room::Room::new(hsg::env::room::RoomConfig::default());
-    let experiences = hsg::train::demos::flat_experiences(&demos, &room, Default::default()).unwrap();
+    let experiences =
+        hsg::train::demos::flat_experiences(&demos, &room, hsg::env::Simulator::Room, Default::default()).unwrap();
     assert_eq!(experiences.len(), demos.iter().map(|d| d.len()).sum::<usize>());
     assert!(experiences.iter().all(|e| [-1.0, 0.0, 1.0].contains(&e.reward)));
     let ends: Vec<&hsg::agent::replay::Experience> = experiences.iter().filter(|e| e.done).collect();

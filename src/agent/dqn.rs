@@ -172,8 +172,7 @@ impl DqnParams {
 
     /// The learning rate after `steps` of the learner's own steps.
     pub fn learning_rate_at(&self, steps: u64) -> f64 {
-        let f = (steps as f64 / self.lr_decay_steps as f64).min(1.0);
-        self.learning_rate * (1.0 - f * (1.0 - self.lr_final_fraction))
+        super::params::decayed_learning_rate(self.learning_rate, self.lr_final_fraction, self.lr_decay_steps, steps)
     }
 
     /// Exploration after `steps` of the learner's own steps.

@@ -1,5 +1,6 @@
 //! Range checks shared by the learners' hyperparameters and the simulators' settings (linfa
-//! style: checked before anything is fitted, the first bad key named).
+//! style: checked before anything is fitted, the first bad key named), and the learners' one
+//! learning-rate schedule.
 
 /// In [0, 1].
 pub(crate) fn unit(x: f64) -> bool {
@@ -27,4 +28,11 @@ pub(crate) fn first_failure(checks: &[(&'static str, bool, &str)]) -> Result<(),
         Some((key, _, message)) => Err((key, (*message).to_owned())),
         None => Ok(()),
     }
+}
+
+/// A learning rate `start` after `steps` of a learner's own steps, falling linearly to
+/// `final_fraction` of it over `decay_steps` and staying there (DQN's and PPO's schedule).
+pub(crate) fn decayed_learning_rate(start: f64, final_fraction: f64, decay_steps: u64, steps: u64) -> f64 {
+    let f = (steps as f64 / decay_steps as f64).min(1.0);
+    start * (1.0 - f * (1.0 - final_fraction))
 }

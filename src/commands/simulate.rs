@@ -6,9 +6,10 @@ use std::path::Path;
 use super::{output_name, Outcome};
 use crate::cli::{RenderArgs, ReplayArgs};
 use crate::demo;
-use crate::env::{self, antmaze, room, Env, Simulator};
+use crate::env::{self, antmaze, Env, Simulator};
 use crate::error::{Error, Result};
 use crate::features::FeatureSet;
+use crate::report::map::Map;
 use crate::tsc;
 
 /// The actions of the first demonstration in `path`, for a simulator with actions `space`.
@@ -70,14 +71,10 @@ pub fn render(args: RenderArgs) -> Result<Outcome> {
             subgoals.extend(factor.subgoals.iter().map(|s| (s.center[0], s.center[1])));
         }
     }
-    match args.env {
-        Simulator::AntMaze => antmaze::render::maze_plot(&paths, &subgoals, 4.0 * args.scale as f64),
-        Simulator::Room | Simulator::Ale => room::render::trajectories(&paths, &subgoals, args.scale),
-        Simulator::Chain => {
-            return Err(Error::Usage("the chain has no map to draw paths on (--actions FILE draws its frames)".into()))
-        }
-    }
-    .save_png(&args.output)?;
+    let map = Map::of(args.env, args.scale, 4.0 * args.scale as f64).ok_or_else(|| {
+        Error::Usage("the chain has no map to draw paths on (--actions FILE draws its frames)".into())
+    })?;
+    map.draw(&paths, &subgoals).save_png(&args.output)?;
     Ok(Outcome::summary(format!(
         "{} trajectories, {} subgoals -> {}",
         paths.len(),

@@ -90,7 +90,6 @@ impl Env for Chain {
         };
         let right = a == RIGHT && self.rng.gen_bool(0.5);
         self.state = if right { (self.state + 1).min(STATES) } else { self.state.saturating_sub(1).max(1) };
-        debug_assert!(a == LEFT || a == RIGHT);
         self.visited |= self.state == STATES;
         self.steps += 1;
         self.observation = [self.state as f64];

@@ -67,6 +67,13 @@ impl Simulator {
         Simulator::ALL.into_iter().find(|s| s.name() == name)
     }
 
+    /// True for the simulators whose flat learner is paid its reward's sign, as baselines' Atari
+    /// wrappers pay it (ClipRewardEnv): the room and the game. The maze's reward is 0 or 1, and
+    /// the chain's 1 and 1/100 would clip alike.
+    pub fn clips_rewards(self) -> bool {
+        matches!(self, Simulator::Room | Simulator::Ale)
+    }
+
     /// True for the simulators whose options are DQN learners (discrete actions).
     pub fn has_dqn_options(self) -> bool {
         matches!(self, Simulator::Room | Simulator::Ale | Simulator::Chain)

@@ -5,9 +5,49 @@
 
 use std::path::{Path, PathBuf};
 
+use super::Canvas;
 use crate::amdp::AbstractMdp;
-use crate::env::Simulator;
+use crate::env::{antmaze, room, Simulator};
 use crate::error::Result;
+
+/// A simulator's map of positions (x, y) at a scale, the one place that tells the simulators'
+/// maps apart: the room's (which the real game shares) at pixels per frame pixel, the maze's at
+/// pixels per metre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Map {
+    /// The room, this many pixels per frame pixel.
+    Room(usize),
+    /// The maze, this many pixels per metre.
+    Maze(f64),
+}
+
+impl Map {
+    /// `env`'s map at `room_scale` or `maze_scale`; `None` for a simulator without positions to
+    /// draw (the chain).
+    pub fn of(env: Simulator, room_scale: usize, maze_scale: f64) -> Option<Map> {
+        match env {
+            Simulator::Room | Simulator::Ale => Some(Map::Room(room_scale)),
+            Simulator::AntMaze => Some(Map::Maze(maze_scale)),
+            Simulator::Chain => None,
+        }
+    }
+
+    /// The map with `paths` drawn as lines and `subgoals` as dots.
+    pub fn draw(self, paths: &[Vec<(f64, f64)>], subgoals: &[(f64, f64)]) -> Canvas {
+        match self {
+            Map::Room(scale) => room::render::trajectories(paths, subgoals, scale),
+            Map::Maze(scale) => antmaze::render::maze_plot(paths, subgoals, scale),
+        }
+    }
+
+    /// Where position `p` is drawn.
+    pub fn pixel(self, p: (f64, f64)) -> (f64, f64) {
+        match self {
+            Map::Room(scale) => room::render::point(p, scale),
+            Map::Maze(scale) => antmaze::render::point(p, scale),
+        }
+    }
+}
 
 /// Draws `dir/subgoals.png` for `run` when its config names an amdp.json of `room`, the real game
 /// (drawn over the room, whose coordinates it shares) or `antmaze`; returns whether it drew one (a
@@ -22,6 +62,7 @@ pub fn draw_subgoal_map(run: &Path, dir: &Path) -> Result<bool> {
     let Some(amdp_path) = path("amdp").filter(|p| p.is_file()) else { return Ok(false) };
     let amdp = AbstractMdp::read(&amdp_path)?;
     let Some(position) = amdp.factors.iter().position(|f| f.features == ["x", "y"]) else { return Ok(false) };
+    let Some(map) = Map::of(amdp.binding.env, 2, 8.0) else { return Ok(false) };
     let subgoals: Vec<(f64, f64)> =
         amdp.options.iter().filter(|o| o.factor == position).map(|o| (o.target[0], o.target[1])).collect();
     let mut paths = Vec::new();
@@ -40,12 +81,7 @@ pub fn draw_subgoal_map(run: &Path, dir: &Path) -> Result<bool> {
             }
         }
     }
-    let canvas = match amdp.binding.env {
-        Simulator::Room | Simulator::Ale => crate::env::room::render::trajectories(&paths, &subgoals, 2),
-        Simulator::AntMaze => crate::env::antmaze::render::maze_plot(&paths, &subgoals, 8.0),
-        Simulator::Chain => return Ok(false), // no x, y factor: returned above
-    };
-    canvas.save_png(&dir.join("subgoals.png"))?;
+    map.draw(&paths, &subgoals).save_png(&dir.join("subgoals.png"))?;
     Ok(true)
 }
 
@@ -71,18 +107,10 @@ pub fn draw_route_map(run: &Path, dir: &Path) -> Result<bool> {
     let Some(route) = eval.get("route").and_then(|r| r.as_array()).filter(|r| !r.is_empty()) else { return Ok(false) };
     let amdp = AbstractMdp::read(&amdp_path)?;
     let Some(position) = amdp.factors.iter().position(|f| f.features == ["x", "y"]) else { return Ok(false) };
+    let Some(map) = Map::of(amdp.binding.env, 3, 12.0) else { return Ok(false) };
     let target = |id: &str| amdp.option(id).filter(|o| o.factor == position).map(|o| (o.target[0], o.target[1]));
     let subgoals: Vec<(f64, f64)> = amdp.options.iter().filter_map(|o| target(&o.id)).collect();
-    let (room_scale, maze_scale) = (3, 12.0);
-    let mut canvas = match amdp.binding.env {
-        Simulator::Room | Simulator::Ale => crate::env::room::render::trajectories(&[], &subgoals, room_scale),
-        Simulator::AntMaze => crate::env::antmaze::render::maze_plot(&[], &subgoals, maze_scale),
-        Simulator::Chain => return Ok(false), // no x, y factor: returned above
-    };
-    let pixel = |p| match amdp.binding.env {
-        Simulator::Room | Simulator::Ale | Simulator::Chain => crate::env::room::render::point(p, room_scale),
-        Simulator::AntMaze => crate::env::antmaze::render::point(p, maze_scale),
-    };
+    let mut canvas = map.draw(&[], &subgoals);
     let calls = |step: &serde_json::Value| -> (f64, f64) {
         let ends = step.get("eval").and_then(|e| e.as_object());
         let count = |key: Option<&str>| {
@@ -110,9 +138,9 @@ pub fn draw_route_map(run: &Path, dir: &Path) -> Result<bool> {
         };
         let width = 2.0 + 6.0 * total / most;
         match target(option) {
-            Some(to) => canvas.arrow(pixel(from), pixel(to), width, colour),
+            Some(to) => canvas.arrow(map.pixel(from), map.pixel(to), width, colour),
             None => {
-                let (x, y) = pixel(from);
+                let (x, y) = map.pixel(from);
                 canvas.disc(x, y, 4.0 + width, colour);
                 canvas.disc(x, y, 4.0, [0, 0, 0]);
             }

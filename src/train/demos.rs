@@ -17,7 +17,7 @@ use crate::agent::replay::{Experience, SharedSegment};
 use crate::amdp::AbstractMdp;
 use crate::demo::Demonstration;
 use crate::env::room::actions::{ActionSet, ATARI_ACTIONS};
-use crate::env::Env;
+use crate::env::{Env, Simulator};
 use crate::error::{Error, Result};
 
 /// The CSV files of the `demos` folder, sorted by name.
@@ -221,10 +221,16 @@ fn goal_entered(demo: &Demonstration, last: &[f64], amdp: &AbstractMdp, env: &dy
 }
 
 /// The flat learner's experiences from `demos` (DQfD, Hester et al. 2018: the demonstrations
-/// kept in the replay for the whole run): every step with its extrinsic reward clipped to its
-/// sign, as the flat learner's own; a lost life ends a transition, and a demo's last step, whose
-/// next row the CSV does not hold, is terminal (the episode ended there: a door).
-pub fn flat_experiences(demos: &[Demonstration], env: &dyn Env, actions: ActionSet) -> Result<Vec<Experience>> {
+/// kept in the replay for the whole run) in `simulator`: every step with its extrinsic reward as
+/// the flat learner's own is paid ([`super::flat_learner_reward`]: its sign in the room and the
+/// game); a lost life ends a transition, and a demo's last step, whose next row the CSV does not
+/// hold, is terminal (the episode ended there: a door).
+pub fn flat_experiences(
+    demos: &[Demonstration],
+    env: &dyn Env,
+    simulator: Simulator,
+    actions: ActionSet,
+) -> Result<Vec<Experience>> {
     let lives = env.feature_names().iter().position(|n| *n == "lives");
     let mut out = Vec::new();
     for demo in demos {
@@ -243,7 +249,7 @@ pub fn flat_experiences(demos: &[Demonstration], env: &dyn Env, actions: ActionS
             let lost = lives.is_some_and(|l| next_observation[l] < observation[l]);
             out.push(Experience {
                 action: steps.actions[t],
-                reward: super::clip_reward(demo.row(t)[reward]),
+                reward: super::flat_learner_reward(simulator, demo.row(t)[reward]),
                 done: last || lost,
                 observation,
                 next_observation,

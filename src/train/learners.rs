@@ -130,7 +130,12 @@ pub fn build(
                         }
                     }
                     // DQfD: the flat learner keeps every demo step.
-                    None => learners[0].add_demonstrations(demos::flat_experiences(&read, env, config.room.actions)?),
+                    None => learners[0].add_demonstrations(demos::flat_experiences(
+                        &read,
+                        env,
+                        config.simulator(),
+                        config.room.actions,
+                    )?),
                 }
                 // After every network is made, from the same stream (nothing drawn without it).
                 for dqn in &mut learners {

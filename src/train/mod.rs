@@ -315,6 +315,16 @@ fn evaluate_now(
     records::write_evals(config, &state.evals)
 }
 
+/// What the flat learner is paid for a reward of `simulator` (its own steps' and the demos'): the
+/// reward clipped to its sign where the simulator clips ([`Simulator::clips_rewards`]), else as it is.
+pub fn flat_learner_reward(simulator: crate::env::Simulator, reward: f64) -> f64 {
+    if simulator.clips_rewards() {
+        clip_reward(reward)
+    } else {
+        reward
+    }
+}
+
 /// A reward clipped to its sign: -1, 0 or 1 (baselines' ClipRewardEnv, `np.sign`).
 ///
 /// Regression: this was `f64::signum`, which is 1 for 0.0, so the flat DQN baseline was paid

@@ -27,7 +27,7 @@ use super::best::BestNetworks;
 use super::life::LifeWatch;
 use super::records::{EpisodeRecord, OptionEnd, OptionRecord};
 use super::shaping;
-use super::{clip_reward, TrainConfig};
+use super::{flat_learner_reward, TrainConfig};
 use crate::agent::learner::{EvalPolicy, OptionLearner, StepEnd, Transition};
 use crate::agent::meta::{CallOutcome, Choice, Decision, MetaController, Phase};
 use crate::agent::replay::{Experience, SharedSegment};
@@ -529,15 +529,15 @@ fn option_reward(
     })
 }
 
-/// What the flat agent's learner is paid for a step: the reward clipped to its sign in the room
-/// and the game (as baselines' Atari wrappers do), the chain's as it is (its 1 and 1/100 would
-/// clip alike), the maze's with its shaping and the tilt's cost.
+/// What the flat agent's learner is paid for a step: the reward ([`flat_learner_reward`]: its
+/// sign in the room and the game), and for continuous actions (the maze) its shaping and the
+/// tilt's cost.
 fn flat_reward(config: &TrainConfig, (obs, next): (&[f64], &[f64]), action: &Action, s: &Step) -> f64 {
+    let reward = flat_learner_reward(config.simulator(), s.reward);
     match action {
-        Action::Discrete(_) if config.simulator() == crate::env::Simulator::Chain => s.reward,
-        Action::Discrete(_) => clip_reward(s.reward),
+        Action::Discrete(_) => reward,
         Action::Continuous(_) => {
-            s.reward + shaping::toward_goal(config, obs, next, s.terminated) - shaping::tilt_cost(config, next)
+            reward + shaping::toward_goal(config, obs, next, s.terminated) - shaping::tilt_cost(config, next)
         }
     }
 }

@@ -76,8 +76,6 @@ pub fn frame(state: &RoomState) -> Frame {
     c.into_frame()
 }
 
-/// Colours of successive trajectories.
-/// The room at its start, `scale` times the frame size, with each trajectory (RAM (x, y) of the
 /// Where the agent at feet position `(x, y)` (RAM coordinates) is drawn at `scale`: its centre
 /// (feet + half its height), so that paths follow the sprite.
 pub fn point((x, y): (f64, f64), scale: usize) -> (f64, f64) {
@@ -85,6 +83,7 @@ pub fn point((x, y): (f64, f64), scale: usize) -> (f64, f64) {
     ((frame_x(x) + 0.5) * s, (frame_y(y + AGENT_HEIGHT / 2.0) + 0.5) * s)
 }
 
+/// The room at its start, `scale` times the frame size, with each trajectory (RAM (x, y) of the
 /// feet, one point per step) as a line and each subgoal (RAM (x, y)) as a red dot.
 pub fn trajectories(paths: &[Vec<(f64, f64)>], subgoals: &[(f64, f64)], scale: usize) -> Canvas {
     let s = scale as f64;
