@@ -293,26 +293,14 @@ fn share_within(a: &Demonstration, b: &Demonstration, steps: usize, tolerance: f
 }
 
 /// Random scripts from the conveyor (down the middle ladder, then runs of one action each):
-/// jumps onto and off the rope from wherever the walk ends, falls, deaths. A recorded script the
-/// fixed ones above did not cover caught the rope 5 units lower than the game for 10 of its first
-/// 60 steps (issue 30); each of these must stay within 4 units on at least 90% of them.
-///
-/// Ignored until the room follows them: 9 of the 200 stray (session 29; 60 before the jump
-/// latch, the falling ends, the ladders' reach and the conveyor's right end, 124 before FIRE had
-/// to be pressed, landings, walk-offs and the respawn's step moved by frames). What is left, from
-/// the cases looked at: walking LEFT off the conveyor's left end (the game's agent stands at 55
-/// for that step and dies a step later than the room's); the rope caught in a fall keeps the
-/// game's jump latch for a step; a jump right high over the top right floor stops at 145 in the
-/// game, at 152 in the room; one landing at the conveyor's 100 the game falls past. Run it with
-/// `cargo test --release --features ale --test ale_fidelity -- --ignored` (the PATH and HSG_ROM
-/// of `make test-ale`).
-#[test]
-#[ignore = "the room does not follow random scripts yet (issue 30): 9 of 200 stray"]
-fn random_scripts_around_the_rope_follow_the_real_game() {
+/// jumps onto and off the rope from wherever the walk ends, falls, deaths; 200 from `seed`.
+/// Returns those that are not within 4 units on at least 90% of their first 60 steps, each
+/// printed with its actions (replay one with `hsg replay --env room|ale:montezuma_revenge`).
+fn stray_random_scripts(seed: u64) -> Vec<usize> {
     use rand::{Rng, SeedableRng};
     let mut ale = game();
     let mut room = Room::new(RoomConfig::default());
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let choices = [NOOP, RIGHT, LEFT, RIGHTFIRE, LEFTFIRE, 2, DOWN, 1];
     let mut failing = Vec::new();
     for case in 0..200 {
@@ -326,11 +314,33 @@ fn random_scripts_around_the_rope_follow_the_real_game() {
         let (real, ours) = (trajectory(&mut ale, &actions), trajectory(&mut room, &actions));
         let (close, n) = share_within(&real, &ours, 60, 4.0);
         if (close as f64) < 0.9 * n as f64 {
-            failing.push((case, close, n, actions));
+            println!("seed {seed} case {case}: {close} of {n} within 4: {actions:?}");
+            failing.push(case);
         }
     }
-    for (case, close, n, actions) in &failing {
-        println!("case {case}: {close} of {n} within 4: {actions:?}");
-    }
-    assert!(failing.is_empty(), "{} of 200 scripts stray", failing.len());
+    failing
+}
+
+/// The issue-30 criterion on 200 random scripts: each within 4 units on 90% of its first 60
+/// steps. A recorded script the fixed ones above did not cover caught the rope 5 units lower
+/// than the game for 10 of its first 60 steps; 124 of these strayed in session 24, 9 in session
+/// 29, none since session 32's rules (tests/room.rs names each with its scripts).
+#[test]
+fn random_scripts_around_the_rope_follow_the_real_game() {
+    let failing = stray_random_scripts(7);
+    assert!(failing.is_empty(), "{} of 200 scripts stray: {failing:?}", failing.len());
+}
+
+/// The same on 600 scripts the rules were not fitted to (seeds 8-10). Ignored until the room
+/// follows them: 18 of 600 stray (session 32; 44 before its rules). The classes looked at: a
+/// fall off a top floor's end after a landing, which the game's agent takes sideways in the way
+/// pressed, and whose first step drops 6 (the room keeps the jump's way, or none, and drops 8);
+/// a right-floor landing the game holds at 99. Run it with
+/// `cargo test --release --features ale --test ale_fidelity -- --ignored` (the PATH and HSG_ROM
+/// of `make test-ale`).
+#[test]
+#[ignore = "the room does not follow every random script yet (issue 30): 18 of 600 stray"]
+fn random_scripts_the_rules_were_not_fitted_to_follow_the_real_game() {
+    let failing: usize = (8..=10).map(|seed| stray_random_scripts(seed).len()).sum();
+    assert_eq!(failing, 0, "{failing} of 600 scripts stray");
 }

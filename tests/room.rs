@@ -3,7 +3,7 @@
 
 use hsg::env::room::actions::{DOWN, FIRE, LEFT, LEFTFIRE, NOOP, RIGHT, RIGHTFIRE, UP};
 use hsg::env::room::geometry::*;
-use hsg::env::room::{expert, Mode, Room, RoomConfig, RoomState, DEATH_STEPS, FATAL_FALL};
+use hsg::env::room::{expert, Mode, Room, RoomConfig, RoomState, DEATH_STEPS, FATAL_FALL, MOUNT_UP};
 use hsg::env::{Action, Env};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -124,6 +124,9 @@ fn to_the_rope(r: &mut Room) {
     press_until(r, RIGHT, 30, |s| s.x >= 88.0);
     r.step_atari(RIGHTFIRE);
     press_until(r, NOOP, 15, |s| s.mode != Mode::Airborne(s.mode_index()));
+    // Caught in the jump's fall, the jump latch holds for the step (as in the real game): a step
+    // on the rope with FIRE released clears it, so the next FIRE jumps.
+    r.step_atari(NOOP);
 }
 
 trait ModeIndex {
@@ -594,4 +597,129 @@ fn a_fall_off_the_top_floor_with_the_latch_set_keeps_the_jumps_direction() {
     let latched = fall(true);
     assert!(latched.windows(2).skip(1).all(|w| w[1] - w[0] == 2.0), "{latched:?}");
     assert_eq!(fall(false)[1..], [89.0; 3]);
+}
+
+// Session 32's regressions (issue 30): each rule from a class of the game's random scripts the
+// room strayed from (tests/ale_fidelity.rs: 9 of its 200, and 44 of 600 held out, before).
+
+/// The walk is frame by frame: a frame that starts off the floor falls, one that only ends
+/// there leaves the agent standing past the edge for the step (scripts 133, 147, 152, 156, 176:
+/// the game's agent, LEFT on the conveyor from 61, stands at 55 and dies a step after the room's).
+#[test]
+fn a_walk_off_falls_from_the_first_frame_that_starts_off_the_floor() {
+    let from_61 = from_state(standing_at(61.0, MIDDLE_FLOOR), &[LEFT, LEFT]);
+    assert_eq!((from_61[0].x, from_61[0].y, from_61[0].mode), (55.0, MIDDLE_FLOOR, Mode::Standing));
+    assert_eq!((from_61[1].x, from_61[1].y), (55.0, MIDDLE_FLOOR - 8.0));
+    let from_58 = &from_state(standing_at(58.0, MIDDLE_FLOOR), &[LEFT])[0];
+    assert!(matches!(from_58.mode, Mode::Airborne(_)) && (from_58.x, from_58.y) == (55.0, MIDDLE_FLOOR - 4.0));
+    let right_end = &from_state(standing_at(99.0, MIDDLE_FLOOR), &[RIGHT])[0];
+    assert!(matches!(right_end.mode, Mode::Airborne(_)) && (right_end.x, right_end.y) == (101.0, MIDDLE_FLOOR - 2.0));
+    // A fall 8 a step from 190 lands at the bottom floor from 158, not at 150 (scripts 18, 44).
+    let fall = from_state(standing_at(60.0, MIDDLE_FLOOR), &[LEFT; 7]);
+    let ys: Vec<f64> = fall.iter().map(|s| s.y).collect();
+    assert_eq!(ys, [190.0, 182.0, 174.0, 166.0, 158.0, BOTTOM_FLOOR, BOTTOM_FLOOR]);
+    assert!(matches!(fall[5].mode, Mode::Dying(_)));
+}
+
+/// A landing on the conveyor's 100 with RIGHT held walks past its end and falls (script 135;
+/// the room stopped the agent at 100).
+#[test]
+fn a_landing_at_the_conveyors_end_with_right_held_falls_past_it() {
+    let jump = from_state(standing_at(82.0, MIDDLE_FLOOR), &[RIGHTFIRE; 7]);
+    let at: Vec<(f64, f64)> = jump.iter().map(|s| (s.x, s.y)).collect();
+    assert_eq!(at[4..], [(100.0, 195.0), (101.0, 190.0), (101.0, 182.0)], "{at:?}");
+}
+
+/// Off the middle ladder onto the belt the agent rides it from the frame it steps off (scripts 32
+/// and the game's ladder probes: DOWN from 199 and 198 it stands 1 left of the ladder, from 197 2).
+#[test]
+fn stepping_off_the_ladder_onto_the_belt_rides_it_from_that_frame() {
+    for (y, x) in [(199.0, 76.0), (197.0, 75.0), (198.0, 76.0)] {
+        let mut state = standing_at(77.0, y);
+        state.mode = Mode::Climbing(0);
+        let s = &from_state(state, &[DOWN])[0];
+        assert_eq!((s.x, s.y, s.mode), (x, MIDDLE_FLOOR, Mode::Standing), "from {y}");
+    }
+}
+
+/// The game's walls: the bottom floor's at 20 and 133, the middle floor's at 9 and 145 (script
+/// 196 jumped into the right one at 145; the room let the agent on to 152), and the right
+/// ledge holds the agent to 120.
+#[test]
+fn the_walls_stop_walks_and_jumps_where_the_games_do() {
+    let walk = |x: f64, y: f64, a: usize| from_state(standing_at(x, y), &[a; 6]).last().unwrap().x;
+    assert_eq!(walk(125.0, BOTTOM_FLOOR, RIGHT), 133.0);
+    assert_eq!(walk(29.0, BOTTOM_FLOOR, LEFT), 20.0);
+    assert_eq!(walk(135.0, MIDDLE_FLOOR, RIGHT), 145.0);
+    assert_eq!(walk(21.0, MIDDLE_FLOOR, LEFT), 9.0);
+    let jump = from_state(standing_at(131.0, MIDDLE_FLOOR), &[RIGHTFIRE; 7]);
+    assert!(jump.iter().all(|s| s.x <= 145.0) && jump.last().unwrap().x == 145.0, "{jump:?}");
+    let off_the_ledge = from_state(standing_at(123.0, MIDDLE_FLOOR), &[LEFT, LEFT]);
+    assert_eq!((off_the_ledge[0].x, off_the_ledge[0].mode), (119.0, Mode::Standing));
+    assert_eq!((off_the_ledge[1].x, off_the_ledge[1].y), (119.0, MIDDLE_FLOOR - 8.0));
+}
+
+/// A fall that will kill at its landing is the fall's death, not the skull's: the skull stays
+/// (scripts 152, 176: the game's agent passed the skull 1 away at 152 and died of the fall at 148).
+#[test]
+fn a_fatal_fall_past_the_skull_is_the_falls_death() {
+    let mut state = standing_at(56.0, MIDDLE_FLOOR);
+    state.skull_x = 63.0; // rolling left, 4 from the agent when the fall reaches 152
+    let fall = from_state(state, &[NOOP; 7]);
+    let death = fall.iter().position(|s| matches!(s.mode, Mode::Dying(_))).expect("the fall kills");
+    assert_eq!(fall[death].y, BOTTOM_FLOOR);
+    assert!(!fall[death].skull_gone, "{:?}", fall[death]);
+}
+
+/// FIRE released in a step that starts at an end that falls does not clear the jump latch: the
+/// agent is off the floor from the step's first frame (script 152: FIRE held at the respawn after
+/// such a fall did not jump in the game).
+#[test]
+fn a_step_off_a_falling_end_keeps_the_jump_latch() {
+    let mut state = standing_at(56.0, MIDDLE_FLOOR);
+    state.jump_latch = true;
+    let s = &from_state(state.clone(), &[LEFT])[0];
+    assert!(matches!(s.mode, Mode::Airborne(_)) && s.jump_latch);
+    state.x = 60.0;
+    assert!(!from_state(state, &[NOOP])[0].jump_latch, "on the floor FIRE released clears it");
+}
+
+/// The rope: caught in a fall, FIRE at the next step neither jumps nor lets go (script 39);
+/// DOWN above its end lets go there (the game: DOWN at 175 falls to 171, then 8 a step).
+#[test]
+fn the_rope_keeps_the_latch_of_a_catch_in_a_fall_and_lets_go_below_its_end() {
+    let mut r = room();
+    press_until(&mut r, DOWN, 20, |s| s.mode == Mode::Standing && s.y == 192.0);
+    press_until(&mut r, RIGHT, 30, |s| s.x >= 88.0);
+    r.step_atari(RIGHTFIRE);
+    press_until(&mut r, NOOP, 15, |s| s.mode == Mode::Rope);
+    r.step_atari(LEFTFIRE);
+    assert_eq!(r.state().mode, Mode::Rope, "FIRE right after a catch in a fall");
+    let mut hanging = standing_at(ROPE_X, 175.0);
+    hanging.mode = Mode::Rope;
+    let fall = from_state(hanging, &[DOWN, DOWN]);
+    assert!(matches!(fall[0].mode, Mode::Airborne(_)) && fall[0].y == 171.0, "{:?}", fall[0]);
+    assert_eq!(fall[1].y, 163.0);
+}
+
+/// Near a ladder's top LEFT or RIGHT steps off onto the floor (scripts 6, 10, 121, 170 held out:
+/// the game's agent at the middle ladder's 231 and 233 is on the top floor at 80 a step later);
+/// 6 under the top it stays on the ladder. UP at the conveyor's 73 takes the middle ladder in
+/// its first frame, before the belt carries the agent out of reach (scripts 10, 103 held out).
+#[test]
+fn the_middle_ladder_is_left_and_taken_where_the_games_is() {
+    let on_ladder = |y: f64| {
+        let mut state = standing_at(77.0, y);
+        state.mode = Mode::Climbing(0);
+        state
+    };
+    for y in [231.0, 233.0] {
+        for (a, x) in [(RIGHT, 80.0), (LEFT, 74.0)] {
+            let s = &from_state(on_ladder(y), &[a])[0];
+            assert_eq!((s.x, s.y, s.mode), (x, TOP_FLOOR, Mode::Standing), "from {y}");
+        }
+    }
+    assert_eq!(from_state(on_ladder(229.0), &[RIGHT])[0].mode, Mode::Climbing(0));
+    let up = &from_state(standing_at(73.0, MIDDLE_FLOOR), &[UP])[0];
+    assert_eq!((up.x, up.y, up.mode), (77.0, MIDDLE_FLOOR + MOUNT_UP, Mode::Climbing(0)));
 }

@@ -77,6 +77,20 @@ impl Region {
 
 /// The room's walls: x runs from 0 to this.
 pub const ROOM_WIDTH: f64 = 152.0;
+/// The x the agent's feet at height `y` can reach, walking or in the air: the bottom floor's
+/// walls stand at 20 and 133 (the ladders' feet), the middle floor's at 9 and 145, up to the top
+/// floor's height (measured in the real game: walks and jumps into each; the top floor's walls
+/// are not measured and stay the room's 0 and 152).
+pub fn walls_at(y: f64) -> (f64, f64) {
+    if y < MIDDLE_FLOOR {
+        (20.0, 133.0)
+    } else if y < TOP_FLOOR {
+        (9.0, 145.0)
+    } else {
+        (0.0, ROOM_WIDTH)
+    }
+}
+
 /// Half the agent's width.
 pub const AGENT_HALF_WIDTH: f64 = 4.0;
 /// The agent's height (the sprite is about 21 pixels tall).
@@ -99,7 +113,7 @@ pub const PLATFORMS: [Platform; 7] = [
     Platform { name: "top right floor", x0: 100.0, x1: 152.0, y: TOP_FLOOR, drift: 0.0, falling_ends: (false, false) },
     Platform { name: "left ledge", x0: 0.0, x1: 32.0, y: MIDDLE_FLOOR, drift: 0.0, falling_ends: (false, false) },
     Platform { name: "conveyor", x0: 56.0, x1: 100.0, y: MIDDLE_FLOOR, drift: -2.0, falling_ends: (true, false) },
-    Platform { name: "right ledge", x0: 121.0, x1: 152.0, y: MIDDLE_FLOOR, drift: 0.0, falling_ends: (false, false) },
+    Platform { name: "right ledge", x0: 120.0, x1: 145.0, y: MIDDLE_FLOOR, drift: 0.0, falling_ends: (false, false) },
     Platform { name: "bottom floor", x0: 0.0, x1: 152.0, y: BOTTOM_FLOOR, drift: 0.0, falling_ends: (false, false) },
 ];
 

@@ -3,11 +3,12 @@
 //!
 //! Rules, per agent step (one step is 4 frames of the real game, ALE's usual action repeat),
 //! each measured against the real game by replaying the same actions (tests/ale_fidelity.rs):
-//! - **Walking** moves 4 per step; the conveyor carries a standing agent 2 per step to the left.
-//!   Walking off a platform stops the agent at its edge and drops it 4 in that step (two frames
-//!   of a free fall), then 8 a step; an agent on an end that falls ([`Platform::falling_ends`])
-//!   falls at the next step whatever it presses. Off the top floor with the jump latch set the
-//!   fall keeps the jump's sideways 2 a step.
+//! - **Walking** moves 4 per step, frame by frame; the conveyor carries a standing agent 2 per
+//!   step to the left (a pixel in the step's second and fourth frames). A frame that starts off
+//!   the platform falls, 2 a frame, then 8 a step; an agent whose step only ends off it, or on
+//!   an end that falls ([`Platform::falling_ends`]), stands there and falls at the next step
+//!   whatever it presses. Off the top floor with the jump latch set the fall keeps the jump's
+//!   sideways 2 a step. Walls ([`walls_at`]) stop walks and flights.
 //! - **Jumping** (pressing FIRE, or RIGHTFIRE/LEFTFIRE for a directional jump; the action is
 //!   the same without FIRE while the jump latch is set, see [`RoomState::jump_latch`]): the feet
 //!   move +9, +7, +1, -4, -10 over the arc, 3, 4, 4, 4, 4 sideways; after the arc the agent falls
@@ -19,7 +20,7 @@
 //! - **Ladders**: UP or DOWN within [`LADDER_REACH`] of a ladder's x snaps onto it, frame by
 //!   frame (the belt can carry the agent into reach mid-step, and UP or DOWN held through a
 //!   landing's step mounts in its later frames); climbing moves 4 per step after a first step of
-//!   12 (down) or 9 (up); FIRE just under the top jumps off.
+//!   12 (down) or 9 (up); FIRE just under the top jumps off, LEFT or RIGHT near it steps off.
 //! - **Rope**: caught frame by frame, as the real game does: one frame after a jumping or falling
 //!   agent comes within reach of it ([`ROPE_REACH`]), held at that frame's height if that is in
 //!   [`ROPE_CATCH_HEIGHTS`]; UP/DOWN move 4 along it; RIGHTFIRE/LEFTFIRE jump off; DOWN at its
@@ -64,8 +65,13 @@ pub const CLIMB: f64 = 4.0;
 pub const MOUNT_DOWN: f64 = 12.0;
 /// The first step onto a ladder going up moves this far.
 pub const MOUNT_UP: f64 = 9.0;
-/// How far the feet drop in the step the agent walks off a platform (then 8 a step).
-pub const WALK_OFF_DROP: f64 = 4.0;
+/// How far the feet drop in each frame of the step the agent walks off a platform in (then 8 a
+/// step).
+pub const WALK_OFF_DROP_PER_FRAME: f64 = 2.0;
+/// How far below a ladder's top LEFT or RIGHT steps off it onto the floor.
+pub const LADDER_TOP_EXIT: f64 = 4.0;
+/// How close above a floor a free fall's frame may end and land on it.
+pub const FALL_LANDING_REACH: f64 = 2.0;
 /// A climb down that ends this close to the bottom steps off the ladder.
 pub const LADDER_END_SNAP: f64 = 3.0;
 /// How far under a ladder's top FIRE still jumps off it (measured at 1 and 2 under).
@@ -411,7 +417,10 @@ impl Room {
         // after a landing walks right), so a second jump needs FIRE released on the ground.
         let c = Controls { fire: buttons.fire && !s.jump_latch, ..buttons };
         let mut died = false;
-        let mut on_ground = matches!(s.mode, Mode::Standing | Mode::Rope);
+        // An agent at an end that falls leaves the ground with the step's first frame, so
+        // FIRE released in that step does not clear the latch (measured: FIRE held at the
+        // respawn after such a fall does not jump).
+        let mut on_ground = matches!(s.mode, Mode::Rope) || s.mode == Mode::Standing && !Self::falls_at_once(s);
         match s.mode {
             Mode::Dying(left) => {
                 if left <= 1 {
@@ -443,7 +452,17 @@ impl Room {
                 step.terminated |= self.config.task == RoomTask::KeyOnly;
             }
             let on_floor_level = s.y >= BOTTOM_FLOOR && s.y < BOTTOM_FLOOR + SKULL_HEIGHT;
-            if on_floor_level && !s.skull_gone && (s.x - s.skull_x).abs() < SKULL_HALF_WIDTH {
+            // A fall that kills, or will at its landing, is not the skull's (measured: the game's
+            // agent falling off the conveyor passes the skull 1 away at 152 and dies of the fall
+            // at 148 beside it, the skull still there).
+            let falling_to_death =
+                matches!(s.mode, Mode::Airborne(f) if f >= ARC_FRAMES) && s.fall_start - s.y > FATAL_FALL;
+            if on_floor_level
+                && !died
+                && !falling_to_death
+                && !s.skull_gone
+                && (s.x - s.skull_x).abs() < SKULL_HALF_WIDTH
+            {
                 died = true;
                 s.skull_gone = true;
             }
@@ -466,10 +485,10 @@ impl Room {
 
     /// Standing, for `frames` of the step's frames (all but in the respawn's step).
     fn stand(s: &mut RoomState, c: Controls, frames: usize) {
-        let share = frames as f64 / FRAMES_PER_STEP as f64;
         let platform = platform_at(s.x, s.y);
-        if platform.is_some_and(|p| !p.holds(s.x)) {
-            // At an end that falls: the fall starts with the step, whatever is pressed.
+        if Self::falls_at_once(s) {
+            // At an end that falls, or past an end in the step before: the fall starts with the
+            // step, whatever is pressed.
             Self::start_falling(s);
             Self::fly(s, FALL_FRAME, frames, Controls::fire_only(c.fire));
             return;
@@ -480,7 +499,7 @@ impl Room {
             // before the jump.
             let x = s.x + drift / 2.0;
             if platform_at(x, s.y).is_none() {
-                return Self::walk_off(s, x);
+                return Self::walk_off(s, x, FRAMES_PER_STEP / 2);
             }
             s.x = x;
             Self::take_off(s, f64::from(c.horizontal));
@@ -490,31 +509,52 @@ impl Room {
         if c.vertical != 0 {
             // Frame by frame: the belt (or a walk) can carry the agent into a ladder's reach
             // mid-step (measured: UP on the conveyor at 84 takes the middle ladder in the last frame).
+            // A frame takes the ladder where it starts or ends in reach (measured: UP at 73 takes
+            // it in the first frame, before the belt carries the agent out of reach).
             let per_frame = (f64::from(c.horizontal) * WALK + drift) / FRAMES_PER_STEP as f64;
             for frame in 0..frames {
-                let x = s.x + per_frame * (frame + 1) as f64;
-                if let Some(l) = ladder_at(x, s.y, c.vertical > 0) {
+                let reach = |k: usize| ladder_at(s.x + per_frame * k as f64, s.y, c.vertical > 0);
+                if let Some(l) = reach(frame).or_else(|| reach(frame + 1)) {
                     return Self::mount(s, l, c.vertical, frames - frame);
                 }
             }
         }
         let Some(p) = platform else { return Self::start_falling(s) };
-        let x = (s.x + (f64::from(c.horizontal) * WALK + drift) * share).clamp(0.0, ROOM_WIDTH);
-        if x < p.x0 || x > p.x1 {
-            // Off the edge: the agent stops at it and drops (carried by the belt, half a step on).
-            let past = if c.horizontal != 0 { x.clamp(p.x0, p.x1) } else { s.x + drift / 2.0 };
-            Self::walk_off(s, past);
-        } else {
-            s.x = x;
-        }
+        Self::walk(s, p, c.horizontal, FRAMES_PER_STEP - frames + 1..=FRAMES_PER_STEP);
     }
 
-    /// The step the agent leaves a platform at `x` without jumping: the game's feet drop 4 in it
-    /// (two frames of a free fall), then 8 a step.
-    fn walk_off(s: &mut RoomState, x: f64) {
+    /// The step's `frames` (numbered 1 to 4) on platform `p`, walking `horizontal`: the walk
+    /// moves 1 a frame, the belt 1 in the step's second and fourth frames. A frame that starts
+    /// where the platform does not hold the agent falls, 2 a frame with x where it left the
+    /// floor; one that only ends there leaves the agent standing past the edge for the step
+    /// (measured: LEFT on the conveyor from 61 stands at 55, then falls; from 58 it falls at 55,
+    /// 4 in the step; RIGHT from 99 at 101, 2).
+    fn walk(s: &mut RoomState, p: &Platform, horizontal: i8, frames: std::ops::RangeInclusive<usize>) {
+        let walk = f64::from(horizontal) * WALK / FRAMES_PER_STEP as f64;
+        let mut x = s.x;
+        for frame in frames {
+            if !p.holds(x) {
+                return Self::walk_off(s, x, FRAMES_PER_STEP - frame + 1);
+            }
+            let belt = if frame % 2 == 0 { p.drift / 2.0 } else { 0.0 };
+            let (left, right) = walls_at(s.y);
+            x = (x + walk + belt).clamp(left, right);
+        }
+        s.x = x;
+    }
+
+    /// The agent leaves a platform at `x` without jumping, `frames` frames before the step's
+    /// end: its feet drop 2 a frame in them (the game's free fall), then 8 a step.
+    fn walk_off(s: &mut RoomState, x: f64, frames: usize) {
         s.x = x;
         Self::start_falling(s);
-        s.y -= WALK_OFF_DROP;
+        s.y -= WALK_OFF_DROP_PER_FRAME * frames as f64;
+    }
+
+    /// True when the standing agent is where no platform holds it: at an end that falls, or
+    /// past an end after the step before ([`Room::stand`]).
+    fn falls_at_once(s: &RoomState) -> bool {
+        platform_at(s.x, s.y).is_none_or(|p| !p.holds(s.x))
     }
 
     /// The jump latch at a landing or a rope catch with `frames_after` frames of the step left:
@@ -548,6 +588,16 @@ impl Room {
             (s.y, s.mode) = (l.top, Mode::Standing);
             return Self::stand(s, c, FRAMES_PER_STEP);
         }
+        if c.horizontal != 0 && !c.fire && l.top - s.y <= LADDER_TOP_EXIT {
+            // Near the top a direction steps off onto the floor in the step's first frame and
+            // walks the other three (measured: RIGHT at the middle ladder's 231 and 233 ends at
+            // 80, LEFT at 74; at 229 the agent stays on the ladder).
+            (s.y, s.mode) = (l.top, Mode::Standing);
+            if let Some(p) = platform_at(s.x, s.y) {
+                Self::walk(s, p, c.horizontal, 2..=FRAMES_PER_STEP);
+            }
+            return;
+        }
         Self::move_on_ladder(s, f64::from(c.vertical) * CLIMB, l);
     }
 
@@ -561,15 +611,25 @@ impl Room {
     }
 
     fn move_on_ladder(s: &mut RoomState, dy: f64, l: &Ladder) {
+        let from = s.y;
         s.y = (s.y + dy).clamp(l.bottom, l.top);
         // Measured: going down, a climb that ends within 3 of the bottom steps off; going up,
         // only reaching the top does.
         let done = if dy > 0.0 { s.y >= l.top } else { dy < 0.0 && s.y - l.bottom <= LADDER_END_SNAP };
         if done {
+            // The frame a climb down comes within reach of the bottom steps off; the belt
+            // carries the agent on in the step's later frames, a pixel in its first and third.
+            let per_frame = dy / FRAMES_PER_STEP as f64;
+            let off_frame = (1..=FRAMES_PER_STEP)
+                .find(|&k| dy < 0.0 && from + per_frame * k as f64 - l.bottom <= LADDER_END_SNAP)
+                .unwrap_or(FRAMES_PER_STEP);
+            let belt_frames = (off_frame + 1..=FRAMES_PER_STEP).filter(|f| f % 2 == 1).count();
             s.y = if dy > 0.0 { l.top } else { l.bottom };
             s.mode = Mode::Standing;
-            // Stepping onto the belt mid-step: half a step of its drift (measured).
-            s.x += platform_at(s.x, s.y).map_or(0.0, |p| p.drift / 2.0);
+            // Stepping onto the belt: half a step of its drift, and a pixel more for each belt
+            // frame left (measured: from 195 and 198 the agent is 1 left of the ladder, from 197 2).
+            let drift = platform_at(s.x, s.y).map_or(0.0, |p| p.drift);
+            s.x += drift / 2.0 * (1 + belt_frames) as f64;
         }
     }
 
@@ -582,6 +642,12 @@ impl Room {
             s.rope_cooldown = ROPE_COOLDOWN;
             Self::start_falling(s);
             Self::fly(s, FALL_FRAME, FRAMES_PER_STEP, Controls::fire_only(false));
+        } else if c.vertical < 0 && s.y - ROPE_CLIMB < ROPE_BOTTOM {
+            // A climb down past the rope's end lets go there, the step's climb its first drop
+            // (measured: DOWN at 175 falls to 171, then 8 a step).
+            s.rope_cooldown = ROPE_COOLDOWN;
+            s.y -= ROPE_CLIMB;
+            Self::start_falling(s);
         } else {
             // A catch can hold the agent above the top a climb reaches; climbing up stays there.
             s.y = (s.y + f64::from(c.vertical) * ROPE_CLIMB).clamp(ROPE_BOTTOM, ROPE_TOP.max(s.y));
@@ -615,30 +681,56 @@ impl Room {
             let frames_after = first + frames - f - 1;
             if reaching && (ROPE_CATCH_HEIGHTS.0..=ROPE_CATCH_HEIGHTS.1).contains(&new_y) {
                 (s.x, s.y, s.mode) = (ROPE_X, new_y, Mode::Rope);
-                Self::touch_down(s, held.fire, frames_after);
+                // Caught in a fall the latch stays for the step, FIRE released or not (measured:
+                // LEFTFIRE at the next step neither jumps nor lets go).
+                if f < ARC_FRAMES {
+                    Self::touch_down(s, held.fire, frames_after);
+                }
                 return false;
             }
+            // In a free fall feet that end a frame within 2 of a floor land on it (measured:
+            // a fall 8 a step from 190 lands at 148 from 158, not at 150).
+            let reach = if f >= FALL_FRAME { FALL_LANDING_REACH } else { 0.0 };
             let landing = PLATFORMS
                 .iter()
-                .filter(|p| dy < 0.0 && p.y < y && p.y >= new_y && p.holds(x))
+                .filter(|p| dy < 0.0 && p.y < y && p.y >= new_y - reach && p.holds(x))
                 .max_by(|a, b| a.y.total_cmp(&b.y));
             if let Some(p) = landing {
                 let fatal = f >= ARC_FRAMES && s.fall_start - p.y > FATAL_FALL;
                 let later_frames = if fatal { 0 } else { frames_after };
-                let standing_x =
-                    x + f64::from(held.horizontal) * later_frames as f64 * WALK / FRAMES_PER_STEP as f64 + p.drift;
-                (s.x, s.y, s.mode) = (standing_x.clamp(p.x0, p.x1), p.y, Mode::Standing);
+                (s.x, s.y, s.mode) = (x, p.y, Mode::Standing);
                 Self::touch_down(s, held.fire, later_frames);
-                // UP or DOWN held takes a ladder in reach in those frames (measured: UP landing
-                // on the conveyor at 75 is on the middle ladder at 200 by the step's end).
-                if later_frames > 0 && held.vertical != 0 {
-                    if let Some(l) = ladder_at(x, p.y, held.vertical > 0) {
-                        Self::mount(s, l, held.vertical, later_frames);
+                // The step's later frames are standing ones. UP or DOWN held takes a ladder in
+                // the first of them that ends in its reach, the belt moving the agent a pixel in
+                // the step's second and fourth frames (measured: UP landing on the conveyor at 75
+                // is on the middle ladder at 200 by the step's end; at 73, carried to 72, it is not).
+                let first_later = FRAMES_PER_STEP - later_frames + 1;
+                let walk = f64::from(held.horizontal) * WALK / FRAMES_PER_STEP as f64;
+                let mut frame_x = x;
+                for frame in first_later..=FRAMES_PER_STEP {
+                    frame_x += walk + if frame % 2 == 0 { p.drift / 2.0 } else { 0.0 };
+                    let ladder = ladder_at(frame_x, p.y, held.vertical > 0).filter(|_| held.vertical != 0);
+                    if let Some(l) = ladder {
+                        Self::mount(s, l, held.vertical, FRAMES_PER_STEP - frame + 1);
+                        return fatal;
                     }
+                }
+                // Otherwise the direction walks its frames and the belt carries its whole step,
+                // whichever frame the landing took (measured: a landing from 199 on the
+                // conveyor in the step's third frame ends 2 left); a landing that kills does
+                // neither (off the start platform's 89 the game's agent dies on the conveyor at
+                // 89). Past the platform's end the agent drops off it (measured: a landing at
+                // the conveyor's 100 with RIGHT held is at 101, 2 lower, and falls).
+                let belt = if fatal { 0.0 } else { p.drift };
+                let (left, right) = walls_at(p.y);
+                s.x = (x + walk * later_frames as f64 + belt).clamp(left, right);
+                if s.x < p.x0 || s.x > p.x1 {
+                    Self::walk_off(s, s.x, 1);
                 }
                 return fatal;
             }
-            (x, y) = ((x + s.flight_dir * vx).clamp(0.0, ROOM_WIDTH), new_y);
+            let (left, right) = walls_at(new_y);
+            (x, y) = ((x + s.flight_dir * vx).clamp(left, right), new_y);
         }
         (s.x, s.y, s.mode) = (x, y, Mode::Airborne(first + frames));
         false
