@@ -292,16 +292,18 @@ fn share_within(a: &Demonstration, b: &Demonstration, steps: usize, tolerance: f
     (close, n)
 }
 
+/// The eight actions of the minimal set (NOOP, FIRE, UP, RIGHT, LEFT, DOWN, RIGHTFIRE, LEFTFIRE).
+const EIGHT_ACTIONS: [usize; 8] = [NOOP, RIGHT, LEFT, RIGHTFIRE, LEFTFIRE, 2, DOWN, 1];
+
 /// Random scripts from the conveyor (down the middle ladder, then runs of one action each):
 /// jumps onto and off the rope from wherever the walk ends, falls, deaths; 200 from `seed`.
 /// Returns those that are not within 4 units on at least 90% of their first 60 steps, each
 /// printed with its actions (replay one with `hsg replay --env room|ale:montezuma_revenge`).
-fn stray_random_scripts(seed: u64) -> Vec<usize> {
+fn stray_random_scripts(seed: u64, choices: &[usize]) -> Vec<usize> {
     use rand::{Rng, SeedableRng};
     let mut ale = game();
     let mut room = Room::new(RoomConfig::default());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let choices = [NOOP, RIGHT, LEFT, RIGHTFIRE, LEFTFIRE, 2, DOWN, 1];
     let mut failing = Vec::new();
     for case in 0..200 {
         let mut actions = vec![DOWN; 8];
@@ -327,7 +329,7 @@ fn stray_random_scripts(seed: u64) -> Vec<usize> {
 /// 29, none since session 32's rules (tests/room.rs names each with its scripts).
 #[test]
 fn random_scripts_around_the_rope_follow_the_real_game() {
-    let failing = stray_random_scripts(7);
+    let failing = stray_random_scripts(7, &EIGHT_ACTIONS);
     assert!(failing.is_empty(), "{} of 200 scripts stray: {failing:?}", failing.len());
 }
 
@@ -341,6 +343,20 @@ fn random_scripts_around_the_rope_follow_the_real_game() {
 #[test]
 #[ignore = "the room does not follow every random script yet (issue 30): 18 of 600 stray"]
 fn random_scripts_the_rules_were_not_fitted_to_follow_the_real_game() {
-    let failing: usize = (8..=10).map(|seed| stray_random_scripts(seed).len()).sum();
+    let failing: usize = (8..=10).map(|seed| stray_random_scripts(seed, &EIGHT_ACTIONS).len()).sum();
     assert_eq!(failing, 0, "{failing} of 600 scripts stray");
+}
+
+/// The same with all 18 Atari actions, which the room's options use (the diagonals: UPRIGHT,
+/// DOWNLEFTFIRE, ...): 200 scripts (seed 11). Session 32's zero-shot runs in the game first
+/// strayed at DOWNRIGHT on the start platform, which the game walks and the room took the ladder
+/// down with: 148 of these strayed before the diagonals' rules (tests/room.rs), 13 since; what
+/// is left is mostly the top floor's sideways falls above, and FIRE in the step after leaving a
+/// ladder at its top (a jump straight up in the game).
+#[test]
+#[ignore = "the room does not follow every script of the 18 actions yet (issue 30): 13 of 200 stray"]
+fn random_scripts_of_all_eighteen_actions_follow_the_real_game() {
+    let all: Vec<usize> = (0..18).collect();
+    let failing = stray_random_scripts(11, &all);
+    assert!(failing.is_empty(), "{} of 200 scripts stray: {failing:?}", failing.len());
 }

@@ -557,9 +557,11 @@ fn up_held_through_a_landing_beside_the_ladder_mounts_it() {
     assert_eq!(p[landed].x, 77.0);
 }
 
-/// Regression (issue 30, session 29; the game's random scripts 82 and 180): FIRE 1 or 2 under a
-/// ladder's top jumps off it (the game: LEFTFIRE at the middle ladder's 233 is at 75, 241 a step
-/// later); the room stayed on the ladder. 3 under it does not.
+/// Regression (issue 30, session 29; the game's random scripts 82 and 180): FIRE with a
+/// direction just under a ladder's top jumps off it (the game: LEFTFIRE at the middle ladder's
+/// 233 is at 75, 241 a step later); the room stayed on the ladder. Session 32 (the 18 actions'
+/// scripts, seed 11): from 4 under it too (RIGHTFIRE and DOWNRIGHTFIRE at 231), not from 6; FIRE
+/// alone at 233 stays on the ladder.
 #[test]
 fn fire_just_under_a_ladders_top_jumps_off() {
     let on_ladder = |y: f64| {
@@ -567,11 +569,12 @@ fn fire_just_under_a_ladders_top_jumps_off() {
         state.mode = Mode::Climbing(0);
         state
     };
-    for y in [233.0, 234.0] {
+    for y in [231.0, 233.0, 234.0] {
         let s = &from_state(on_ladder(y), &[LEFTFIRE])[0];
         assert!(matches!(s.mode, Mode::Airborne(_)) && s.x < 77.0 && s.y > TOP_FLOOR, "from {y}: {s:?}");
     }
-    assert!(matches!(from_state(on_ladder(232.0), &[LEFTFIRE])[0].mode, Mode::Climbing(0)));
+    assert!(matches!(from_state(on_ladder(229.0), &[LEFTFIRE])[0].mode, Mode::Climbing(0)));
+    assert!(matches!(from_state(on_ladder(233.0), &[FIRE])[0].mode, Mode::Climbing(0)));
 }
 
 /// Regression (issue 30, session 29; the game's random scripts 44, 45, 75 and 108): the game's
@@ -722,4 +725,30 @@ fn the_middle_ladder_is_left_and_taken_where_the_games_is() {
     assert_eq!(from_state(on_ladder(229.0), &[RIGHT])[0].mode, Mode::Climbing(0));
     let up = &from_state(standing_at(73.0, MIDDLE_FLOOR), &[UP])[0];
     assert_eq!((up.x, up.y, up.mode), (77.0, MIDDLE_FLOOR + MOUNT_UP, Mode::Climbing(0)));
+}
+
+/// The diagonals (session 32; the 18 actions' scripts and the zero-shot runs in the game, whose
+/// options first strayed at DOWNRIGHT on the start platform): standing, UP or DOWN with a
+/// direction walks and takes no ladder; on a ladder mid-way or on the rope a direction holds the
+/// agent still, UP or DOWN with it too; DOWNFIRE standing does not jump but is DOWN, the latch set.
+#[test]
+fn the_diagonals_do_what_the_games_do() {
+    use hsg::env::room::actions::{DOWNFIRE, DOWNLEFT, DOWNRIGHT, UPRIGHT, UPRIGHTFIRE};
+    let at_top = &from_state(standing_at(77.0, TOP_FLOOR), &[DOWNRIGHT])[0];
+    assert_eq!((at_top.x, at_top.y, at_top.mode), (81.0, TOP_FLOOR, Mode::Standing));
+    let on_belt = &from_state(standing_at(76.0, MIDDLE_FLOOR), &[UPRIGHT])[0];
+    assert_eq!((on_belt.x, on_belt.mode), (78.0, Mode::Standing));
+    let mut climbing = standing_at(77.0, 215.0);
+    climbing.mode = Mode::Climbing(0);
+    for a in [UPRIGHT, DOWNLEFT, UPRIGHTFIRE] {
+        let s = &from_state(climbing.clone(), &[a])[0];
+        assert_eq!((s.x, s.y, s.mode), (77.0, 215.0, Mode::Climbing(0)), "action {a}");
+    }
+    let mut hanging = standing_at(ROPE_X, 192.0);
+    hanging.mode = Mode::Rope;
+    assert_eq!(from_state(hanging, &[UPRIGHT])[0].y, 192.0);
+    let down_fire = from_state(standing_at(77.0, TOP_FLOOR), &[DOWNFIRE]);
+    assert!(matches!(down_fire[0].mode, Mode::Climbing(0)) && down_fire[0].jump_latch);
+    let on_floor = &from_state(standing_at(121.0, BOTTOM_FLOOR), &[DOWNFIRE])[0];
+    assert_eq!((on_floor.x, on_floor.y, on_floor.mode), (121.0, BOTTOM_FLOOR, Mode::Standing));
 }

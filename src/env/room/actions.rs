@@ -34,10 +34,30 @@ pub const RIGHT: usize = 3;
 pub const LEFT: usize = 4;
 /// Climb down.
 pub const DOWN: usize = 5;
+/// Up and right: standing it walks right, on a ladder or the rope it holds still.
+pub const UPRIGHT: usize = 6;
+/// Up and left: as [`UPRIGHT`], leftwards.
+pub const UPLEFT: usize = 7;
+/// Down and right: as [`UPRIGHT`] (standing at a ladder's top it walks, it does not climb).
+pub const DOWNRIGHT: usize = 8;
+/// Down and left: as [`DOWNRIGHT`], leftwards.
+pub const DOWNLEFT: usize = 9;
+/// Jump straight up; on a ladder or the rope it climbs up.
+pub const UPFIRE: usize = 10;
 /// Jump to the right.
 pub const RIGHTFIRE: usize = 11;
 /// Jump to the left.
 pub const LEFTFIRE: usize = 12;
+/// Not a jump: DOWN with the jump latch set.
+pub const DOWNFIRE: usize = 13;
+/// Jump to the right, as [`RIGHTFIRE`].
+pub const UPRIGHTFIRE: usize = 14;
+/// Jump to the left, as [`LEFTFIRE`].
+pub const UPLEFTFIRE: usize = 15;
+/// Jump to the right, as [`RIGHTFIRE`].
+pub const DOWNRIGHTFIRE: usize = 16;
+/// Jump to the left, as [`LEFTFIRE`].
+pub const DOWNLEFTFIRE: usize = 17;
 
 /// The 8-action subset (index into [`ATARI_ACTIONS`]): NOOP, FIRE, UP, RIGHT, LEFT, DOWN,
 /// RIGHTFIRE, LEFTFIRE: enough for the human route (directional jumps included).

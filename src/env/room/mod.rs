@@ -68,14 +68,13 @@ pub const MOUNT_UP: f64 = 9.0;
 /// How far the feet drop in each frame of the step the agent walks off a platform in (then 8 a
 /// step).
 pub const WALK_OFF_DROP_PER_FRAME: f64 = 2.0;
-/// How far below a ladder's top LEFT or RIGHT steps off it onto the floor.
+/// How far below a ladder's top LEFT or RIGHT steps off it onto the floor, and LEFTFIRE or
+/// RIGHTFIRE jumps off it.
 pub const LADDER_TOP_EXIT: f64 = 4.0;
 /// How close above a floor a free fall's frame may end and land on it.
 pub const FALL_LANDING_REACH: f64 = 2.0;
 /// A climb down that ends this close to the bottom steps off the ladder.
 pub const LADDER_END_SNAP: f64 = 3.0;
-/// How far under a ladder's top FIRE still jumps off it (measured at 1 and 2 under).
-pub const LADDER_TOP_JUMP: f64 = 2.0;
 /// Climbing speed on the rope.
 pub const ROPE_CLIMB: f64 = 4.0;
 /// Height change of the feet per frame (4 frames a step) in a jump's arc, as the real game
@@ -493,6 +492,14 @@ impl Room {
             Self::fly(s, FALL_FRAME, frames, Controls::fire_only(c.fire));
             return;
         }
+        // DOWNFIRE does not jump: it is DOWN, and sets the jump latch (measured: at the middle
+        // ladder's top it takes the ladder, on the conveyor and the bottom floor it stands).
+        let c = if c.fire && c.vertical < 0 && c.horizontal == 0 {
+            s.jump_latch = true;
+            Controls { fire: false, ..c }
+        } else {
+            c
+        };
         let drift = platform.map_or(0.0, |p| p.drift);
         if c.fire {
             // Leaving the belt mid-step (measured); the belt can carry the agent off its end
@@ -506,7 +513,10 @@ impl Room {
             Self::fly(s, 0, frames, Controls::fire_only(true));
             return;
         }
-        if c.vertical != 0 {
+        // UP or DOWN takes a ladder alone: with a direction the agent walks (measured: DOWNRIGHT
+        // at the middle ladder's top walks right, UPRIGHT on the conveyor and the bottom floor
+        // walks past the ladders).
+        if c.vertical != 0 && c.horizontal == 0 {
             // Frame by frame: the belt (or a walk) can carry the agent into a ladder's reach
             // mid-step (measured: UP on the conveyor at 84 takes the middle ladder in the last frame).
             // A frame takes the ladder where it starts or ends in reach (measured: UP at 73 takes
@@ -582,20 +592,28 @@ impl Room {
     }
 
     fn climb(s: &mut RoomState, c: Controls, l: &Ladder) {
-        if c.fire && l.top - s.y <= LADDER_TOP_JUMP {
-            // Just under the top FIRE steps off and jumps (measured: LEFTFIRE at the middle
-            // ladder's 233 leaves it at 75, 241; RIGHTFIRE at 234 at 79, 241).
+        let under_top = l.top - s.y;
+        // Near the top FIRE with a direction (diagonals too) steps off and jumps; FIRE alone or
+        // with UP or DOWN does not (measured: RIGHTFIRE and DOWNRIGHTFIRE at the middle ladder's
+        // 231 and 233 are at 79, 241 a step later, LEFTFIRE at 233 at 75, 241; FIRE at 233 stays,
+        // DOWNFIRE climbs down).
+        if c.fire && c.horizontal != 0 && under_top <= LADDER_TOP_EXIT {
             (s.y, s.mode) = (l.top, Mode::Standing);
             return Self::stand(s, c, FRAMES_PER_STEP);
         }
-        if c.horizontal != 0 && !c.fire && l.top - s.y <= LADDER_TOP_EXIT {
-            // Near the top a direction steps off onto the floor in the step's first frame and
-            // walks the other three (measured: RIGHT at the middle ladder's 231 and 233 ends at
-            // 80, LEFT at 74; at 229 the agent stays on the ladder).
-            (s.y, s.mode) = (l.top, Mode::Standing);
-            if let Some(p) = platform_at(s.x, s.y) {
-                Self::walk(s, p, c.horizontal, 2..=FRAMES_PER_STEP);
+        if c.horizontal != 0 {
+            if !c.fire && under_top <= LADDER_TOP_EXIT {
+                // Near the top a direction (UP or DOWN with it too) steps off onto the floor in
+                // the step's first frame and walks the other three (measured: RIGHT, UPRIGHT and
+                // DOWNRIGHT at the middle ladder's 231 and 233 end at 80, LEFT at 74; at 229 the
+                // agent stays on the ladder).
+                (s.y, s.mode) = (l.top, Mode::Standing);
+                if let Some(p) = platform_at(s.x, s.y) {
+                    Self::walk(s, p, c.horizontal, 2..=FRAMES_PER_STEP);
+                }
             }
+            // Elsewhere a direction holds the agent still, UP or DOWN with it too (measured:
+            // every diagonal, with FIRE or not, at the middle ladder's 199 and 215).
             return;
         }
         Self::move_on_ladder(s, f64::from(c.vertical) * CLIMB, l);
@@ -638,6 +656,9 @@ impl Room {
             s.rope_cooldown = ROPE_COOLDOWN;
             Self::take_off(s, f64::from(c.horizontal));
             Self::fly(s, 0, FRAMES_PER_STEP, Controls::fire_only(true));
+        } else if c.horizontal != 0 {
+            // Without FIRE a direction holds the agent still, UP or DOWN with it too (measured:
+            // UPRIGHT and DOWNLEFT at the rope's 192).
         } else if c.vertical < 0 && s.y <= ROPE_BOTTOM {
             s.rope_cooldown = ROPE_COOLDOWN;
             Self::start_falling(s);
@@ -709,7 +730,8 @@ impl Room {
                 let mut frame_x = x;
                 for frame in first_later..=FRAMES_PER_STEP {
                     frame_x += walk + if frame % 2 == 0 { p.drift / 2.0 } else { 0.0 };
-                    let ladder = ladder_at(frame_x, p.y, held.vertical > 0).filter(|_| held.vertical != 0);
+                    let ladder = ladder_at(frame_x, p.y, held.vertical > 0)
+                        .filter(|_| held.vertical != 0 && held.horizontal == 0);
                     if let Some(l) = ladder {
                         Self::mount(s, l, held.vertical, FRAMES_PER_STEP - frame + 1);
                         return fatal;
