@@ -334,14 +334,14 @@ fn random_scripts_around_the_rope_follow_the_real_game() {
 }
 
 /// The same on 600 scripts the rules were not fitted to (seeds 8-10). Ignored until the room
-/// follows them: 18 of 600 stray (session 32; 44 before its rules). The classes looked at: a
+/// follows them: 17 of 600 stray (session 32; 44 before its rules). The classes looked at: a
 /// fall off a top floor's end after a landing, which the game's agent takes sideways in the way
 /// pressed, and whose first step drops 6 (the room keeps the jump's way, or none, and drops 8);
 /// a right-floor landing the game holds at 99. Run it with
 /// `cargo test --release --features ale --test ale_fidelity -- --ignored` (the PATH and HSG_ROM
 /// of `make test-ale`).
 #[test]
-#[ignore = "the room does not follow every random script yet (issue 30): 18 of 600 stray"]
+#[ignore = "the room does not follow every random script yet (issue 30): 17 of 600 stray"]
 fn random_scripts_the_rules_were_not_fitted_to_follow_the_real_game() {
     let failing: usize = (8..=10).map(|seed| stray_random_scripts(seed, &EIGHT_ACTIONS).len()).sum();
     assert_eq!(failing, 0, "{failing} of 600 scripts stray");
