@@ -508,6 +508,13 @@ fn standing_at(x: f64, y: f64) -> RoomState {
     state
 }
 
+/// On the middle ladder (x 77) at height `y`.
+fn on_middle_ladder(y: f64) -> RoomState {
+    let mut state = standing_at(77.0, y);
+    state.mode = Mode::Climbing(0);
+    state
+}
+
 /// Regression (issue 30, session 29; the game's random scripts 4, 62 and 191): an agent that
 /// ends a step on a platform's end over a drop (the start platform's 63 and 89) stands there
 /// for that step and falls at the next whatever it presses; the room let it stand, walk back and
@@ -564,17 +571,12 @@ fn up_held_through_a_landing_beside_the_ladder_mounts_it() {
 /// alone at 233 stays on the ladder.
 #[test]
 fn fire_just_under_a_ladders_top_jumps_off() {
-    let on_ladder = |y: f64| {
-        let mut state = standing_at(77.0, y);
-        state.mode = Mode::Climbing(0);
-        state
-    };
     for y in [231.0, 233.0, 234.0] {
-        let s = &from_state(on_ladder(y), &[LEFTFIRE])[0];
+        let s = &from_state(on_middle_ladder(y), &[LEFTFIRE])[0];
         assert!(matches!(s.mode, Mode::Airborne(_)) && s.x < 77.0 && s.y > TOP_FLOOR, "from {y}: {s:?}");
     }
-    assert!(matches!(from_state(on_ladder(229.0), &[LEFTFIRE])[0].mode, Mode::Climbing(0)));
-    assert!(matches!(from_state(on_ladder(233.0), &[FIRE])[0].mode, Mode::Climbing(0)));
+    assert!(matches!(from_state(on_middle_ladder(229.0), &[LEFTFIRE])[0].mode, Mode::Climbing(0)));
+    assert!(matches!(from_state(on_middle_ladder(233.0), &[FIRE])[0].mode, Mode::Climbing(0)));
 }
 
 /// Regression (issue 30, session 29; the game's random scripts 44, 45, 75 and 108): the game's
@@ -638,9 +640,7 @@ fn a_landing_at_the_conveyors_end_with_right_held_falls_past_it() {
 #[test]
 fn stepping_off_the_ladder_onto_the_belt_rides_it_from_that_frame() {
     for (y, x) in [(199.0, 76.0), (197.0, 75.0), (198.0, 76.0)] {
-        let mut state = standing_at(77.0, y);
-        state.mode = Mode::Climbing(0);
-        let s = &from_state(state, &[DOWN])[0];
+        let s = &from_state(on_middle_ladder(y), &[DOWN])[0];
         assert_eq!((s.x, s.y, s.mode), (x, MIDDLE_FLOOR, Mode::Standing), "from {y}");
     }
 }
@@ -711,18 +711,13 @@ fn the_rope_keeps_the_latch_of_a_catch_in_a_fall_and_lets_go_below_its_end() {
 /// its first frame, before the belt carries the agent out of reach (scripts 10, 103 held out).
 #[test]
 fn the_middle_ladder_is_left_and_taken_where_the_games_is() {
-    let on_ladder = |y: f64| {
-        let mut state = standing_at(77.0, y);
-        state.mode = Mode::Climbing(0);
-        state
-    };
     for y in [231.0, 233.0] {
         for (a, x) in [(RIGHT, 80.0), (LEFT, 74.0)] {
-            let s = &from_state(on_ladder(y), &[a])[0];
+            let s = &from_state(on_middle_ladder(y), &[a])[0];
             assert_eq!((s.x, s.y, s.mode), (x, TOP_FLOOR, Mode::Standing), "from {y}");
         }
     }
-    assert_eq!(from_state(on_ladder(229.0), &[RIGHT])[0].mode, Mode::Climbing(0));
+    assert_eq!(from_state(on_middle_ladder(229.0), &[RIGHT])[0].mode, Mode::Climbing(0));
     let up = &from_state(standing_at(73.0, MIDDLE_FLOOR), &[UP])[0];
     assert_eq!((up.x, up.y, up.mode), (77.0, MIDDLE_FLOOR + MOUNT_UP, Mode::Climbing(0)));
 }
@@ -738,10 +733,8 @@ fn the_diagonals_do_what_the_games_do() {
     assert_eq!((at_top.x, at_top.y, at_top.mode), (81.0, TOP_FLOOR, Mode::Standing));
     let on_belt = &from_state(standing_at(76.0, MIDDLE_FLOOR), &[UPRIGHT])[0];
     assert_eq!((on_belt.x, on_belt.mode), (78.0, Mode::Standing));
-    let mut climbing = standing_at(77.0, 215.0);
-    climbing.mode = Mode::Climbing(0);
     for a in [UPRIGHT, DOWNLEFT, UPRIGHTFIRE] {
-        let s = &from_state(climbing.clone(), &[a])[0];
+        let s = &from_state(on_middle_ladder(215.0), &[a])[0];
         assert_eq!((s.x, s.y, s.mode), (77.0, 215.0, Mode::Climbing(0)), "action {a}");
     }
     let mut hanging = standing_at(ROPE_X, 192.0);

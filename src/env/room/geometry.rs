@@ -28,6 +28,16 @@ pub struct Platform {
 }
 
 impl Platform {
+    /// How far the belt carries a standing agent in frame `frame` (1 to 4) of a step: a pixel in
+    /// the second and fourth (measured: walks off the conveyor's ends, frame by frame).
+    pub fn belt_in_frame(&self, frame: usize) -> f64 {
+        if frame % 2 == 0 {
+            self.drift / 2.0
+        } else {
+            0.0
+        }
+    }
+
     /// True when the agent at `x` is held up: anywhere on it, and at its ends unless they fall
     /// ([`Platform::falling_ends`]). Measured in the real game: an agent that walks onto the start
     /// platform's 63 or 89 stands there for the step, then falls at the next whatever it

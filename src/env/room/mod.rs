@@ -546,9 +546,8 @@ impl Room {
             if !p.holds(x) {
                 return Self::walk_off(s, x, FRAMES_PER_STEP - frame + 1);
             }
-            let belt = if frame % 2 == 0 { p.drift / 2.0 } else { 0.0 };
             let (left, right) = walls_at(s.y);
-            x = (x + walk + belt).clamp(left, right);
+            x = (x + walk + p.belt_in_frame(frame)).clamp(left, right);
         }
         s.x = x;
     }
@@ -727,14 +726,14 @@ impl Room {
                 // is on the middle ladder at 200 by the step's end; at 73, carried to 72, it is not).
                 let first_later = FRAMES_PER_STEP - later_frames + 1;
                 let walk = f64::from(held.horizontal) * WALK / FRAMES_PER_STEP as f64;
-                let mut frame_x = x;
-                for frame in first_later..=FRAMES_PER_STEP {
-                    frame_x += walk + if frame % 2 == 0 { p.drift / 2.0 } else { 0.0 };
-                    let ladder = ladder_at(frame_x, p.y, held.vertical > 0)
-                        .filter(|_| held.vertical != 0 && held.horizontal == 0);
-                    if let Some(l) = ladder {
-                        Self::mount(s, l, held.vertical, FRAMES_PER_STEP - frame + 1);
-                        return fatal;
+                if held.vertical != 0 && held.horizontal == 0 {
+                    let mut frame_x = x;
+                    for frame in first_later..=FRAMES_PER_STEP {
+                        frame_x += p.belt_in_frame(frame);
+                        if let Some(l) = ladder_at(frame_x, p.y, held.vertical > 0) {
+                            Self::mount(s, l, held.vertical, FRAMES_PER_STEP - frame + 1);
+                            return fatal;
+                        }
                     }
                 }
                 // Otherwise the direction walks its frames and the belt carries its whole step,
