@@ -31,7 +31,7 @@ impl Platform {
     /// How far the belt carries a standing agent in frame `frame` (1 to 4) of a step: a pixel in
     /// the second and fourth (measured: walks off the conveyor's ends, frame by frame).
     pub fn belt_in_frame(&self, frame: usize) -> f64 {
-        if frame % 2 == 0 {
+        if frame.is_multiple_of(2) {
             self.drift / 2.0
         } else {
             0.0
